@@ -117,12 +117,16 @@ fn help_says_loopback_by_default_and_shows_the_limits() {
         "--max_clients",
         "--max_packet_size",
         "--outbox_limit",
+        "--outbox_bytes",
+        "--outbox_total_bytes",
         "--allow",
         "any address",
         // the limits' defaults
         "[default: 256]",
         "[default: 67108864]",
-        "[default: 8192]",
+        "[default: 1048576]",
+        "[default: 16777216]",
+        "[default: 268435456]",
         "[default: 5]",
     ] {
         assert!(help.contains(needle), "--help lacks {needle}:\n{help}");

@@ -23,11 +23,42 @@ fn rss_kib() -> Option<u64> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_client_that_never_reads_is_bounded_and_harms_nobody() {
-    let server = server(ServerConfig {
+    let stats = never_reading_client(ServerConfig {
         outbox_limit: OUTBOX,
+        ..ServerConfig::default()
+    })
+    .await;
+    assert!(stats.peak_outbox <= OUTBOX as u64, "{stats:?}");
+}
+
+/// The same with the bound in bytes: what the slow client holds and what its writer has taken
+/// stay within `outbox_bytes` (mail it cannot drop, being written, counts too).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_byte_bound_holds_for_a_client_that_never_reads() {
+    // above the publisher's flow-control window towards the healthy reader (550 messages)
+    const BYTES: usize = 8 << 20;
+    let stats = never_reading_client(ServerConfig {
+        outbox_bytes: BYTES,
+        ..ServerConfig::default()
+    })
+    .await;
+    assert!(stats.peak_outbox_bytes <= BYTES as u64, "{stats:?}");
+    assert!(
+        stats.peak_outbox < (BYTES / PAYLOAD) as u64,
+        "bounded by bytes, not by the message limit: {stats:?}"
+    );
+    assert!(
+        stats.peak_total_outbox_bytes <= 3 * BYTES as u64,
+        "{stats:?}"
+    );
+}
+
+async fn never_reading_client(config: ServerConfig) -> moos_lite::server::ServerStats {
+    let limit = config.outbox_limit;
+    let server = server(ServerConfig {
         // the slow client sends nothing either: keep it connected for the whole test
         client_timeout: Duration::from_secs(120),
-        ..ServerConfig::default()
+        ..config
     })
     .await;
     let addr = server.local_addr();
@@ -104,19 +135,20 @@ async fn a_client_that_never_reads_is_bounded_and_harms_nobody() {
     let held = server.outbox_len("slow");
     let rss_after = rss_kib();
     eprintln!(
-        "slow client: {held} messages held (limit {OUTBOX}), {} dropped, peak outbox {}, \
-         process RSS {:?} KiB -> {:?} KiB for {} MiB published",
+        "slow client: {held} messages held (limit {limit}), {} dropped, peak outbox {} messages \
+         {} bytes, process RSS {:?} KiB -> {:?} KiB for {} MiB published",
         stats.mail_dropped,
         stats.peak_outbox,
+        stats.peak_outbox_bytes,
         rss_before,
         rss_after,
         MESSAGES * PAYLOAD / (1024 * 1024)
     );
     assert!(
-        held <= OUTBOX,
+        held <= limit,
         "outbox of the slow client is bounded: {held}"
     );
-    assert!(stats.peak_outbox <= OUTBOX as u64, "{stats:?}");
+    assert!(stats.peak_outbox <= limit as u64, "{stats:?}");
     assert!(
         stats.mail_dropped > 0,
         "the slow client lost its oldest mail: {stats:?}"
@@ -128,4 +160,5 @@ async fn a_client_that_never_reads_is_bounded_and_harms_nobody() {
     assert_eq!(stats.clients, 3, "nobody was dropped");
     drop(slow);
     server.shutdown().await;
+    stats
 }

@@ -22,6 +22,8 @@ use moos_lite::db::Db;
 use moos_lite::wire::{DataType, Message, MsgType, decode_packet, encode_packet};
 
 const LIMIT: usize = 16;
+const CLIENT_BYTES: usize = 4096;
+const TOTAL_BYTES: usize = 6000;
 const NAMES: [&str; 4] = ["c0", "c1", "c2", "c3"];
 const KEYS: [&[u8]; 9] = [
     b"A", b"B", b"AB", b"X_1", b"DB_CLIENTS", b"DB_TIME", b"DB_QOS", b"*", b"",
@@ -136,6 +138,8 @@ fn run(u: &mut Unstructured) -> Result<()> {
     let mut now = 1.0e9;
     let mut db = Db::new("#1", now);
     db.set_outbox_limit(LIMIT);
+    // small enough that the byte bounds, per client and in total, are reached too
+    db.set_outbox_bytes(CLIENT_BYTES, TOTAL_BYTES);
     db.set_max_variables(64);
     // name -> asynchronous, for the connected ones
     let mut connected: HashMap<usize, bool> = HashMap::new();
@@ -169,8 +173,12 @@ fn run(u: &mut Unstructured) -> Result<()> {
             }
             3 => {
                 out.clear();
-                let known = db.take_outgoing(name.as_bytes(), &mut out);
-                assert_eq!(known, connected.contains_key(&i));
+                let handed = db.take_outgoing(name.as_bytes(), &mut out);
+                assert_eq!(handed.is_some(), connected.contains_key(&i));
+                // written at once, or later: the charge stays until the writer says so
+                if u.arbitrary()? {
+                    db.mail_written(name.as_bytes(), handed.unwrap_or(0));
+                }
                 check_outgoing(&out, connected.get(&i).copied().unwrap_or(true));
             }
             4 => now += f64::from(u.arbitrary::<u8>()?) * 0.05,
@@ -183,9 +191,15 @@ fn run(u: &mut Unstructured) -> Result<()> {
                 }
             }
         }
+        let mut charged = 0;
         for (j, _) in connected.iter() {
             assert!(db.mailbox_len(NAMES[*j].as_bytes()) <= LIMIT);
+            let b = db.outbox_bytes(NAMES[*j].as_bytes());
+            assert!(b <= CLIENT_BYTES, "{b} bytes charged to one client");
+            charged += b;
         }
+        assert_eq!(charged, db.outbox_total_bytes(), "the total is the sum of the clients'");
+        assert!(charged <= TOTAL_BYTES);
         assert!(db.stats().peak_mailbox <= LIMIT);
     }
     Ok(())

@@ -2,7 +2,8 @@
 //!
 //! `moosdb-lite [MISSION.moos] [--moos_port=N] [--moos_community=C] [--moos_time_warp=W]
 //! [--moos_timeout=S] [--moos_bind=ADDR] [--allow=ADDR[/BITS],...] [--max_clients=N]
-//! [--max_packet_size=BYTES] [--outbox_limit=N] [--max_variables=N]`: command-line values win
+//! [--max_packet_size=BYTES] [--outbox_limit=N] [--outbox_bytes=BYTES] [--outbox_total_bytes=BYTES]
+//! [--max_variables=N]`: command-line values win
 //! over the mission file's `ServerPort`, `Community` and `MOOSTimeWarp` (PROTOCOL.md §11).
 
 #![forbid(unsafe_code)]
@@ -13,7 +14,9 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use moos_lite::db::{DEFAULT_MAX_VARIABLES, DEFAULT_OUTBOX_LIMIT};
+use moos_lite::db::{
+    DEFAULT_MAX_VARIABLES, DEFAULT_OUTBOX_BYTES, DEFAULT_OUTBOX_LIMIT, DEFAULT_OUTBOX_TOTAL_BYTES,
+};
 use moos_lite::mission::Mission;
 use moos_lite::server::{
     AllowList, AllowRule, DEFAULT_MAX_CLIENTS, DEFAULT_PORT, Server, ServerConfig,
@@ -61,6 +64,13 @@ struct Args {
     /// Messages held per client before its oldest mail is dropped.
     #[arg(long = "outbox_limit", value_name = "N", default_value_t = DEFAULT_OUTBOX_LIMIT)]
     outbox_limit: usize,
+    /// Bytes of mail per client (held, and being written) before its oldest mail is dropped.
+    #[arg(long = "outbox_bytes", value_name = "BYTES", default_value_t = DEFAULT_OUTBOX_BYTES)]
+    outbox_bytes: usize,
+    /// Bytes of mail of all clients together (the DB's mail memory); past it the client holding
+    /// the most loses its oldest mail.
+    #[arg(long = "outbox_total_bytes", value_name = "BYTES", default_value_t = DEFAULT_OUTBOX_TOTAL_BYTES)]
+    outbox_total_bytes: usize,
     /// Variables the DB will create; writes that would create more are refused.
     #[arg(long = "max_variables", value_name = "N", default_value_t = DEFAULT_MAX_VARIABLES)]
     max_variables: usize,
@@ -136,6 +146,8 @@ fn config(args: &Args) -> Result<ServerConfig> {
         max_clients: args.max_clients.max(1),
         max_packet_size: args.max_packet_size.max(1024),
         outbox_limit: args.outbox_limit.max(1),
+        outbox_bytes: args.outbox_bytes.max(1),
+        outbox_total_bytes: args.outbox_total_bytes.max(1),
         max_variables: args.max_variables,
         allow: AllowList::new(args.allow.clone()),
         ..ServerConfig::default()

@@ -5,8 +5,10 @@
 //! sockets and the clock and asks [`Db::take_outgoing`] what to write to whom.
 //!
 //! Outbound state per client lives here, under the server's single lock:
-//! - the *mailbox*: held mail, FIFO in write order (`m_HeldMailMap`), bounded by the outbox limit
-//!   (the oldest mail is dropped and counted when it is full: the reference never bounds it);
+//! - the *mailbox*: held mail, FIFO in write order (`m_HeldMailMap`), bounded per client in
+//!   messages and in bytes (the bytes count the mail held and the mail handed to the client's
+//!   writer until it is written), and across all clients in bytes: when a bound is reached the
+//!   oldest mail is dropped and counted (the reference never bounds it), see [`Clients::post`];
 //! - the *replies*: packets answering the client's own packets (NULL- or TIMING-first, §6);
 //! - *push due*: set for an asynchronous client with held mail after any packet with a NOTIFY (§6).
 
@@ -30,7 +32,19 @@ pub use qos::Qos;
 pub use var::{RegisterInfo, Var};
 
 /// Default bound of a client's held mail, in messages.
-pub const DEFAULT_OUTBOX_LIMIT: usize = 8192;
+pub const DEFAULT_OUTBOX_LIMIT: usize = 1 << 20;
+/// Default bound of a client's mail in bytes: held, and handed to its writer but not yet written.
+/// About 0.6 s of a 100 000 msg/s stream of small messages: a healthy client that stalls for a
+/// moment loses nothing, one that stops reading loses its oldest mail.
+pub const DEFAULT_OUTBOX_BYTES: usize = 16 << 20;
+/// Default bound of all clients' mail together, in bytes: the DB's mail memory whatever its
+/// clients do. Past it the client holding the most mail loses its oldest.
+pub const DEFAULT_OUTBOX_TOTAL_BYTES: usize = 256 << 20;
+/// What one message of mail is charged: its wire size plus what holding it costs (the shared
+/// message, its reference count and its queue slot). Conservative: subscribers share one copy.
+pub fn mail_charge(m: &Message) -> usize {
+    m.encoded_len() + std::mem::size_of::<Message>() + 32
+}
 /// Default bound of the number of variables (clients can create them at will).
 pub const DEFAULT_MAX_VARIABLES: usize = 100_000;
 /// Wildcard filters one client may hold.
@@ -89,6 +103,10 @@ pub struct DbStats {
     pub slow_clients: u64,
     /// The longest any mailbox has been, in messages.
     pub peak_mailbox: usize,
+    /// The most mail any one client has had charged (held and unwritten), in bytes.
+    pub peak_client_bytes: usize,
+    /// The most mail all clients together have had charged, in bytes.
+    pub peak_total_bytes: usize,
     /// NOTIFYs refused because their data type differs from the variable's.
     pub type_mismatches: u64,
     /// NOTIFYs and REGISTERs refused because they would create a variable beyond the limit.
@@ -103,6 +121,12 @@ pub struct Client {
     pub name: Bytes,
     pub asynchronous: bool,
     mailbox: VecDeque<Mail>,
+    /// Charge of the mail in `mailbox`.
+    held_bytes: usize,
+    /// Charge of mail moved into `replies` (spliced before request replies).
+    queued_bytes: usize,
+    /// Charge of mail handed to the writer and not yet reported written.
+    writing_bytes: usize,
     replies: VecDeque<Vec<Mail>>,
     push_due: bool,
     /// In `Clients::with_mail` (async clients only).
@@ -118,6 +142,9 @@ impl Client {
             name,
             asynchronous,
             mailbox: VecDeque::new(),
+            held_bytes: 0,
+            queued_bytes: 0,
+            writing_bytes: 0,
             replies: VecDeque::new(),
             push_due: false,
             listed: false,
@@ -125,6 +152,16 @@ impl Client {
             qos: Qos::default(),
             lost_mail: 0,
         }
+    }
+
+    /// All the mail memory charged to this client.
+    fn charged(&self) -> usize {
+        self.held_bytes + self.queued_bytes + self.writing_bytes
+    }
+
+    /// Bytes of mail charged to this client (held, and handed to its writer but not written).
+    pub fn outbox_bytes(&self) -> usize {
+        self.charged()
     }
 }
 
@@ -140,6 +177,10 @@ struct Clients {
     /// Slots of asynchronous clients that got mail since the last push.
     with_mail: Vec<usize>,
     limit: usize,
+    byte_limit: usize,
+    total_limit: usize,
+    /// Sum of every client's `charged()`.
+    total_bytes: usize,
     stats: DbStats,
 }
 
@@ -152,6 +193,9 @@ impl Clients {
             order: Vec::new(),
             with_mail: Vec::new(),
             limit,
+            byte_limit: DEFAULT_OUTBOX_BYTES,
+            total_limit: DEFAULT_OUTBOX_TOTAL_BYTES,
+            total_bytes: 0,
             stats: DbStats::default(),
         }
     }
@@ -193,6 +237,9 @@ impl Clients {
     fn remove(&mut self, name: &[u8]) -> Option<Client> {
         let i = self.index.remove(name)?;
         let c = self.slots[i].take();
+        if let Some(c) = &c {
+            self.total_bytes -= c.charged();
+        }
         self.free.push(i);
         self.order.retain(|n| n.as_ref() != name);
         c
@@ -205,33 +252,104 @@ impl Clients {
             .filter_map(|(i, c)| c.as_ref().map(|c| (i, c)))
     }
 
-    fn iter_mut(&mut self) -> impl Iterator<Item = &mut Client> {
-        self.slots.iter_mut().flatten()
-    }
-
-    /// `AddMessageToClientBox`: FIFO, bounded; a full mailbox loses its oldest message.
+    /// `AddMessageToClientBox`: FIFO, bounded. The client's oldest mail is dropped while it holds
+    /// `limit` messages or the new one would take its charge past `byte_limit`; then, while all
+    /// clients' charge would pass `total_limit`, the client holding the most loses its oldest.
+    /// Mail already handed to a writer cannot be dropped: if what is left cannot make room, the
+    /// new message itself is dropped. A message larger than a bound on its own still goes to an
+    /// empty outbox (so the bounds are exceeded by at most one message, never refuse it forever).
+    /// Every drop is counted against the client that lost it.
     fn post(&mut self, slot: usize, msg: Mail) {
+        let charge = mail_charge(&msg);
         let Some(c) = self.slots.get_mut(slot).and_then(Option::as_mut) else {
             return;
         };
-        if c.mailbox.len() >= self.limit {
-            c.mailbox.pop_front();
-            c.lost_mail += 1;
-            self.stats.mail_dropped += 1;
-            if c.lost_mail == 1 {
-                self.stats.slow_clients += 1;
-                tracing::warn!(
-                    client = %String::from_utf8_lossy(&c.name),
-                    limit = self.limit,
-                    "client is not reading its mail: its outbox is full, dropping the oldest mail"
-                );
-            }
+        let mut dropped = 0u64;
+        while !c.mailbox.is_empty()
+            && (c.mailbox.len() >= self.limit || c.charged() + charge > self.byte_limit)
+        {
+            let old = c.mailbox.pop_front().expect("not empty");
+            let b = mail_charge(&old);
+            c.held_bytes -= b;
+            self.total_bytes -= b;
+            dropped += 1;
         }
+        // a message larger than the bound itself is still delivered to an empty outbox
+        let fits = c.charged() == 0 || c.charged() + charge <= self.byte_limit;
+        if dropped > 0 || !fits {
+            let limit = (self.limit, self.byte_limit);
+            self.lost(slot, dropped + u64::from(!fits), limit);
+        }
+        if !fits {
+            return;
+        }
+        while self.total_bytes > 0 && self.total_bytes + charge > self.total_limit {
+            let Some(victim) = self.largest_holder(slot) else {
+                self.lost(slot, 1, (self.limit, self.byte_limit));
+                return;
+            };
+            let v = self.slots[victim].as_mut().expect("occupied");
+            let old = v.mailbox.pop_front().expect("holds mail");
+            let b = mail_charge(&old);
+            v.held_bytes -= b;
+            self.total_bytes -= b;
+            self.lost(victim, 1, (self.limit, self.byte_limit));
+        }
+        let c = self.slots[slot].as_mut().expect("occupied");
         c.mailbox.push_back(msg);
+        c.held_bytes += charge;
+        self.total_bytes += charge;
         self.stats.peak_mailbox = self.stats.peak_mailbox.max(c.mailbox.len());
+        self.stats.peak_client_bytes = self.stats.peak_client_bytes.max(c.charged());
+        self.stats.peak_total_bytes = self.stats.peak_total_bytes.max(self.total_bytes);
         if c.asynchronous && !c.listed {
             c.listed = true;
             self.with_mail.push(slot);
+        }
+    }
+
+    /// The client to lose mail when all clients together are at `total_limit`: the poster itself
+    /// if it holds at least its fair share (cheap, and the usual case when many clients stall),
+    /// else the client holding the most. None if nobody holds droppable mail.
+    fn largest_holder(&self, poster: usize) -> Option<usize> {
+        let clients = self.index.len().max(1);
+        if let Some(c) = self.slots[poster].as_ref()
+            && !c.mailbox.is_empty()
+            && c.held_bytes >= self.total_limit / clients
+        {
+            return Some(poster);
+        }
+        self.iter()
+            .filter(|(_, c)| !c.mailbox.is_empty())
+            .max_by_key(|(_, c)| c.held_bytes)
+            .map(|(i, _)| i)
+    }
+
+    /// Counts `n` messages lost by the client in `slot`, and says so the first time.
+    fn lost(&mut self, slot: usize, n: u64, (limit, byte_limit): (usize, usize)) {
+        let Some(c) = self.slots[slot].as_mut() else {
+            return;
+        };
+        let first = c.lost_mail == 0;
+        c.lost_mail += n;
+        self.stats.mail_dropped += n;
+        if first {
+            self.stats.slow_clients += 1;
+            tracing::warn!(
+                client = %String::from_utf8_lossy(&c.name),
+                limit,
+                byte_limit,
+                "client is not reading its mail fast enough: its outbox is full, dropping the oldest mail"
+            );
+        }
+    }
+
+    /// Empties a client's mailbox (DB_CLEAR): its charge goes with it.
+    fn clear_mailbox(&mut self, slot: usize) {
+        if let Some(c) = self.slots[slot].as_mut() {
+            c.mailbox.clear();
+            self.total_bytes -= c.held_bytes;
+            c.held_bytes = 0;
         }
     }
 
@@ -299,6 +417,18 @@ impl Db {
         self.clients.limit = limit.max(1);
     }
 
+    /// Bounds every client's mail (held, and handed to its writer but not yet written) to
+    /// `per_client` bytes and all clients' mail together to `total` bytes (see [`mail_charge`]).
+    pub fn set_outbox_bytes(&mut self, per_client: usize, total: usize) {
+        self.clients.byte_limit = per_client.max(1);
+        self.clients.total_limit = total.max(1);
+    }
+
+    /// Bytes of mail charged to all clients together right now.
+    pub fn outbox_total_bytes(&self) -> usize {
+        self.clients.total_bytes
+    }
+
     /// Bounds the number of variables; writes and registrations that would create more are
     /// refused and counted (the built-ins always exist).
     pub fn set_max_variables(&mut self, limit: usize) {
@@ -352,6 +482,11 @@ impl Db {
     /// Messages held for a client.
     pub fn mailbox_len(&self, name: &[u8]) -> usize {
         self.clients.get(name).map_or(0, |c| c.mailbox.len())
+    }
+
+    /// Bytes of mail charged to a client: held, and handed to its writer but not yet written.
+    pub fn outbox_bytes(&self, name: &[u8]) -> usize {
+        self.clients.get(name).map_or(0, Client::charged)
     }
 
     /// Reply packets built for a client and not yet taken by its writer.
@@ -436,6 +571,7 @@ impl Db {
         if had_content && !c.mailbox.is_empty() {
             // held mail goes before the request replies (`OnRxPkt` splices at the list head)
             let mut mail = std::mem::take(&mut c.mailbox);
+            c.queued_bytes += std::mem::take(&mut c.held_bytes);
             mail.extend(tx);
             tx = mail;
         }
@@ -468,19 +604,32 @@ impl Db {
     }
 
     /// What to write to `name` now, in order: its pending replies, then (if a push is due) all its
-    /// held mail as one packet. Each inner `Vec` is one packet. False if the client is unknown.
-    pub fn take_outgoing(&mut self, name: &[u8], out: &mut Vec<Vec<Mail>>) -> bool {
-        let Some(c) = self.clients.get_mut(name) else {
-            return false;
-        };
+    /// held mail as one packet. Each inner `Vec` is one packet. Returns the bytes of mail handed
+    /// over, which stay charged to the client until the writer reports them written with
+    /// [`Db::mail_written`]; None if the client is unknown.
+    pub fn take_outgoing(&mut self, name: &[u8], out: &mut Vec<Vec<Mail>>) -> Option<usize> {
+        let c = self.clients.get_mut(name)?;
         out.extend(c.replies.drain(..));
+        let mut handed = std::mem::take(&mut c.queued_bytes);
         if c.push_due {
             c.push_due = false;
             if !c.mailbox.is_empty() {
                 out.push(c.mailbox.drain(..).collect());
+                handed += std::mem::take(&mut c.held_bytes);
             }
         }
-        true
+        c.writing_bytes += handed;
+        Some(handed)
+    }
+
+    /// The writer of `name` wrote mail worth `bytes` (as returned by [`Db::take_outgoing`]): it
+    /// no longer counts against the client's or the DB's bounds.
+    pub fn mail_written(&mut self, name: &[u8], bytes: usize) {
+        if let Some(c) = self.clients.get_mut(name) {
+            let b = bytes.min(c.writing_bytes);
+            c.writing_bytes -= b;
+            self.clients.total_bytes -= b;
+        }
     }
 
     /// `CMOOSDB::ProcessMsg`: one message of a packet. Subscriptions belong to the connection's
@@ -503,6 +652,8 @@ impl Db {
         if !self.admit(&msg.key) {
             return;
         }
+        // what the DB keeps (the variable's value, held mail) must not keep the packet alive
+        msg.detach();
         let Db {
             vars,
             clients,

@@ -95,8 +95,8 @@ impl Db {
         for v in self.vars.values_mut() {
             v.reset();
         }
-        for c in self.clients.iter_mut() {
-            c.mailbox.clear();
+        for slot in 0..self.clients.slots.len() {
+            self.clients.clear_mailbox(slot);
         }
         self.start_time = now;
         tracing::info!("DB_CLEAR: variables reset and mail queues emptied");

@@ -55,9 +55,11 @@ fn send(db: &mut Db, who: &str, msgs: Vec<Message>, now: f64) -> Vec<Bytes> {
     wake
 }
 
+/// What `who`'s writer takes and writes at once.
 fn out(db: &mut Db, who: &str) -> Vec<Vec<Mail>> {
     let mut v = Vec::new();
-    assert!(db.take_outgoing(who.as_bytes(), &mut v));
+    let handed = db.take_outgoing(who.as_bytes(), &mut v).expect("connected");
+    db.mail_written(who.as_bytes(), handed);
     v
 }
 
@@ -576,6 +578,134 @@ fn full_mailbox_loses_its_oldest_mail_and_counts_it() {
         (15..25).map(|i| i as f64).collect::<Vec<_>>(),
         "newest kept, in order"
     );
+}
+
+/// The charge of one `note("X", "p", <double>, _)` as the DB holds it.
+fn charge_of_x() -> usize {
+    let mut m = note("X", "p", 0.0, 0);
+    m.community = b("#1"); // the DB stamps its community on what it delivers
+    mail_charge(&m)
+}
+
+#[test]
+fn byte_bound_drops_a_clients_oldest_mail_and_counts_it() {
+    let mut d = connected(&[("slow", true), ("p", true)]);
+    let per = charge_of_x();
+    d.set_outbox_bytes(10 * per, usize::MAX);
+    send(&mut d, "slow", vec![reg("X", "slow", 0.0)], T0);
+    out(&mut d, "slow");
+    for i in 0..25 {
+        send(&mut d, "p", vec![note("X", "p", i as f64, i)], T0 + 0.1);
+    }
+    assert_eq!(d.mailbox_len(b"slow"), 10);
+    assert_eq!(d.outbox_bytes(b"slow"), 10 * per);
+    assert_eq!(d.client(b"slow").unwrap().lost_mail, 15);
+    let got: Vec<f64> = out(&mut d, "slow")
+        .concat()
+        .iter()
+        .map(|m| m.dval)
+        .collect();
+    assert_eq!(got, (15..25).map(f64::from).collect::<Vec<_>>());
+    assert_eq!(
+        d.outbox_bytes(b"slow"),
+        0,
+        "written mail is no longer charged"
+    );
+}
+
+#[test]
+fn mail_being_written_counts_until_the_writer_reports_it() {
+    let mut d = connected(&[("a", true), ("p", true)]);
+    let per = charge_of_x();
+    d.set_outbox_bytes(4 * per, usize::MAX);
+    send(&mut d, "a", vec![reg("X", "a", 0.0)], T0);
+    out(&mut d, "a");
+    for i in 0..3 {
+        send(&mut d, "p", vec![note("X", "p", i as f64, i)], T0);
+    }
+    let mut taken = Vec::new();
+    let handed = d.take_outgoing(b"a", &mut taken).unwrap();
+    assert_eq!(handed, 3 * per);
+    assert_eq!(
+        d.outbox_bytes(b"a"),
+        3 * per,
+        "handed to the writer, still charged"
+    );
+    // room for one more; the next one cannot push out mail the writer already has
+    send(&mut d, "p", vec![note("X", "p", 3.0, 3)], T0);
+    send(&mut d, "p", vec![note("X", "p", 4.0, 4)], T0);
+    assert_eq!(d.mailbox_len(b"a"), 1);
+    assert_eq!(d.client(b"a").unwrap().lost_mail, 1);
+    d.mail_written(b"a", handed);
+    assert_eq!(d.outbox_bytes(b"a"), per);
+    assert_eq!(d.outbox_total_bytes(), per);
+}
+
+#[test]
+fn total_bound_takes_mail_from_the_biggest_holder_not_a_healthy_client() {
+    let mut d = connected(&[("stuck", true), ("healthy", true), ("p", true)]);
+    let per = charge_of_x();
+    d.set_outbox_bytes(1000 * per, 20 * per);
+    for c in ["stuck", "healthy"] {
+        send(&mut d, c, vec![reg("X", c, 0.0)], T0);
+        out(&mut d, c);
+    }
+    for i in 0..100 {
+        send(&mut d, "p", vec![note("X", "p", i as f64, i)], T0);
+        // the healthy client reads everything as it comes
+        let got = out(&mut d, "healthy").concat();
+        assert_eq!(got.len(), 1, "message {i}");
+        assert_eq!(got[0].dval, i as f64);
+    }
+    assert_eq!(d.client(b"healthy").unwrap().lost_mail, 0);
+    assert!(d.outbox_total_bytes() <= 20 * per);
+    assert!(d.stats().peak_total_bytes <= 20 * per);
+    let stuck = d.client(b"stuck").unwrap();
+    assert_eq!(stuck.lost_mail as usize, 100 - d.mailbox_len(b"stuck"));
+    assert!(d.mailbox_len(b"stuck") >= 18);
+    // leaving gives its charge back
+    d.disconnect(b"stuck", T0 + 1.0);
+    assert_eq!(d.outbox_total_bytes(), d.outbox_bytes(b"healthy"));
+}
+
+#[test]
+fn a_message_larger_than_the_bound_still_reaches_an_empty_outbox() {
+    let mut d = connected(&[("a", true), ("p", true)]);
+    d.set_outbox_bytes(1024, 2048);
+    send(&mut d, "a", vec![reg("BIG", "a", 0.0)], T0);
+    out(&mut d, "a");
+    let big = Bytes::from(vec![7u8; 10_000]);
+    send(
+        &mut d,
+        "p",
+        vec![note("BIG", "p", Value::Binary(big.clone()), 0)],
+        T0,
+    );
+    send(
+        &mut d,
+        "p",
+        vec![note("BIG", "p", Value::Binary(big), 1)],
+        T0,
+    );
+    assert_eq!(d.mailbox_len(b"a"), 1, "the newest replaces the oldest");
+    assert_eq!(d.client(b"a").unwrap().lost_mail, 1);
+    assert_eq!(out(&mut d, "a").concat()[0].id, 1);
+}
+
+#[test]
+fn db_clear_gives_back_the_charge_of_held_mail() {
+    let mut d = connected(&[("a", true), ("p", true)]);
+    send(&mut d, "a", vec![reg("X", "a", 0.0)], T0);
+    out(&mut d, "a");
+    send(&mut d, "p", vec![note("X", "p", 1.0, 0)], T0);
+    assert!(d.outbox_total_bytes() > 0);
+    let mut clear = msg(MsgType::SERVER_REQUEST, "DB_CLEAR", "p");
+    clear.id = -2;
+    send(&mut d, "p", vec![clear], T0);
+    out(&mut d, "p");
+    assert_eq!(d.mailbox_len(b"a"), 0);
+    assert_eq!(d.outbox_bytes(b"a"), 0);
+    assert_eq!(d.outbox_total_bytes(), d.outbox_bytes(b"p"));
 }
 
 #[test]

@@ -60,6 +60,8 @@ impl Server {
             max_clients = shared.config.max_clients,
             max_packet_size = shared.config.max_packet_size,
             outbox_limit = shared.config.outbox_limit,
+            outbox_bytes = shared.config.outbox_bytes,
+            outbox_total_bytes = shared.config.outbox_total_bytes,
             "MOOSDB listening"
         );
         let stop = CancellationToken::new();

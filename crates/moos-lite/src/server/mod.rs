@@ -23,7 +23,10 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-use crate::db::{DEFAULT_MAX_VARIABLES, DEFAULT_OUTBOX_LIMIT, Db};
+use crate::db::{
+    DEFAULT_MAX_VARIABLES, DEFAULT_OUTBOX_BYTES, DEFAULT_OUTBOX_LIMIT, DEFAULT_OUTBOX_TOTAL_BYTES,
+    Db,
+};
 use crate::wire::DEFAULT_MAX_PACKET_SIZE;
 
 pub use allow::{AllowList, AllowListError, AllowRule};
@@ -56,6 +59,10 @@ pub struct ServerConfig {
     pub max_packet_size: usize,
     /// Messages held per client before the oldest are dropped.
     pub outbox_limit: usize,
+    /// Bytes of mail per client (held, and being written) before the oldest is dropped.
+    pub outbox_bytes: usize,
+    /// Bytes of mail of all clients together before the biggest holder loses its oldest.
+    pub outbox_total_bytes: usize,
     /// Variables the DB will create; writes that would create more are refused.
     pub max_variables: usize,
     /// The handshake's name message must arrive within this (§5 step 3: 5 s).
@@ -79,6 +86,8 @@ impl Default for ServerConfig {
             max_clients: DEFAULT_MAX_CLIENTS,
             max_packet_size: DEFAULT_MAX_PACKET_SIZE,
             outbox_limit: DEFAULT_OUTBOX_LIMIT,
+            outbox_bytes: DEFAULT_OUTBOX_BYTES,
+            outbox_total_bytes: DEFAULT_OUTBOX_TOTAL_BYTES,
             max_variables: DEFAULT_MAX_VARIABLES,
             name_timeout: Duration::from_secs(5),
             handshake_delay: Duration::ZERO,
@@ -123,6 +132,10 @@ pub struct ServerStats {
     pub slow_clients: u64,
     /// The longest any client's outbox has been, in messages (never above `outbox_limit`).
     pub peak_outbox: u64,
+    /// The most mail bytes charged to one client (at most `outbox_bytes`, or one larger message).
+    pub peak_outbox_bytes: u64,
+    /// The most mail bytes charged to all clients together (at most `outbox_total_bytes`).
+    pub peak_total_outbox_bytes: u64,
     /// Writes refused because they would change a variable's type.
     pub type_mismatches: u64,
     /// Writes and registrations refused because they would exceed `max_variables`.
@@ -167,6 +180,7 @@ impl Shared {
     fn new(config: ServerConfig) -> Shared {
         let mut db = Db::new(&config.community, moos_time(config.time_warp));
         db.set_outbox_limit(config.outbox_limit);
+        db.set_outbox_bytes(config.outbox_bytes, config.outbox_total_bytes);
         db.set_max_variables(config.max_variables);
         Shared {
             state: Mutex::new(State {
@@ -206,6 +220,8 @@ impl Shared {
             mail_dropped: db.mail_dropped,
             slow_clients: db.slow_clients,
             peak_outbox: db.peak_mailbox as u64,
+            peak_outbox_bytes: db.peak_client_bytes as u64,
+            peak_total_outbox_bytes: db.peak_total_bytes as u64,
             type_mismatches: db.type_mismatches,
             vars_refused: db.vars_refused,
         }

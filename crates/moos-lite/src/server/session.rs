@@ -330,6 +330,8 @@ async fn write_loop(
 ) -> PacketWriter {
     let mut batch: Vec<Vec<Mail>> = Vec::new();
     let mut last = false;
+    // mail taken from the DB, charged to this client's outbox bounds until it is written
+    let mut handed;
     while !last {
         tokio::select! {
             _ = waker.notified() => {}
@@ -338,8 +340,9 @@ async fn write_loop(
         }
         {
             let mut st = shared.lock();
-            if !st.db.take_outgoing(&name, &mut batch) {
-                break;
+            match st.db.take_outgoing(&name, &mut batch) {
+                Some(bytes) => handed = bytes,
+                None => break,
             }
         }
         drained.notify_one();
@@ -362,6 +365,9 @@ async fn write_loop(
             debug!(client = %String::from_utf8_lossy(&name), error = %e, "write failed");
             token.cancel();
             break;
+        }
+        if handed > 0 {
+            shared.lock().db.mail_written(&name, handed);
         }
     }
     writer

@@ -247,6 +247,33 @@ impl Message {
         String::from_utf8_lossy(&self.sval)
     }
 
+    /// Copies the variable-length fields (key, source, source aux, community, payload) into one
+    /// buffer of their own. A decoded message's fields are slices of the packet it came in, so
+    /// without this, holding one small message keeps its whole packet in memory.
+    pub fn detach(&mut self) {
+        let mut buf = bytes::BytesMut::with_capacity(
+            self.key.len()
+                + self.src.len()
+                + self.src_aux.len()
+                + self.community.len()
+                + self.sval.len(),
+        );
+        let fields = [
+            &mut self.key,
+            &mut self.src,
+            &mut self.src_aux,
+            &mut self.community,
+            &mut self.sval,
+        ];
+        for f in &fields {
+            buf.extend_from_slice(f);
+        }
+        let mut all = buf.freeze();
+        for f in fields {
+            *f = all.split_to(f.len());
+        }
+    }
+
     /// Bytes this message takes on the wire (its length field).
     pub fn encoded_len(&self) -> usize {
         MESSAGE_OVERHEAD
@@ -394,5 +421,29 @@ mod tests {
             Message::decode(&mut Bytes::from(b), 0),
             Err(WireError::MessageLength { .. })
         ));
+    }
+
+    #[test]
+    fn a_detached_message_keeps_its_values_and_not_its_packet() {
+        let mut m = Message::notify(Bytes::from_static(b"NAV_X"), "some text", 12.5);
+        m.src = Bytes::from_static(b"uSimAUV");
+        m.src_aux = Bytes::from_static(b"aux");
+        m.community = Bytes::from_static(b"auv1");
+        let mut packet = bytes::BytesMut::new();
+        m.encode(&mut packet);
+        packet.extend_from_slice(&[0u8; 4096]); // the rest of a big packet
+        let packet = packet.freeze();
+        let (start, end) = (
+            packet.as_ptr() as usize,
+            packet.as_ptr() as usize + packet.len(),
+        );
+        let mut d = Message::decode(&mut packet.clone(), 0).expect("decodes");
+        let inside = |b: &Bytes| (start..end).contains(&(b.as_ptr() as usize));
+        assert!(inside(&d.key), "decoding slices the packet");
+        d.detach();
+        assert_eq!(d, m);
+        for f in [&d.key, &d.src, &d.src_aux, &d.community, &d.sval] {
+            assert!(f.is_empty() || !inside(f));
+        }
     }
 }
