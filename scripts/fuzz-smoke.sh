@@ -1,40 +1,66 @@
 #!/usr/bin/env bash
-# Runs each moos-lite fuzz target for a few seconds (FUZZ_SECONDS, default 10), one process
-# and one thread each (libFuzzer's default, no -jobs),
-# starting from the seeds built from the wire vectors (scripts/fuzz-corpus.py). Not part of
-# .ci/run: installing cargo-fuzz and building the instrumented targets takes about 6 minutes
-# on the 2-core machine, which CI's 15-minute budget has no room for (docs/reliability.md).
+# Runs each moos-lite fuzz target (crates/moos-lite/fuzz, cargo-fuzz's layout) for a few seconds
+# (FUZZ_SECONDS, default 10), one process and one thread each, starting from the seeds built from
+# the wire vectors (scripts/fuzz-corpus.py). .ci/run runs it with FUZZ_SECONDS=5 after the suite.
 #
-#   bash scripts/fuzz-smoke.sh                  # every target, 10 s each
-#   FUZZ_SECONDS=180 bash scripts/fuzz-smoke.sh decode_packet
+#   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
+#   FUZZ_SECONDS=180 FUZZ_RELEASE=1 bash scripts/fuzz-smoke.sh decode_packet
 #
-# Needs only the stable toolchain: RUSTC_BOOTSTRAP=1 lets cargo-fuzz use its nightly flags.
+# It needs only the stable toolchain and no cargo-fuzz install: it builds the targets with
+# cargo and the instrumentation cargo-fuzz 0.13 passes for `cargo fuzz build -s none`
+# (SanitizerCoverage for libFuzzer, `--cfg fuzzing`, no sanitizer: our crates forbid unsafe
+# code), then runs the libFuzzer executables. By default the build is a quick one (opt-level 1,
+# debug assertions on); FUZZ_RELEASE=1 builds as `cargo fuzz build -O` does (release, one codegen
+# unit: slower to build, faster to run) for long runs. `RUSTC_BOOTSTRAP=1 cargo fuzz run <target>`
+# from crates/moos-lite works too, where cargo-fuzz is installed.
+#
 # A crash leaves its input in crates/moos-lite/fuzz/artifacts/<target>/ and fails the script.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-cd "$root/crates/moos-lite"
+fuzz="$root/crates/moos-lite/fuzz"
+cd "$fuzz"
 seconds="${FUZZ_SECONDS:-10}"
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=(decode_packet server_connection db_rules)
-if ! command -v cargo-fuzz >/dev/null 2>&1; then
-    echo "installing cargo-fuzz (about 2 minutes)"
-    cargo install cargo-fuzz --locked
+triple="$(rustc -vV | sed -n 's/^host: //p')"
+flags="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4"
+flags+=" -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table"
+flags+=" -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing"
+flags+=" -Cllvm-args=-simplifycfg-branch-fold-threshold=0"
+case "$triple" in *-linux-*) flags+=" -Cllvm-args=-sanitizer-coverage-stack-depth" ;; esac
+if [ -n "${FUZZ_RELEASE:-}" ]; then
+    profile=(--release --config 'profile.release.debug="line-tables-only"')
+    flags+=" -Ccodegen-units=1"
+    dir=release
+else
+    profile=(--config 'profile.dev.opt-level=1' --config 'profile.dev.debug=0')
+    flags+=" -Cdebug-assertions"
+    dir=debug
 fi
-export RUSTC_BOOTSTRAP=1
-# no sanitizer: our crates forbid unsafe code, and the run is about twice as fast without ASan
-cargo fuzz build -s none -O 2>&1 | tail -n 3
+# a target directory of its own: other RUSTFLAGS, so nothing is shared with the normal build
+target_dir="$fuzz/target/smoke"
+echo "building the fuzz targets ($dir, $triple)"
+start=$(date +%s)
+RUSTFLAGS="$flags" cargo build --locked --manifest-path "$fuzz/Cargo.toml" --target "$triple" \
+    --target-dir "$target_dir" "${profile[@]}" --bins -q
+echo "built in $(( $(date +%s) - start )) s"
 for t in "${targets[@]}"; do
-    mkdir -p "fuzz/corpus/$t"
+    mkdir -p "corpus/$t" "artifacts/$t"
     echo "== $t: ${seconds}s"
     # the first folder collects what this run finds (not committed); the seeds are read only
     seeds=()
-    [ -d "fuzz/seeds/$t" ] && seeds=("fuzz/seeds/$t")
-    cargo fuzz run -s none -O "$t" "fuzz/corpus/$t" "${seeds[@]}" -- \
-        -max_total_time="$seconds" -max_len=65536 -print_final_stats=1 \
-        2>&1 | grep -E "^#[0-9]+.*(INITED|DONE)|stat::|ERROR|panicked|SUMMARY|Test unit" || true
-    # cargo fuzz exits non-zero on a crash; re-check for artifacts so a failure is not hidden
-    if compgen -G "fuzz/artifacts/$t/*" >/dev/null; then
-        echo "$t: crash inputs in crates/moos-lite/fuzz/artifacts/$t/" >&2
+    [ -d "seeds/$t" ] && seeds=("seeds/$t")
+    set +e
+    "$target_dir/$triple/$dir/$t" "corpus/$t" "${seeds[@]}" -artifact_prefix="artifacts/$t/" \
+        -max_total_time="$seconds" -max_len=65536 -print_final_stats=1 >"artifacts/$t.log" 2>&1
+    rc=$?
+    set -e
+    grep -E "^#[0-9]+.*(INITED|DONE)|stat::(number_of_executed_units|average_exec_per_sec|peak_rss_mb)|ERROR|panicked|SUMMARY|Test unit" \
+        "artifacts/$t.log" || true
+    # libFuzzer exits non-zero on a crash; the artifacts are checked too so no failure is hidden
+    if [ $rc -ne 0 ] || compgen -G "artifacts/$t/*" >/dev/null; then
+        tail -n 30 "artifacts/$t.log" >&2
+        echo "$t: fuzzing failed (exit $rc); inputs in crates/moos-lite/fuzz/artifacts/$t/" >&2
         exit 1
     fi
 done
