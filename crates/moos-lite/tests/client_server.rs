@@ -371,3 +371,42 @@ async fn a_taken_name_is_refused_with_a_typed_error() {
     assert!(first.client.is_connected());
     server.shutdown().await;
 }
+
+/// A client that pauses between reads (`read_pause`, as the logger does) still gets every
+/// message in order, many packets per read, and with the same inbox bound.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_pausing_reader_gets_everything_in_order() {
+    const N: usize = 20_000;
+    let server = start_server("127.0.0.1:0".parse().unwrap()).await;
+    let addr = server.local_addr();
+    let mut c = cfg("gulper", addr);
+    c.read_pause = Duration::from_millis(5);
+    c.inbox_limit = N + 100;
+    let (client, mut mail) = within("connect", Client::connect(c)).await.unwrap();
+    client.register("SEQ", 0.0).await.unwrap();
+    let mut p = cfg("seq_pub", addr);
+    p.outbox_limit = N + 100; // the publisher's own queue must not drop what it sends at once
+    let (publisher, _pmail) = within("connect", Client::connect(p)).await.unwrap();
+    // the subscription is in place once the DB has answered it (with the current value: none)
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    for i in 0..N {
+        publisher.notify("SEQ", i as f64).await.unwrap();
+    }
+    let mut got = Vec::with_capacity(N);
+    while got.len() < N {
+        let what = format!("mail after {} messages", got.len());
+        match within(&what, mail.recv()).await {
+            Some(Event::Mail(m)) if m.key_str() == "SEQ" => got.push(m.dval),
+            Some(_) => {}
+            None => panic!("mail closed after {}", got.len()),
+        }
+    }
+    assert_eq!(got, (0..N).map(|i| i as f64).collect::<Vec<_>>());
+    assert_eq!(mail.dropped(), 0);
+    let stats = client.stats();
+    assert!(
+        stats.packets_received < N as u64,
+        "the DB coalesced while we paused: {stats:?}"
+    );
+    server.shutdown().await;
+}

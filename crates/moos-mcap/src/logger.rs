@@ -7,6 +7,7 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use moos_lite::app::{AppContext, AppInfo, MoosApp};
+use moos_lite::client::ClientConfig;
 use moos_lite::db::filter::wild_cmp;
 use moos_lite::ivp::AppCast;
 use moos_lite::mission::{Block, Entry, Mission, MissionError};
@@ -15,6 +16,9 @@ use moos_lite::wire::Message;
 use crate::foxglove::{LEVEL_INFO, LEVEL_WARNING};
 use crate::sink::{Sink, SinkOptions};
 use crate::writer::{LayoutOptions, RunInfo};
+
+/// How long the logger's connection waits after draining its read buffer before reading again.
+pub const READ_PAUSE: Duration = Duration::from_millis(2);
 
 pub const KEYS: &[&str] = &[
     "log_dir",
@@ -158,6 +162,9 @@ impl LoggerConfig {
 
     /// Whether a variable is logged.
     pub fn wants(&self, key: &[u8]) -> bool {
+        if self.omit.is_empty() && self.include.iter().any(|p| p == "*") {
+            return true;
+        }
         self.include.iter().any(|p| wild_cmp(p.as_bytes(), key))
             && !self.omit.iter().any(|p| wild_cmp(p.as_bytes(), key))
     }
@@ -207,9 +214,9 @@ pub struct LogMcap {
 }
 
 impl LogMcap {
-    fn log_ns(&mut self) -> u64 {
+    fn log_ns(&mut self, now: u64) -> u64 {
         // Strictly increasing, so log-time order is arrival order.
-        let ns = crate::unix_ns().max(self.last_ns + 1);
+        let ns = now.max(self.last_ns + 1);
         self.last_ns = ns;
         ns
     }
@@ -326,19 +333,44 @@ impl MoosApp for LogMcap {
         }
     }
 
-    fn on_new_mail(&mut self, _ctx: &mut AppContext, mail: &[Message]) {
+    fn client_config(&self, mut cfg: ClientConfig) -> ClientConfig {
+        // Take the bus's mail in gulps: reading every packet as it comes costs the logger a
+        // wake-up per packet, more than writing the message. A logger needs no low latency;
+        // the inbox holds what one pause brings at a few million messages/s.
+        cfg.read_pause = READ_PAUSE;
+        cfg.inbox_limit = cfg.inbox_limit.max(32_768);
+        cfg
+    }
+
+    fn on_new_mail(&mut self, ctx: &mut AppContext, mail: &[Message]) {
+        self.take_new_mail(ctx, mail.to_vec());
+    }
+
+    fn take_new_mail(&mut self, _ctx: &mut AppContext, mail: Vec<Message>) {
+        // one clock reading per delivery: the mail of one tick is stamped together
+        let now = crate::unix_ns();
+        let mut batch = Vec::with_capacity(mail.len());
         for m in mail {
             if !self.cfg.wants(&m.key) {
                 self.omitted += 1;
                 continue;
             }
-            let ns = self.log_ns();
-            if m.key.as_ref() == b"APPCAST" && self.cfg.derived {
-                self.appcast_to_log(m, ns);
+            let ns = self.log_ns(now);
+            let appcast = m.key.as_ref() == b"APPCAST" && self.cfg.derived;
+            if appcast {
+                // the APPCAST goes into the file before the warnings derived from it
+                let cast = m.clone();
+                batch.push((m, ns));
+                if let Some(s) = &self.sink {
+                    s.push_batch(std::mem::take(&mut batch));
+                }
+                self.appcast_to_log(&cast, ns);
+            } else {
+                batch.push((m, ns));
             }
-            if let Some(s) = &self.sink {
-                s.push(m.clone(), ns);
-            }
+        }
+        if let Some(s) = &self.sink {
+            s.push_batch(batch);
         }
     }
 

@@ -122,16 +122,36 @@ pub fn to_bytes(m: &Message) -> Vec<u8> {
     v
 }
 
+/// Printable ASCII with nothing JSON escapes: written as it is (most MOOS names and values).
+fn plain(b: &[u8]) -> bool {
+    b.iter()
+        .all(|&c| (0x20..0x7f).contains(&c) && c != b'"' && c != b'\\')
+}
+
 fn put_str(out: &mut Vec<u8>, s: &str) {
+    if plain(s.as_bytes()) {
+        out.push(b'"');
+        out.extend_from_slice(s.as_bytes());
+        out.push(b'"');
+        return;
+    }
     serde_json::to_writer(&mut *out, s).expect("writing to a Vec cannot fail");
 }
 
 fn put_lossy(out: &mut Vec<u8>, b: &[u8]) {
-    put_str(out, &String::from_utf8_lossy(b));
+    match std::str::from_utf8(b) {
+        Ok(s) => put_str(out, s),
+        Err(_) => put_str(out, &String::from_utf8_lossy(b)),
+    }
 }
 
 fn put_double(out: &mut Vec<u8>, v: f64) {
-    serde_json::to_writer(&mut *out, &double_to_json(v)).expect("writing to a Vec cannot fail");
+    if v.is_finite() {
+        // what `double_to_json` makes of it, without building the value
+        serde_json::to_writer(&mut *out, &v).expect("writing to a Vec cannot fail");
+    } else {
+        serde_json::to_writer(&mut *out, &double_to_json(v)).expect("writing to a Vec cannot fail");
+    }
 }
 
 /// Appends the record of `m` to `out`: the same JSON as [`to_json`] (same field order),
@@ -340,6 +360,11 @@ mod tests {
         for v in [
             Value::Double(f64::NAN),
             Value::Double(-1.25e-300),
+            Value::Double(12.0),
+            Value::Double(f64::NEG_INFINITY),
+            Value::String(Bytes::from_static(b"plain ASCII, with = and , and :")),
+            Value::String(Bytes::from_static("caf\u{e9} \u{1f30a}".as_bytes())),
+            Value::String(Bytes::from_static(b"tab\tand DEL\x7f")),
             Value::String(Bytes::from_static(b"a \"quoted\" \\ string\n\x01")),
             Value::String(Bytes::from_static(b"\xff")),
             Value::Binary(Bytes::from_static(b"\0\x01\x02\x03\x04")),

@@ -1,12 +1,14 @@
 //! The writer on its own thread behind a bounded queue: the bus side never waits for the disk.
-//! A full queue drops the message and counts it; the thread flushes a chunk at least every
-//! `flush_period`, so a crash loses at most about that much.
+//! Messages travel in batches (one per mail delivery: one hand-off and one wake-up for many
+//! messages), and the queue is bounded in messages: what would pass the bound is dropped and
+//! counted. The thread flushes a chunk at least every `flush_period`, so a crash loses at most
+//! about that much.
 
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -16,7 +18,8 @@ use moos_lite::wire::Message;
 use crate::writer::{LayoutOptions, LogWriter, RunInfo, WriteError, WriteStats};
 
 enum Item {
-    Moos(Message, u64),
+    /// Messages with their receive times (Unix ns).
+    Moos(Vec<(Message, u64)>),
     Log {
         ns: u64,
         level: u8,
@@ -40,6 +43,9 @@ pub struct SinkCounters {
 /// The bus side of the writer thread.
 pub struct Sink {
     tx: Option<SyncSender<Item>>,
+    /// Messages queued and not yet taken by the writer thread (the bound is `limit`).
+    waiting: Arc<AtomicUsize>,
+    limit: usize,
     thread: Option<JoinHandle<Result<WriteStats, WriteError>>>,
     counters: Arc<SinkCounters>,
     path: PathBuf,
@@ -74,16 +80,21 @@ impl Sink {
     pub fn create(path: PathBuf, run: &RunInfo, opts: SinkOptions) -> Result<Sink, WriteError> {
         let file = BufWriter::with_capacity(1 << 16, File::create(&path)?);
         let writer = LogWriter::new(file, run, opts.layout.clone())?;
-        let (tx, rx) = sync_channel(opts.queue.max(1));
+        let limit = opts.queue.max(1);
+        // every item holds at least one message, so the channel never fills before the count
+        let (tx, rx) = sync_channel(limit.min(4096));
         let counters = Arc::new(SinkCounters::default());
-        let c = counters.clone();
+        let waiting = Arc::new(AtomicUsize::new(0));
+        let (c, w) = (counters.clone(), waiting.clone());
         let p = path.clone();
         let period = opts.flush_period;
         let thread = std::thread::Builder::new()
             .name("mcap-writer".into())
-            .spawn(move || run_writer(writer, rx, c, period, p))?;
+            .spawn(move || run_writer(writer, rx, c, w, period, p))?;
         Ok(Sink {
             tx: Some(tx),
+            waiting,
+            limit,
             thread: Some(thread),
             counters,
             path,
@@ -98,33 +109,77 @@ impl Sink {
         &self.counters
     }
 
-    fn offer(&self, item: Item) -> bool {
+    fn offer(&self, item: Item, n: usize) -> bool {
         let Some(tx) = &self.tx else { return false };
         match tx.try_send(item) {
             Ok(()) => {
-                self.counters.queued.fetch_add(1, Ordering::Relaxed);
+                self.counters.queued.fetch_add(n as u64, Ordering::Relaxed);
                 true
             }
             Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                self.counters.dropped.fetch_add(1, Ordering::Relaxed);
+                self.waiting.fetch_sub(n, Ordering::Relaxed);
+                self.counters.dropped.fetch_add(n as u64, Ordering::Relaxed);
                 false
+            }
+        }
+    }
+
+    /// Room for up to `n` more messages: reserves and returns how many fit.
+    fn reserve(&self, n: usize) -> usize {
+        let mut have = self.waiting.load(Ordering::Relaxed);
+        loop {
+            let take = n.min(self.limit.saturating_sub(have));
+            match self.waiting.compare_exchange_weak(
+                have,
+                have + take,
+                Ordering::Relaxed,
+                Ordering::Relaxed,
+            ) {
+                Ok(_) => return take,
+                Err(now) => have = now,
             }
         }
     }
 
     /// Queues a message received at `log_ns`; false (and counted) if the queue was full.
     pub fn push(&self, m: Message, log_ns: u64) -> bool {
-        self.offer(Item::Moos(m, log_ns))
+        self.push_batch(vec![(m, log_ns)]) == 1
+    }
+
+    /// Queues messages with their receive times (Unix ns), in order, as one hand-off. Those that
+    /// would pass the queue's bound (the newest) are dropped and counted; returns how many were
+    /// queued.
+    pub fn push_batch(&self, mut batch: Vec<(Message, u64)>) -> usize {
+        if batch.is_empty() {
+            return 0;
+        }
+        let fit = self.reserve(batch.len());
+        let lost = batch.len() - fit;
+        if lost > 0 {
+            self.counters
+                .dropped
+                .fetch_add(lost as u64, Ordering::Relaxed);
+            batch.truncate(fit);
+        }
+        if fit == 0 || !self.offer(Item::Moos(batch), fit) {
+            return 0;
+        }
+        fit
     }
 
     /// Queues a `/log` entry.
     pub fn log(&self, ns: u64, level: u8, name: &str, text: &str) -> bool {
-        self.offer(Item::Log {
+        if self.reserve(1) == 0 {
+            self.counters.dropped.fetch_add(1, Ordering::Relaxed);
+            return false;
+        }
+        let item = Item::Log {
             ns,
             level,
             name: name.to_string(),
             text: text.to_string(),
-        })
+        };
+        self.offer(item, 1)
     }
 
     /// Drains the queue, writes the summary and closes the file.
@@ -154,6 +209,7 @@ fn run_writer(
     mut w: LogWriter<BufWriter<File>>,
     rx: Receiver<Item>,
     c: Arc<SinkCounters>,
+    waiting: Arc<AtomicUsize>,
     period: Duration,
     path: PathBuf,
 ) -> Result<WriteStats, WriteError> {
@@ -164,16 +220,27 @@ fn run_writer(
             let wait = period.saturating_sub(last_flush.elapsed());
             match rx.recv_timeout(wait) {
                 Ok(item) => {
-                    match item {
-                        Item::Moos(m, ns) => w.write_moos(&m, ns)?,
+                    let n = match item {
+                        Item::Moos(batch) => {
+                            let n = batch.len();
+                            waiting.fetch_sub(n, Ordering::Relaxed);
+                            for (m, ns) in &batch {
+                                w.write_moos(m, *ns)?;
+                            }
+                            n
+                        }
                         Item::Log {
                             ns,
                             level,
                             name,
                             text,
-                        } => w.write_log(ns, level, &name, &text)?,
-                    }
-                    c.written.fetch_add(1, Ordering::Relaxed);
+                        } => {
+                            waiting.fetch_sub(1, Ordering::Relaxed);
+                            w.write_log(ns, level, &name, &text)?;
+                            1
+                        }
+                    };
+                    c.written.fetch_add(n as u64, Ordering::Relaxed);
                     dirty = true;
                 }
                 Err(RecvTimeoutError::Timeout) => {}

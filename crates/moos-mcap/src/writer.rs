@@ -75,7 +75,9 @@ impl Default for LayoutOptions {
     fn default() -> Self {
         LayoutOptions {
             chunk_size: 1 << 20,
-            zstd_level: 3,
+            // zstd's fastest level: about half the CPU of its default (3) on bus traffic, for
+            // files about 10 % larger
+            zstd_level: 1,
             derived: true,
             path_period_ns: 1_000_000_000,
             path_max_poses: 4096,
@@ -145,6 +147,9 @@ impl<W: Write + Seek> LogWriter<W> {
             .library(format!("moos-mcap {}", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(opts.zstd_level)
+            // compress on the writer's own thread: zstd's worker threads cost more CPU in
+            // hand-offs than they save for a stream of small messages
+            .compression_threads(0)
             .chunk_size(Some(opts.chunk_size))
             .create(w)?;
         mcap.write_metadata(&mcap::records::Metadata {

@@ -77,12 +77,25 @@ pub trait MoosApp: Sized {
     /// The mail that arrived since the previous tick, in arrival order.
     fn on_new_mail(&mut self, ctx: &mut AppContext, mail: &[Message]);
 
+    /// The same mail, handed over: what the runtime calls. An app that keeps the messages (a
+    /// logger) takes them here instead of copying each; the default lends them to
+    /// `on_new_mail`.
+    fn take_new_mail(&mut self, ctx: &mut AppContext, mail: Vec<Message>) {
+        self.on_new_mail(ctx, &mail);
+    }
+
     /// The app's work, `AppTick` times per MOOS second.
     fn iterate(&mut self, ctx: &mut AppContext);
 
     /// Lines of the AppCast report.
     fn build_report(&self, _ctx: &AppContext) -> Vec<String> {
         Vec::new()
+    }
+
+    /// Adjusts the connection's settings before it is made (called once, after `on_startup`):
+    /// a logger, say, reads in bigger gulps (`read_pause`) and keeps a bigger inbox.
+    fn client_config(&self, cfg: ClientConfig) -> ClientConfig {
+        cfg
     }
 
     /// The connection to the DB was lost (the client is reconnecting).
@@ -390,9 +403,11 @@ async fn run_app<A: MoosApp>(
     }
     let mut app = A::on_startup(&mut ctx, &block, &mission)?;
 
-    let cfg = ClientConfig::new(run_name.clone())
-        .server(host.clone(), port)
-        .time_warp(warp);
+    let cfg = app.client_config(
+        ClientConfig::new(run_name.clone())
+            .server(host.clone(), port)
+            .time_warp(warp),
+    );
     let (client, mut mail) = Client::start(cfg).map_err(|e| RunError::Other(e.into()))?;
     ctx.set_start(client.moos_time(), warp);
     tracing::info!(
@@ -409,6 +424,7 @@ async fn run_app<A: MoosApp>(
     let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())
         .map_err(|e| RunError::Other(e.into()))?;
     let mut pending: Vec<Message> = Vec::new();
+    let mut woken: Vec<Event> = Vec::new();
     let mut last_status = f64::NEG_INFINITY;
     let mut appcast_until = f64::NEG_INFINITY;
     let mut last_appcast = f64::NEG_INFINITY;
@@ -424,12 +440,11 @@ async fn run_app<A: MoosApp>(
             ev = mail.recv() => {
                 let Some(ev) = ev else { break };
                 ctx.set_now(client.moos_time());
-                // Take what else is waiting in the same wake (bounded, so ticks stay on time):
-                // one pass of select! per message costs more than the message.
-                let mut next = Some(ev);
-                let mut taken = 0;
-                while let Some(ev) = next.take() {
-                    taken += 1;
+                // Take what else is waiting in the same wake, in one step (bounded, so ticks
+                // stay on time): one pass of select! per message costs more than the message.
+                woken.push(ev);
+                mail.drain_into(&mut woken, MAX_MAIL_PER_WAKE - 1);
+                for ev in woken.drain(..) {
                     match ev {
                         Event::Connected { community, .. } => {
                             ctx.set_connected(true, Some(&community));
@@ -465,9 +480,6 @@ async fn run_app<A: MoosApp>(
                             }
                         }
                     }
-                    if taken < MAX_MAIL_PER_WAKE {
-                        next = mail.try_recv();
-                    }
                 }
                 send(&client, ctx.take_outbox(), &mut held, &ctx).await;
             }
@@ -481,7 +493,7 @@ async fn run_app<A: MoosApp>(
                 }
                 if !pending.is_empty() {
                     let batch = std::mem::take(&mut pending);
-                    app.on_new_mail(&mut ctx, &batch);
+                    app.take_new_mail(&mut ctx, batch);
                 }
                 app.iterate(&mut ctx);
                 ctx.bump_iteration();
@@ -529,7 +541,7 @@ async fn run_app<A: MoosApp>(
     ctx.set_now(client.moos_time());
     if !pending.is_empty() {
         let batch = std::mem::take(&mut pending);
-        app.on_new_mail(&mut ctx, &batch);
+        app.take_new_mail(&mut ctx, batch);
     }
     app.on_shutdown(&mut ctx);
     send(&client, ctx.take_outbox(), &mut held, &ctx).await;

@@ -68,6 +68,11 @@ pub struct ClientConfig {
     /// although it echoes every TIMING we send (§6). Catches a wedged DB or a half-open TCP
     /// connection; libMOOS has no such check, so it is off by default.
     pub silence_timeout: Option<Duration>,
+    /// After every packet waiting in the read buffer has been handled, wait this long before
+    /// reading the socket again, so that one read takes many packets: far fewer wake-ups for
+    /// a client that takes much mail and needs no low latency (a logger). Zero (the default)
+    /// reads as soon as bytes arrive. The socket buffers what comes meanwhile.
+    pub read_pause: Duration,
 }
 
 impl ClientConfig {
@@ -86,6 +91,7 @@ impl ClientConfig {
             timing_period: TIMING_MESSAGE_PERIOD,
             backoff: Backoff::default(),
             silence_timeout: None,
+            read_pause: Duration::ZERO,
         }
     }
 

@@ -182,11 +182,14 @@ async fn read_loop(
             .stats
             .messages_received
             .fetch_add(msgs.len() as u64, Ordering::Relaxed);
-        for m in msgs {
-            if m.msg_type == MsgType::NULL {
-                continue;
-            }
-            inner.inbox.push(Event::Mail(m));
+        // one lock and one wake-up per packet, not per message
+        inner.inbox.push_many(
+            msgs.into_iter()
+                .filter(|m| m.msg_type != MsgType::NULL)
+                .map(Event::Mail),
+        );
+        if !inner.cfg.read_pause.is_zero() && r.read_buffer().is_empty() {
+            tokio::time::sleep(inner.cfg.read_pause).await;
         }
     }
 }

@@ -511,6 +511,11 @@ impl MailReceiver {
         self.inner.inbox.pop()
     }
 
+    /// Moves up to `max` waiting events to the end of `out`, oldest first, in one step.
+    pub fn drain_into(&mut self, out: &mut Vec<Event>, max: usize) {
+        self.inner.inbox.drain_up_to(out, max);
+    }
+
     /// Events waiting to be read.
     pub fn len(&self) -> usize {
         self.inner.inbox.len()

@@ -52,6 +52,34 @@ impl<T> DropOldest<T> {
         kept_all
     }
 
+    /// Appends every item in order under one lock and with one wake-up (a packet's mail);
+    /// when full the oldest entries are dropped. Returns false if it dropped any.
+    pub fn push_many(&self, items: impl IntoIterator<Item = T>) -> bool {
+        let mut q = self.lock();
+        let before = q.len();
+        let mut kept_all = true;
+        for item in items {
+            while q.len() >= self.limit {
+                self.drop_one(&mut q);
+                kept_all = false;
+            }
+            q.push_back(item);
+        }
+        let pushed = q.len() != before || !kept_all;
+        drop(q);
+        if pushed {
+            self.wake.notify_one();
+        }
+        kept_all
+    }
+
+    /// Moves up to `max` of the oldest entries to the end of `out`, under one lock.
+    pub fn drain_up_to(&self, out: &mut Vec<T>, max: usize) {
+        let mut q = self.lock();
+        let n = q.len().min(max);
+        out.extend(q.drain(..n));
+    }
+
     /// Runs `f` on the queue under its lock (for edits such as a reconnect's rebuild). The
     /// limit is enforced afterwards by dropping from the front.
     pub fn edit<R>(&self, f: impl FnOnce(&mut VecDeque<T>) -> R) -> R {
@@ -150,6 +178,20 @@ impl<T> DropOldest<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn push_many_keeps_order_drops_oldest_and_drains_in_order() {
+        let q = DropOldest::new(4);
+        assert!(q.push_many([1, 2, 3]));
+        assert!(!q.push_many([4, 5, 6]));
+        assert_eq!(q.dropped(), 2);
+        let mut out = Vec::new();
+        q.drain_up_to(&mut out, 3);
+        assert_eq!(out, [3, 4, 5]);
+        q.drain_up_to(&mut out, 10);
+        assert_eq!(out, [3, 4, 5, 6]);
+        assert!(q.is_empty());
+    }
 
     #[test]
     fn drops_oldest_and_counts() {

@@ -29,7 +29,14 @@ async fn connect_once(inner: &Inner) -> Result<Halves, ClientError> {
         // libMOOS is built with Nagle off (§9).
         stream.set_nodelay(true)?;
         let (r, mut w) = stream.into_split();
-        let mut reader = FramedRead::new(r, PacketCodec::new(cfg.max_packet_size));
+        // a pausing reader takes what piled up in one read
+        let capacity = if cfg.read_pause.is_zero() {
+            8 << 10
+        } else {
+            256 << 10
+        };
+        let mut reader =
+            FramedRead::with_capacity(r, PacketCodec::new(cfg.max_packet_size), capacity);
         let welcome = handshake(
             &cfg.name,
             &inner.clock,
