@@ -14,6 +14,7 @@ pub const KEYS: &[&str] = &[
     "stale_nav_timeout",
     "contact_timeout",
     "node_report_timeout",
+    "tick_marks",
     "a_s",
     "a_r",
     "a_minus",
@@ -61,6 +62,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   stale_nav_timeout   = 2.0       // s of MOOS time without NAV_X/NAV_Y/NAV_HEADING -> speed 0
   contact_timeout     = 5.0       // s a SONAR_CONTACT without expires= is kept
   node_report_timeout = 5.0       // s a NODE_REPORT is kept
+  tick_marks = true               // post DCF_TICK (what each tick used) before its commands
 
   // The control functions (eqs 6-16)
   a_s = 2.1389                    // A_s+ [m], stator repulsion
@@ -127,6 +129,8 @@ Publishes:
   DCF_COMPLETE       string          "true" once the last way-point is reached
   VIEW_POINT         string          the active way-point, for pMarineViewer
   VIEW_SEGLIST       string          the way-point list, for pMarineViewer
+  DCF_TICK           string          every tick, before its commands: time=,mails=[,last=KEY@TIME][,resume_until=]
+                                     (the tick's MOOS time, the inputs taken since the last tick; tick_marks = true)
   PGUIDEDCF_STATUS, APPCAST"#;
 
 /// Settings of the app itself (not of the guidance law).
@@ -141,6 +145,8 @@ pub struct GuideConfig {
     pub stale_nav_timeout: f64,
     pub contact_timeout: f64,
     pub node_report_timeout: f64,
+    /// Post a `DCF_TICK` marker every tick (what the tick used), for an exact replay.
+    pub tick_marks: bool,
 }
 
 fn bad(e: &Entry, expected: &str, hint: &str) -> MissionError {
@@ -325,6 +331,7 @@ impl GuideConfig {
             stale_nav_timeout: positive(block, "stale_nav_timeout", 2.0)?,
             contact_timeout: positive(block, "contact_timeout", 5.0)?,
             node_report_timeout: positive(block, "node_report_timeout", 5.0)?,
+            tick_marks: block.get_bool("tick_marks")?.unwrap_or(true),
         })
     }
 }
@@ -358,6 +365,8 @@ mod tests {
         assert_eq!(c.params.yaw_law, YawLaw::Literal);
         assert!((c.params.limits.v_max - 2.0 * KNOT).abs() < 1e-12);
         assert!(c.waypoints.is_empty());
+        assert!(c.tick_marks);
+        assert!(!cfg("tick_marks = false").unwrap().tick_marks);
     }
 
     #[test]

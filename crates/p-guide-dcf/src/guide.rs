@@ -35,6 +35,8 @@ pub const SUBSCRIPTIONS: &[&str] = &[
 ];
 /// How long to wait at start for the bus's DCF_WPT_INDEX before starting from 0.
 const RESUME_WAIT: f64 = 1.0;
+/// The variable of the tick marker (`tick_marks = true`), posted before the tick's commands.
+pub const TICK_VAR: &str = "DCF_TICK";
 /// A heading beyond this many degrees is absurd (it is wrapped to [0, 360) otherwise).
 const MAX_ABS_HEADING_DEG: f64 = 36_000.0;
 /// Way-points in one list at most.
@@ -42,6 +44,81 @@ pub const MAX_WAYPOINTS: usize = 10_000;
 /// Obstacles held at most (sonar contacts, given obstacles and other vehicles each): a flood
 /// of distinct labels must not grow memory or the guidance step without bound.
 pub const MAX_OBSTACLES: usize = 1_000;
+
+/// What one tick used, as `DCF_TICK` says it: the tick's MOOS time (the `now` the core saw,
+/// also the time of every sample taken in that tick), how many inputs (mail of
+/// [`SUBSCRIPTIONS`]) were handed to the core since the previous tick, the last of them (key
+/// and MOOS time), and, while the start waits for the bus's DCF_WPT_INDEX, until when.
+/// Times are written with Rust's shortest round-trip text, so they read back bit for bit:
+/// `time=1765630000.125,mails=3,last=NAV_HEADING@1765630000.0912,resume_until=1765630000.9`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickMark {
+    pub time: f64,
+    pub mails: u64,
+    pub last: Option<(String, f64)>,
+    pub resume_until: Option<f64>,
+}
+
+impl std::fmt::Display for TickMark {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "time={},mails={}", self.time, self.mails)?;
+        if let Some((k, t)) = &self.last {
+            write!(f, ",last={k}@{t}")?;
+        }
+        if let Some(d) = self.resume_until {
+            write!(f, ",resume_until={d}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::str::FromStr for TickMark {
+    type Err = String;
+
+    /// Reads what [`Display`](std::fmt::Display) writes; unknown fields are refused (a
+    /// marker of another format must not be half understood).
+    fn from_str(s: &str) -> Result<TickMark, String> {
+        let num = |k: &str, v: &str| {
+            v.parse::<f64>()
+                .map_err(|_| format!("`{k}={v}` is not a number"))
+        };
+        let (mut time, mut mails) = (None, None);
+        let mut mark = TickMark {
+            time: 0.0,
+            mails: 0,
+            last: None,
+            resume_until: None,
+        };
+        for field in s.split(',') {
+            let (k, v) = field
+                .split_once('=')
+                .ok_or_else(|| format!("`{field}` is not key=value"))?;
+            match k {
+                "time" => time = Some(num(k, v)?),
+                "mails" => {
+                    mails = Some(
+                        v.parse::<u64>()
+                            .map_err(|_| format!("`mails={v}` is not a count"))?,
+                    )
+                }
+                "last" => {
+                    let (key, t) = v
+                        .rsplit_once('@')
+                        .ok_or_else(|| format!("`last={v}` is not KEY@TIME"))?;
+                    mark.last = Some((key.to_string(), num(k, t)?));
+                }
+                "resume_until" => mark.resume_until = Some(num(k, v)?),
+                _ => return Err(format!("unknown field `{k}`")),
+            }
+        }
+        mark.time = time.ok_or("no `time=`")?;
+        mark.mails = mails.ok_or("no `mails=`")?;
+        if (mark.mails == 0) != mark.last.is_none() {
+            return Err("`last=` must come with mails > 0, and only then".into());
+        }
+        Ok(mark)
+    }
+}
 
 #[derive(Debug, Clone, Copy, Default)]
 struct Sample {
@@ -111,6 +188,9 @@ pub struct GuideCore {
     seglist_dirty: bool,
     last_status: f64,
     stop_published: bool,
+    /// Inputs handed to the core since the last tick, and the last of them (for DCF_TICK).
+    mails: u64,
+    last_mail: Option<(&'static str, f64)>,
 }
 
 /// Whether every coordinate (and radius) of an obstacle is within ±[`MAX_ABS_POSITION`].
@@ -154,7 +234,19 @@ impl GuideCore {
             seglist_dirty: true,
             last_status: f64::NEG_INFINITY,
             stop_published: false,
+            mails: 0,
+            last_mail: None,
         }
+    }
+
+    /// Until when the start waits for the bus's DCF_WPT_INDEX (`None`: not, or no more).
+    pub fn resume_deadline(&self) -> Option<f64> {
+        self.resume_deadline
+    }
+
+    /// Sets that wait's end: a replay starts the core where the recorded app's wait ended.
+    pub fn set_resume_deadline(&mut self, deadline: Option<f64>) {
+        self.resume_deadline = deadline;
     }
 
     pub fn state(&self) -> GuideState {
@@ -230,6 +322,13 @@ impl GuideCore {
 
     /// Takes one message.
     pub fn handle_mail(&mut self, ctx: &mut AppContext, m: &Message) {
+        if let Some(k) = SUBSCRIPTIONS
+            .iter()
+            .find(|k| m.key.as_ref() == k.as_bytes())
+        {
+            self.mails += 1;
+            self.last_mail = Some((k, m.time));
+        }
         // MOOS-IvP strings are text: bytes that are not UTF-8 are refused, not read lossily
         // (a lossy node report would still place a vehicle).
         if !m.is_double() && std::str::from_utf8(&m.sval).is_err() {
@@ -515,6 +614,17 @@ impl GuideCore {
     /// One guidance sample.
     pub fn tick(&mut self, ctx: &mut AppContext) {
         let now = ctx.moos_time();
+        let mails = std::mem::take(&mut self.mails);
+        let last = self.last_mail.take();
+        if self.cfg.tick_marks {
+            let mark = TickMark {
+                time: now,
+                mails,
+                last: last.map(|(k, t)| (k.to_string(), t)),
+                resume_until: self.resume_deadline,
+            };
+            ctx.notify(TICK_VAR, mark.to_string());
+        }
         self.contacts.retain(|_, (_, exp)| *exp >= now);
         let keep = self.cfg.node_report_timeout;
         self.others.retain(|_, (_, t)| now - *t <= keep);

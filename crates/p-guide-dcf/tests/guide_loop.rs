@@ -363,3 +363,62 @@ fn a_bad_index_on_the_bus_restarts_from_the_first_waypoint_with_a_warning() {
         );
     }
 }
+
+#[test]
+fn every_tick_is_marked_before_its_commands() {
+    use p_guide_dcf::guide::TickMark;
+    let mut l = Loop::new(
+        "waypoints = pts={30,0}\nactive_at_start = true",
+        Vec2::new(0.0, 0.0),
+        0.0,
+    );
+    let mut marks = Vec::new();
+    for i in 0..30 {
+        let extra = if i == 3 {
+            vec![
+                msg("DCF_WPT_INDEX", 0.0),
+                msg("NODE_REPORT", "NAME=b,X=50,Y=50"),
+            ]
+        } else {
+            vec![]
+        };
+        let (before, t) = (l.published.len(), l.t);
+        l.tick(i % 5 != 4, &extra);
+        let out = &l.published[before..];
+        // One marker per tick, first, whether or not the tick commanded anything.
+        assert_eq!(out.iter().filter(|(k, _)| k == "DCF_TICK").count(), 1);
+        assert_eq!(out[0].0, "DCF_TICK");
+        let Value::String(s) = &out[0].1 else {
+            panic!("DCF_TICK is a string")
+        };
+        let m: TickMark = std::str::from_utf8(s).unwrap().parse().unwrap();
+        assert_eq!(m.time.to_bits(), t.to_bits());
+        marks.push((m, out.iter().any(|(k, _)| k == "DESIRED_SPEED")));
+    }
+    // The first second waits for the bus's DCF_WPT_INDEX (and says until when), commanding
+    // nothing; then the guidance commands every tick.
+    assert_eq!(marks[0].0.resume_until, Some(1001.0));
+    assert!(!marks[0].1 && marks[29].1);
+    assert_eq!(marks[29].0.resume_until, None);
+    // Counted: the inputs (the subscriptions) handed to the core since the previous tick, and
+    // the last of them; DCF_WPT_INDEX, read once at start, is not one of them.
+    assert_eq!(marks[0].0.mails, 5);
+    assert_eq!(marks[0].0.last, Some(("NAV_YAW_RATE".into(), 0.0)));
+    assert_eq!(marks[3].0.mails, 6);
+    assert_eq!(marks[3].0.last, Some(("NODE_REPORT".into(), 0.0)));
+    assert_eq!((marks[4].0.mails, marks[4].0.last.clone()), (0, None));
+}
+
+#[test]
+fn tick_marks_false_posts_no_marker() {
+    let mut l = Loop::new(
+        "waypoints = pts={30,0}\nactive_at_start = true\nresume = false\ntick_marks = false",
+        Vec2::new(0.0, 0.0),
+        0.0,
+    );
+    for _ in 0..5 {
+        l.tick(true, &[]);
+    }
+    assert!(l.published.iter().all(|(k, _)| k != "DCF_TICK"));
+    assert!(l.published.iter().any(|(k, _)| k == "DESIRED_SPEED"));
+}
