@@ -2,27 +2,41 @@
 //! (`p_guide_dcf::GuideCore`) with the recorded configuration (the mission attachment), tick
 //! by tick, and the commands compared with the recorded `DESIRED_*`.
 //!
-//! The ticks are the recorded ones: every `DESIRED_SPEED` the guidance app posted starts one,
-//! at that message's MOOS time (a regression log marks its ticks with `DCF_REPLAY_TICK`
-//! instead, so a tick that commanded nothing is kept too). The inputs (the variables pGuideDCF subscribes to, from any
-//! other source) that the log holds before a tick's `DESIRED_SPEED` are delivered to that tick
-//! (in log order), as the app runtime delivers the mail that came since the previous tick. A
-//! group of `DESIRED_*` without `DESIRED_HEADING` is the stop pGuideDCF posts when it shuts
-//! down, not a tick.
+//! The inputs are the variables pGuideDCF subscribes to, from any other source, in log order.
+//! The MOOSDB sends every message to all its subscribers in one order, so the logger's order
+//! of these inputs is the order in which pGuideDCF received them; what a log cannot show by
+//! itself is where each tick of the app began. pGuideDCF says so: every tick it posts
+//! `DCF_TICK` (`p_guide_dcf::guide::TickMark`) before its commands — the tick's MOOS time as
+//! the core saw it, how many inputs it had taken since the previous tick, and the key and MOOS
+//! time of the last of them. With the markers, tick i runs at its marker's time and gets
+//! exactly the next `mails` inputs of the log; when the last of them is not the marker's (the
+//! logger started late, or one of the two missed mail) the replay resynchronises at the
+//! marker's last input and counts the tick in `mark_mismatches` (and in `marks_not_found` when
+//! the log does not hold that input at all, so nothing is delivered to that tick). A tick that
+//! commanded nothing is compared as such. The commands logged after a marker and before the
+//! next are that tick's; a group of `DESIRED_*` without `DESIRED_HEADING` is the stop
+//! pGuideDCF posts when it shuts down, not a tick's. A recorded wait for the bus's
+//! `DCF_WPT_INDEX` (`resume`) is replayed to the marker's `resume_until`; a resume that the bus
+//! did answer is not (the replay starts from the first way-point).
 //!
-//! Exactness: a log written by `replay-guidance --record` holds every tick's inputs before its
-//! outputs and the tick's own time, so replaying it reproduces every command bit for bit. A log
-//! of a live run carries the logger's view of the order, and the app stamped its commands a
-//! moment after the tick began, so a live log reproduces to within the rounding of those
-//! moments, and an input that reached the logger before a command but the app after its tick
-//! started is replayed one tick early: the report gives the differences.
+//! Exactness: with markers, the replay gives the core the same inputs, in the same order, at
+//! the same times as the recorded app, so an unchanged configuration reproduces every command
+//! bit for bit, whether the log was recorded live (pLogMCAP) or written by `--record` (which
+//! writes per tick the inputs, then the replayed core's own `DCF_TICK` and commands).
+//!
+//! A log without markers (an app with `tick_marks = false`, or older) is replayed as before:
+//! every `DESIRED_SPEED` the guidance posted starts a tick at that message's MOOS time and gets
+//! the inputs logged before it (an older regression log marks its ticks with `DCF_REPLAY_TICK`
+//! instead). That is approximate: the logger's order of inputs and commands is not the app's,
+//! and the app stamps its commands a moment after its tick began.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 use bytes::Bytes;
 use moos_lite::app::{AppContext, Outgoing};
 use moos_lite::mission::{Mission, MissionError};
 use moos_lite::wire::{Message, Value};
+use p_guide_dcf::guide::TickMark;
 use p_guide_dcf::{GuideConfig, GuideCore};
 
 use crate::reader::LogFile;
@@ -32,8 +46,11 @@ pub const INPUTS: &[&str] = p_guide_dcf::guide::SUBSCRIPTIONS;
 
 pub const COMMANDS: &[&str] = &["DESIRED_SPEED", "DESIRED_YAWRATE", "DESIRED_HEADING"];
 
-/// The variable a regression log marks each tick with (the tick's index, at its time).
-pub const TICK_MARK: &str = "DCF_REPLAY_TICK";
+/// The variable pGuideDCF marks each tick with (what the tick used).
+pub const TICK_MARK: &str = p_guide_dcf::guide::TICK_VAR;
+
+/// The variable an older regression log marks each tick with (the tick's index, at its time).
+pub const LEGACY_TICK_MARK: &str = "DCF_REPLAY_TICK";
 
 #[derive(Debug, thiserror::Error)]
 pub enum GuidanceError {
@@ -45,6 +62,12 @@ pub enum GuidanceError {
     Set(String),
     #[error("the log holds no DESIRED_SPEED from `{0}`: nothing to compare")]
     NoTicks(String),
+    #[error("record {index}: a {TICK_MARK} that does not read ({why}): {text:?}")]
+    BadMark {
+        index: usize,
+        text: String,
+        why: String,
+    },
     #[error("record {index}: {source}")]
     Record {
         index: usize,
@@ -82,12 +105,29 @@ pub struct GuidanceReport {
     pub max_abs: BTreeMap<&'static str, f64>,
     /// The replayed ticks: time, the inputs delivered, everything posted (for `--record`).
     pub trace: Vec<TickTrace>,
+    /// What the ticks were taken from: `DCF_TICK` markers, `DCF_REPLAY_TICK` markers (an older
+    /// regression log) or each `DESIRED_SPEED` (a log without markers).
+    pub ticks_from: &'static str,
+    /// Marked ticks whose inputs in the log did not end at the marker's last input (the
+    /// replay resynchronised there).
+    pub mark_mismatches: usize,
+    /// Of those, the ticks whose last input the log does not hold at all.
+    pub marks_not_found: usize,
 }
 
 impl GuidanceReport {
+    /// Every command reproduced, and every marked tick given exactly the inputs it had.
     pub fn exact(&self) -> bool {
-        self.divergent_ticks == 0
+        self.divergent_ticks == 0 && self.mark_mismatches == 0
     }
+}
+
+/// One recorded tick: where it starts in the log, its time, its marker, its commands.
+struct RecordedTick {
+    at: usize,
+    time: f64,
+    mark: Option<TickMark>,
+    commands: BTreeMap<&'static str, f64>,
 }
 
 /// The recorded mission with `key=value` overrides applied to the guidance block's text (a
@@ -162,7 +202,9 @@ pub fn replay_guidance(
         Some(t) if t > 0.0 => t,
         _ => 10.0,
     };
-    let cfg = GuideConfig::from_block(block, tick)?;
+    let mut cfg = GuideConfig::from_block(block, tick)?;
+    // The replay marks its ticks whatever the recorded app did: `--record` writes them.
+    cfg.tick_marks = true;
     let own = cfg
         .vehicle_name
         .clone()
@@ -173,50 +215,132 @@ pub fn replay_guidance(
         msgs.push(m.map_err(|source| GuidanceError::Record { index, source })?);
     }
     let me = run_name.as_bytes();
-    let mine = |m: &Message, key: &[u8]| m.src.as_ref() == me && m.key.as_ref() == key;
-    // A regression log marks its ticks; a live log's ticks start at each DESIRED_SPEED.
-    let marked = msgs.iter().any(|m| mine(m, TICK_MARK.as_bytes()));
-    let marker = if marked { TICK_MARK } else { "DESIRED_SPEED" };
-    // The recorded ticks: (index of the marker, time, recorded commands).
-    let mut ticks: Vec<(usize, f64, BTreeMap<&'static str, f64>)> = Vec::new();
+    let mine = |m: &Message, key: &str| m.src.as_ref() == me && m.key.as_ref() == key.as_bytes();
+    let ticks_from = [TICK_MARK, LEGACY_TICK_MARK]
+        .into_iter()
+        .find(|k| msgs.iter().any(|m| mine(m, k)))
+        .unwrap_or("DESIRED_SPEED");
+    let marked = ticks_from == TICK_MARK;
+    let mut ticks: Vec<RecordedTick> = Vec::new();
     for (i, m) in msgs.iter().enumerate() {
-        if mine(m, marker.as_bytes()) {
-            ticks.push((i, m.time, BTreeMap::new()));
+        if mine(m, ticks_from) {
+            let mark = if marked {
+                let text = m.sval_str().into_owned();
+                let mark = if m.is_double() {
+                    Err("a number, not a string".to_string())
+                } else {
+                    text.parse::<TickMark>()
+                };
+                Some(mark.map_err(|why| GuidanceError::BadMark {
+                    index: i,
+                    text,
+                    why,
+                })?)
+            } else {
+                None
+            };
+            let time = mark.as_ref().map_or(m.time, |k| k.time);
+            ticks.push(RecordedTick {
+                at: i,
+                time,
+                mark,
+                commands: BTreeMap::new(),
+            });
         }
         if m.src.as_ref() == me
             && let Some(k) = COMMANDS.iter().find(|k| m.key.as_ref() == k.as_bytes())
             && let Some(t) = ticks.last_mut()
         {
-            t.2.entry(k).or_insert(m.dval);
+            t.commands.entry(k).or_insert(m.dval);
         }
     }
-    if !marked {
-        ticks.retain(|t| t.2.contains_key("DESIRED_HEADING"));
+    // A group without DESIRED_HEADING is the stop of a shutdown, not a tick's commands.
+    if ticks_from == "DESIRED_SPEED" {
+        ticks.retain(|t| t.commands.contains_key("DESIRED_HEADING"));
+    } else {
+        for t in &mut ticks {
+            if !t.commands.contains_key("DESIRED_HEADING") {
+                t.commands.clear();
+            }
+        }
     }
     if ticks.is_empty() {
         return Err(GuidanceError::NoTicks(run_name.into()));
     }
+    // The inputs, in log order, and where each (key, time) occurs among them.
+    let inputs: Vec<usize> = (0..msgs.len())
+        .filter(|&i| {
+            let m = &msgs[i];
+            m.src.as_ref() != me && INPUTS.iter().any(|k| m.key.as_ref() == k.as_bytes())
+        })
+        .collect();
+    let mut seen: HashMap<(&[u8], u64), Vec<usize>> = HashMap::new();
+    if marked {
+        for (j, &i) in inputs.iter().enumerate() {
+            let m = &msgs[i];
+            seen.entry((m.key.as_ref(), m.time.to_bits()))
+                .or_default()
+                .push(j);
+        }
+    }
 
-    let first = ticks[0].1;
+    let first = ticks[0].time;
     let mut ctx = AppContext::new("pGuideDCF", run_name, first);
     // Started long before: a `resume` wait (the app's first second) is over by the first
-    // recorded tick, as it was in the recorded run.
+    // recorded tick, unless the first marker says when it ends.
     let mut core = GuideCore::new(cfg, own, f64::NEG_INFINITY);
+    if let Some(m) = &ticks[0].mark {
+        core.set_resume_deadline(m.resume_until);
+    }
     core.register(&mut ctx);
     ctx.take_outbox();
 
-    let mut rep = GuidanceReport::default();
-    let mut next = 0usize;
-    for (marker, time, recorded) in &ticks {
-        let mut delivered = Vec::new();
-        ctx.set_now(*time);
-        for m in &msgs[next..*marker] {
-            if m.src.as_ref() != me && INPUTS.iter().any(|k| m.key.as_ref() == k.as_bytes()) {
-                core.handle_mail(&mut ctx, m);
-                delivered.push(m.clone());
+    let mut rep = GuidanceReport {
+        ticks_from,
+        ..Default::default()
+    };
+    let mut next = 0usize; // the first input not yet delivered (an index in `inputs`)
+    for t in &ticks {
+        // The inputs of this tick: inputs[next..end].
+        let end = match &t.mark {
+            None => next + inputs[next..].partition_point(|&i| i < t.at),
+            Some(TickMark { mails: 0, .. }) => next,
+            Some(TickMark {
+                mails,
+                last: Some((key, time)),
+                ..
+            }) => {
+                let is_last = |j: usize| {
+                    let m = &msgs[inputs[j]];
+                    m.key.as_ref() == key.as_bytes() && m.time.to_bits() == time.to_bits()
+                };
+                let n = usize::try_from(*mails).unwrap_or(usize::MAX);
+                match next.checked_add(n) {
+                    Some(e) if e <= inputs.len() && is_last(e - 1) => e,
+                    _ => {
+                        rep.mark_mismatches += 1;
+                        let at = seen
+                            .get(&(key.as_bytes(), time.to_bits()))
+                            .and_then(|js| js.get(js.partition_point(|&j| j < next)));
+                        match at {
+                            Some(&j) => j + 1,
+                            None => {
+                                rep.marks_not_found += 1;
+                                next
+                            }
+                        }
+                    }
+                }
             }
+            Some(TickMark { last: None, .. }) => unreachable!("a marker with mails has a last"),
+        };
+        ctx.set_now(t.time);
+        let mut delivered = Vec::with_capacity(end - next);
+        for &i in &inputs[next..end] {
+            core.handle_mail(&mut ctx, &msgs[i]);
+            delivered.push(msgs[i].clone());
         }
-        next = *marker;
+        next = end;
         rep.inputs += delivered.len();
         core.tick(&mut ctx);
         let posted: Vec<(String, Value)> = ctx
@@ -233,7 +357,7 @@ pub fn replay_guidance(
                 .iter()
                 .find(|(pk, _)| pk == k)
                 .and_then(|(_, v)| number(v));
-            let rec = recorded.get(k).copied();
+            let rec = t.commands.get(k).copied();
             let same = match (rec, replayed) {
                 (Some(a), Some(b)) => a.to_bits() == b.to_bits(),
                 (None, None) => true,
@@ -250,7 +374,7 @@ pub fn replay_guidance(
                 diverged = true;
                 if rep.diffs.len() < max_diffs {
                     rep.diffs.push(TickDiff {
-                        time: *time,
+                        time: t.time,
                         key: k,
                         recorded: rec,
                         replayed,
@@ -260,13 +384,14 @@ pub fn replay_guidance(
         }
         rep.divergent_ticks += diverged as usize;
         rep.ticks += 1;
-        rep.trace.push((*time, delivered, posted));
+        rep.trace.push((t.time, delivered, posted));
     }
     Ok(rep)
 }
 
 /// A regression log of the replay: per tick, its inputs (as recorded) and then everything the
-/// guidance posted, stamped with the tick's time and the guidance's name.
+/// guidance posted (its `DCF_TICK` first), stamped with the tick's time and the guidance's
+/// name.
 pub fn write_record(
     f: &LogFile,
     rep: &GuidanceReport,
@@ -298,16 +423,12 @@ pub fn write_record(
         last = ns;
         ns
     };
-    for (i, (time, inputs, posted)) in rep.trace.iter().enumerate() {
+    for (time, inputs, posted) in &rep.trace {
         for m in inputs {
             let ns = stamp(m.time.min(*time));
             w.write_moos(m, ns)?;
         }
-        let mut mark = Message::notify(Bytes::from_static(TICK_MARK.as_bytes()), i as f64, *time);
-        mark.src = Bytes::from(run_name.to_string());
-        mark.community = Bytes::from(community.clone());
-        let ns = stamp(*time);
-        w.write_moos(&mark, ns)?;
+        // The replay marks every tick: its DCF_TICK comes first, then its commands.
         for (k, v) in posted {
             let mut m = Message::notify(Bytes::from(k.clone()), v.clone(), *time);
             m.src = Bytes::from(run_name.to_string());
@@ -318,4 +439,218 @@ pub fn write_record(
     }
     w.finish()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::writer::{LayoutOptions, LogWriter, RunInfo};
+
+    const MISSION: &str = "Community = auv1\n\nProcessConfig = pGuideDCF\n{\n  AppTick = 10\n  waypoints = pts={40,8:80,0}\n  active_at_start = true\n  vehicle_name = auv1\n}\n";
+    const T0: f64 = 1_765_630_000.0;
+
+    fn msg(key: &str, v: impl Into<Value>, time: f64, src: &str) -> Message {
+        let mut m = Message::notify(Bytes::copy_from_slice(key.as_bytes()), v, time);
+        m.src = Bytes::copy_from_slice(src.as_bytes());
+        m.community = Bytes::from_static(b"auv1");
+        m
+    }
+
+    /// A live run as a logger sees it: pGuideDCF's core ticks every 0.1 s (and waits 1 s for
+    /// the bus's DCF_WPT_INDEX first), the simulator posts navigation at 20 Hz, and the logger
+    /// gets each tick's marker and commands after the navigation that came just after the
+    /// tick (which the app takes at its next tick).
+    fn live_log() -> Vec<Message> {
+        let m = Mission::parse(MISSION, "m.moos").unwrap();
+        let cfg = GuideConfig::from_block(m.block("pGuideDCF").unwrap(), 10.0).unwrap();
+        let mut ctx = AppContext::new("pGuideDCF", "pGuideDCF", T0);
+        let mut core = GuideCore::new(cfg, "auv1".into(), T0);
+        core.register(&mut ctx);
+        ctx.take_outbox();
+        let mut log = Vec::new();
+        let mut pending: Vec<Message> = Vec::new();
+        let nav = |t: f64| {
+            let x = (t - T0) * 0.8;
+            [
+                msg("NAV_X", x, t, "uSimAUV"),
+                msg("NAV_Y", 0.1 * x, t, "uSimAUV"),
+                msg("NAV_HEADING", 80.0 + 0.3 * x, t, "uSimAUV"),
+                msg("NAV_SPEED", 0.8, t, "uSimAUV"),
+            ]
+        };
+        for k in 0..60 {
+            // Navigation at 20 Hz: the first sample of each tick period reaches the app before
+            // its tick; the second reaches the logger before the tick's posts, the app after.
+            let early = T0 + 0.1 * k as f64 + 0.013;
+            let late = early + 0.05;
+            let tick = T0 + 0.1 * (k + 1) as f64 + 0.0004 * (k % 7) as f64;
+            for n in nav(early) {
+                log.push(n.clone());
+                pending.push(n);
+            }
+            ctx.set_now(tick);
+            for n in pending.drain(..) {
+                core.handle_mail(&mut ctx, &n);
+            }
+            let late = nav(late);
+            log.extend(late.iter().cloned());
+            core.tick(&mut ctx);
+            // The app stamps its posts a moment after its tick began.
+            for o in ctx.take_outbox() {
+                if let Outgoing::Notify { key, value, .. } = o {
+                    log.push(msg(&key, value, tick + 0.0021, "pGuideDCF"));
+                }
+            }
+            pending.extend(late);
+        }
+        // The stop of a shutdown.
+        log.push(msg("DESIRED_SPEED", 0.0, T0 + 7.0, "pGuideDCF"));
+        log.push(msg("DESIRED_YAWRATE", 0.0, T0 + 7.0, "pGuideDCF"));
+        log
+    }
+
+    fn file(msgs: &[Message]) -> LogFile {
+        let run = RunInfo {
+            community: "auv1".into(),
+            time_warp: 1.0,
+            mission_text: Some(MISSION.into()),
+            writer: "test".into(),
+            start_ns: crate::writer::moos_time_ns(T0),
+            ..Default::default()
+        };
+        let mut w = LogWriter::new(
+            std::io::Cursor::new(Vec::new()),
+            &run,
+            LayoutOptions::default(),
+        )
+        .unwrap();
+        for (i, m) in msgs.iter().enumerate() {
+            w.write_moos(m, crate::writer::moos_time_ns(T0) + i as u64)
+                .unwrap();
+        }
+        LogFile::parse(&w.finish_into_inner().unwrap().into_inner()).unwrap()
+    }
+
+    #[test]
+    fn a_marked_live_log_reproduces_exactly() {
+        let log = live_log();
+        let marks = log.iter().filter(|m| m.key.as_ref() == b"DCF_TICK").count();
+        assert_eq!(marks, 60);
+        let rep = replay_guidance(&file(&log), "pGuideDCF", &[], 10).unwrap();
+        assert_eq!(rep.ticks_from, TICK_MARK);
+        assert_eq!(rep.ticks, 60);
+        assert_eq!((rep.mark_mismatches, rep.marks_not_found), (0, 0));
+        assert_eq!(rep.divergent_ticks, 0, "{:?}", rep.diffs);
+        assert!(rep.exact());
+        // The first second waited for the bus: ticks that commanded nothing, compared as such.
+        let quiet = rep
+            .trace
+            .iter()
+            .filter(|t| !t.2.iter().any(|(k, _)| k == "DESIRED_SPEED"));
+        assert!(quiet.count() >= 9);
+        // Without the markers, the same log reproduces only approximately.
+        let unmarked: Vec<Message> = log
+            .iter()
+            .filter(|m| m.key.as_ref() != b"DCF_TICK")
+            .cloned()
+            .collect();
+        let rep = replay_guidance(&file(&unmarked), "pGuideDCF", &[], 10).unwrap();
+        assert_eq!(rep.ticks_from, "DESIRED_SPEED");
+        assert!(rep.divergent_ticks > 0);
+    }
+
+    #[test]
+    fn a_lost_input_is_reported_and_the_replay_resynchronises() {
+        let log = live_log();
+        let at = |m: &Message, k: &[u8]| m.key.as_ref() == k && m.src.as_ref() == b"uSimAUV";
+        // One NAV_Y (not the last input of its tick) the logger never got.
+        let lost = log
+            .iter()
+            .filter(|m| at(m, b"NAV_Y"))
+            .nth(30)
+            .unwrap()
+            .clone();
+        let missing: Vec<Message> = log.iter().filter(|m| **m != lost).cloned().collect();
+        assert_eq!(missing.len(), log.len() - 1);
+        let rep = replay_guidance(&file(&missing), "pGuideDCF", &[], 10).unwrap();
+        assert_eq!((rep.mark_mismatches, rep.marks_not_found), (1, 0));
+        assert!(!rep.exact());
+        assert_eq!(rep.ticks, 60);
+
+        // The last input of a tick lost: that tick gets nothing, the next resynchronises.
+        let lost = log
+            .iter()
+            .filter(|m| at(m, b"NAV_SPEED"))
+            .nth(30)
+            .unwrap()
+            .clone();
+        let missing: Vec<Message> = log.iter().filter(|m| **m != lost).cloned().collect();
+        let rep = replay_guidance(&file(&missing), "pGuideDCF", &[], 10).unwrap();
+        assert_eq!(rep.marks_not_found, 1);
+        assert_eq!(rep.mark_mismatches, 2);
+        assert!(!rep.exact());
+        // From there on every tick has its inputs again.
+        let exact_after = replay_guidance(&file(&log), "pGuideDCF", &[], 10).unwrap();
+        let n = rep.trace.len();
+        assert_eq!(
+            rep.trace[n - 10..]
+                .iter()
+                .map(|t| t.1.len())
+                .collect::<Vec<_>>(),
+            exact_after.trace[n - 10..]
+                .iter()
+                .map(|t| t.1.len())
+                .collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn a_marker_that_does_not_read_is_an_error() {
+        let mut log = live_log();
+        let i = log
+            .iter()
+            .position(|m| m.key.as_ref() == b"DCF_TICK")
+            .unwrap();
+        log[i] = msg("DCF_TICK", "time=1,mails=2", log[i].time, "pGuideDCF");
+        let e = replay_guidance(&file(&log), "pGuideDCF", &[], 10).unwrap_err();
+        assert!(matches!(e, GuidanceError::BadMark { .. }), "{e}");
+    }
+
+    #[test]
+    fn markers_read_back_bit_for_bit() {
+        let m = TickMark {
+            time: T0 + 0.1 + 0.2,
+            mails: 3,
+            last: Some(("NAV_HEADING".into(), T0 + 1.0 / 3.0)),
+            resume_until: None,
+        };
+        let s = m.to_string();
+        assert_eq!(
+            s,
+            format!(
+                "time={},mails=3,last=NAV_HEADING@{}",
+                T0 + 0.1 + 0.2,
+                T0 + 1.0 / 3.0
+            )
+        );
+        let back: TickMark = s.parse().unwrap();
+        assert_eq!(back, m);
+        assert_eq!(back.time.to_bits(), m.time.to_bits());
+        let quiet: TickMark = "time=12.5,mails=0,resume_until=13.25".parse().unwrap();
+        assert_eq!(
+            (quiet.mails, quiet.last, quiet.resume_until),
+            (0, None, Some(13.25))
+        );
+        for bad in [
+            "mails=1,last=NAV_X@1",
+            "time=1",
+            "time=1,mails=1",
+            "time=1,mails=0,last=NAV_X@1",
+            "time=x,mails=0",
+            "time=1,mails=0,extra=2",
+            "time=1,mails=1,last=NAV_X",
+        ] {
+            assert!(bad.parse::<TickMark>().is_err(), "{bad}");
+        }
+    }
 }

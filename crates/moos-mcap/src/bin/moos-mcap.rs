@@ -98,7 +98,8 @@ enum Cmd {
         json: bool,
     },
     /// Feeds the log's NAV_* and contacts through pGuideDCF's code with the recorded
-    /// configuration and compares with the recorded DESIRED_*. Exit code 1 when they differ.
+    /// configuration, tick by tick as its DCF_TICK markers say, and compares with the recorded
+    /// DESIRED_*. Exit code 1 when they differ or a tick's inputs are not where its marker says.
     ReplayGuidance {
         file: PathBuf,
         /// The guidance's run name (block and source).
@@ -107,7 +108,7 @@ enum Cmd {
         /// Overrides a parameter of the recorded block (key=value; repeatable).
         #[arg(long = "set")]
         sets: Vec<String>,
-        /// Writes the replay as a regression log (inputs and commands per tick).
+        /// Writes the replay as a regression log (per tick: inputs, DCF_TICK, commands).
         #[arg(long)]
         record: Option<PathBuf>,
         /// How many differences to list.
@@ -239,13 +240,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 let diffs: Vec<_> = rep.diffs.iter().map(|d| serde_json::json!({"time": d.time, "key": d.key, "recorded": d.recorded, "replayed": d.replayed})).collect();
                 println!(
                     "{}",
-                    serde_json::json!({"ticks": rep.ticks, "inputs": rep.inputs, "divergent_ticks": rep.divergent_ticks, "exact": rep.exact(), "max_abs": rep.max_abs, "first_diffs": diffs})
+                    serde_json::json!({"ticks": rep.ticks, "ticks_from": rep.ticks_from, "inputs": rep.inputs, "mark_mismatches": rep.mark_mismatches, "marks_not_found": rep.marks_not_found, "divergent_ticks": rep.divergent_ticks, "exact": rep.exact(), "max_abs": rep.max_abs, "first_diffs": diffs})
                 );
             } else {
                 println!(
-                    "{} ticks, {} inputs delivered, {} ticks differ",
-                    rep.ticks, rep.inputs, rep.divergent_ticks
+                    "{} ticks (from {}), {} inputs delivered, {} ticks differ",
+                    rep.ticks, rep.ticks_from, rep.inputs, rep.divergent_ticks
                 );
+                if rep.mark_mismatches > 0 {
+                    println!(
+                        "  {} ticks did not get the inputs their {} names (resynchronised; {} of those inputs not in the log)",
+                        rep.mark_mismatches,
+                        guidance::TICK_MARK,
+                        rep.marks_not_found
+                    );
+                }
                 for (k, v) in &rep.max_abs {
                     println!("  {k:<16} max |recorded - replayed| = {v:.3e}");
                 }
