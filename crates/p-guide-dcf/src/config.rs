@@ -62,7 +62,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   stale_nav_timeout   = 2.0       // s of MOOS time without NAV_X/NAV_Y/NAV_HEADING -> speed 0
   contact_timeout     = 5.0       // s a SONAR_CONTACT without expires= is kept
   node_report_timeout = 5.0       // s a NODE_REPORT is kept
-  tick_marks = true               // post DCF_TICK (what each tick used) before its commands
+  tick_marks = true               // post DCF_TICK (what each tick used) before its commands, and DCF_SUBSCRIBED
 
   // The control functions (eqs 6-16)
   a_s = 2.1389                    // A_s+ [m], stator repulsion
@@ -131,6 +131,8 @@ Publishes:
   VIEW_SEGLIST       string          the way-point list, for pMarineViewer
   DCF_TICK           string          every tick, before its commands: time=,mails=[,last=KEY@TIME][,resume_until=]
                                      (the tick's MOOS time, the inputs taken since the last tick; tick_marks = true)
+  DCF_SUBSCRIBED     string          at each connection, right after subscribing: the variables, in that order
+                                     (the MOOSDB answers each with its current value; tick_marks = true)
   PGUIDEDCF_STATUS, APPCAST"#;
 
 /// Settings of the app itself (not of the guidance law).

@@ -37,6 +37,10 @@ pub const SUBSCRIPTIONS: &[&str] = &[
 const RESUME_WAIT: f64 = 1.0;
 /// The variable of the tick marker (`tick_marks = true`), posted before the tick's commands.
 pub const TICK_VAR: &str = "DCF_TICK";
+/// Posted (`tick_marks = true`) right after the subscriptions of a connection, naming them in
+/// the order made: the MOOSDB answers each with the variable's current value, so a log shows
+/// where those first mails came from.
+pub const SUBSCRIBED_VAR: &str = "DCF_SUBSCRIBED";
 /// A heading beyond this many degrees is absurd (it is wrapped to [0, 360) otherwise).
 const MAX_ABS_HEADING_DEG: f64 = 36_000.0;
 /// Way-points in one list at most.
@@ -280,6 +284,13 @@ impl GuideCore {
         }
         if self.resume_deadline.is_some() {
             ctx.register("DCF_WPT_INDEX", 0.0);
+        }
+        if self.cfg.tick_marks {
+            let mut list = SUBSCRIPTIONS.join(",");
+            if self.resume_deadline.is_some() {
+                list.push_str(",DCF_WPT_INDEX");
+            }
+            ctx.notify(SUBSCRIBED_VAR, list);
         }
         self.seglist_dirty = true;
         self.published_wpt = None;
