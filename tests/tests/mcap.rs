@@ -181,6 +181,14 @@ fn the_guidance_replay_reproduces_its_own_recording_and_shows_a_changed_paramete
         .unwrap();
     let j: serde_json::Value = serde_json::from_slice(&first.stdout).expect("JSON report");
     assert!(j["ticks"].as_u64().unwrap() > 300, "{j}");
+    // The live log (pLogMCAP's, of real processes): pGuideDCF's DCF_TICK markers say what each
+    // tick had, so its commands are reproduced bit for bit.
+    assert_eq!(j["ticks_from"], "DCF_TICK", "{j}");
+    assert_eq!(j["mark_mismatches"], 0, "{j}");
+    assert_eq!(j["marks_not_found"], 0, "{j}");
+    assert_eq!(j["divergent_ticks"], 0, "{j}");
+    assert_eq!(j["exact"], true, "{j}");
+    assert!(first.status.success(), "{j}");
     let again = Command::new(&exe)
         .args(["replay-guidance", reg.to_str().unwrap(), "--json"])
         .output()
@@ -190,6 +198,9 @@ fn the_guidance_replay_reproduces_its_own_recording_and_shows_a_changed_paramete
     assert_eq!(j2["exact"], true, "{j2}");
     assert_eq!(j2["divergent_ticks"], 0);
     assert_eq!(j2["ticks"], j["ticks"]);
+    assert_eq!(j2["inputs"], j["inputs"]);
+    assert_eq!(j2["ticks_from"], "DCF_TICK", "{j2}");
+    assert_eq!(j2["mark_mismatches"], 0, "{j2}");
     let changed = Command::new(&exe)
         .args([
             "replay-guidance",

@@ -8,11 +8,16 @@
 //! itself is where each tick of the app began. pGuideDCF says so: every tick it posts
 //! `DCF_TICK` (`p_guide_dcf::guide::TickMark`) before its commands — the tick's MOOS time as
 //! the core saw it, how many inputs it had taken since the previous tick, and the key and MOOS
-//! time of the last of them. With the markers, tick i runs at its marker's time and gets
-//! exactly the next `mails` inputs of the log; when the last of them is not the marker's (the
-//! logger started late, or one of the two missed mail) the replay resynchronises at the
-//! marker's last input and counts the tick in `mark_mismatches` (and in `marks_not_found` when
-//! the log does not hold that input at all, so nothing is delivered to that tick). A tick that
+//! time of the last of them. Its first inputs after a connection are the MOOSDB's answers to
+//! its subscriptions (each variable's current value), which the log holds earlier, as they were
+//! posted: pGuideDCF posts `DCF_SUBSCRIBED` (the variables, in order) right after subscribing,
+//! and the replay inserts there the latest logged value of each (the inputs logged before it
+//! that no tick took never reached this connection). With the markers, tick i runs
+//! at its marker's time and gets exactly the next `mails` inputs; when the last of them is not
+//! the marker's (the logger started late, or one of the two missed mail) the replay
+//! resynchronises at the marker's last input and counts the tick in `mark_mismatches` (and in
+//! `marks_not_found` when the log does not hold that input at all, so nothing is delivered to
+//! that tick). A tick that
 //! commanded nothing is compared as such. The commands logged after a marker and before the
 //! next are that tick's; a group of `DESIRED_*` without `DESIRED_HEADING` is the stop
 //! pGuideDCF posts when it shuts down, not a tick's. A recorded wait for the bus's
@@ -22,7 +27,9 @@
 //! Exactness: with markers, the replay gives the core the same inputs, in the same order, at
 //! the same times as the recorded app, so an unchanged configuration reproduces every command
 //! bit for bit, whether the log was recorded live (pLogMCAP) or written by `--record` (which
-//! writes per tick the inputs, then the replayed core's own `DCF_TICK` and commands).
+//! writes per tick the inputs, then the replayed core's own `DCF_TICK` and commands). That
+//! holds as long as the log has every input and the DB's answers to the subscriptions came
+//! before any other mail; otherwise the mismatch counts say where it did not.
 //!
 //! A log without markers (an app with `tick_marks = false`, or older) is replayed as before:
 //! every `DESIRED_SPEED` the guidance posted starts a tick at that message's MOOS time and gets
@@ -48,6 +55,9 @@ pub const COMMANDS: &[&str] = &["DESIRED_SPEED", "DESIRED_YAWRATE", "DESIRED_HEA
 
 /// The variable pGuideDCF marks each tick with (what the tick used).
 pub const TICK_MARK: &str = p_guide_dcf::guide::TICK_VAR;
+
+/// The variable pGuideDCF posts right after subscribing (the variables, in that order).
+pub const SUBSCRIBED_MARK: &str = p_guide_dcf::guide::SUBSCRIBED_VAR;
 
 /// The variable an older regression log marks each tick with (the tick's index, at its time).
 pub const LEGACY_TICK_MARK: &str = "DCF_REPLAY_TICK";
@@ -113,6 +123,8 @@ pub struct GuidanceReport {
     pub mark_mismatches: usize,
     /// Of those, the ticks whose last input the log does not hold at all.
     pub marks_not_found: usize,
+    /// The guidance's connections the log shows (`DCF_SUBSCRIBED`).
+    pub connections: usize,
 }
 
 impl GuidanceReport {
@@ -221,6 +233,10 @@ pub fn replay_guidance(
         .find(|k| msgs.iter().any(|m| mine(m, k)))
         .unwrap_or("DESIRED_SPEED");
     let marked = ticks_from == TICK_MARK;
+    let mut rep = GuidanceReport {
+        ticks_from,
+        ..Default::default()
+    };
     let mut ticks: Vec<RecordedTick> = Vec::new();
     for (i, m) in msgs.iter().enumerate() {
         if mine(m, ticks_from) {
@@ -267,13 +283,27 @@ pub fn replay_guidance(
     if ticks.is_empty() {
         return Err(GuidanceError::NoTicks(run_name.into()));
     }
-    // The inputs, in log order, and where each (key, time) occurs among them.
-    let inputs: Vec<usize> = (0..msgs.len())
-        .filter(|&i| {
-            let m = &msgs[i];
-            m.src.as_ref() != me && INPUTS.iter().any(|k| m.key.as_ref() == k.as_bytes())
-        })
-        .collect();
+    // The inputs, in log order (indices in `msgs`). With markers, where the guidance says it
+    // subscribed, the DB's answers come first: the current value of each variable, in the
+    // order subscribed (the latest logged before that point).
+    let mut inputs: Vec<usize> = Vec::new();
+    let mut latest: HashMap<&[u8], usize> = HashMap::new();
+    // The subscriptions: where in `msgs`, and where their answers start in `inputs`.
+    let mut connections: Vec<(usize, usize)> = Vec::new();
+    for (i, m) in msgs.iter().enumerate() {
+        if marked && mine(m, SUBSCRIBED_MARK) {
+            connections.push((i, inputs.len()));
+            for k in m.sval_str().split(',') {
+                if let Some(&j) = latest.get(k.as_bytes()) {
+                    inputs.push(j);
+                }
+            }
+        } else if m.src.as_ref() != me && INPUTS.iter().any(|k| m.key.as_ref() == k.as_bytes()) {
+            inputs.push(i);
+            latest.insert(m.key.as_ref(), i);
+        }
+    }
+    // Where each (key, time) occurs among the inputs.
     let mut seen: HashMap<(&[u8], u64), Vec<usize>> = HashMap::new();
     if marked {
         for (j, &i) in inputs.iter().enumerate() {
@@ -295,12 +325,14 @@ pub fn replay_guidance(
     core.register(&mut ctx);
     ctx.take_outbox();
 
-    let mut rep = GuidanceReport {
-        ticks_from,
-        ..Default::default()
-    };
+    rep.connections = connections.len();
+    let mut connections = connections.into_iter().peekable();
     let mut next = 0usize; // the first input not yet delivered (an index in `inputs`)
     for t in &ticks {
+        // The inputs logged before a connection that no tick took never reached this one.
+        while let Some((_, s)) = connections.next_if(|c| c.0 < t.at) {
+            next = next.max(s);
+        }
         // The inputs of this tick: inputs[next..end].
         let end = match &t.mark {
             None => next + inputs[next..].partition_point(|&i| i < t.at),
@@ -465,8 +497,6 @@ mod tests {
         let cfg = GuideConfig::from_block(m.block("pGuideDCF").unwrap(), 10.0).unwrap();
         let mut ctx = AppContext::new("pGuideDCF", "pGuideDCF", T0);
         let mut core = GuideCore::new(cfg, "auv1".into(), T0);
-        core.register(&mut ctx);
-        ctx.take_outbox();
         let mut log = Vec::new();
         let mut pending: Vec<Message> = Vec::new();
         let nav = |t: f64| {
@@ -478,6 +508,17 @@ mod tests {
                 msg("NAV_SPEED", 0.8, t, "uSimAUV"),
             ]
         };
+        // The simulator ran before the guidance connected; at its subscriptions the DB sends
+        // it the current values, in the order subscribed.
+        log.extend(nav(T0 - 0.04));
+        log.extend(nav(T0 - 0.015));
+        core.register(&mut ctx);
+        for o in ctx.take_outbox() {
+            if let Outgoing::Notify { key, value, .. } = o {
+                log.push(msg(&key, value, T0, "pGuideDCF"));
+            }
+        }
+        pending.extend(nav(T0 - 0.015));
         for k in 0..60 {
             // Navigation at 20 Hz: the first sample of each tick period reaches the app before
             // its tick; the second reaches the logger before the tick's posts, the app after.
@@ -539,6 +580,9 @@ mod tests {
         let rep = replay_guidance(&file(&log), "pGuideDCF", &[], 10).unwrap();
         assert_eq!(rep.ticks_from, TICK_MARK);
         assert_eq!(rep.ticks, 60);
+        assert_eq!(rep.connections, 1);
+        assert_eq!(rep.trace[0].1.len(), 8, "the DB's 4 current values, 4 new");
+        assert_eq!(rep.inputs, 4 + 60 * 8 - 4);
         assert_eq!((rep.mark_mismatches, rep.marks_not_found), (0, 0));
         assert_eq!(rep.divergent_ticks, 0, "{:?}", rep.diffs);
         assert!(rep.exact());
@@ -548,10 +592,20 @@ mod tests {
             .iter()
             .filter(|t| !t.2.iter().any(|(k, _)| k == "DESIRED_SPEED"));
         assert!(quiet.count() >= 9);
+        // Without the mark of the subscriptions, the first tick's inputs are not where its
+        // marker says: reported.
+        let no_sub: Vec<Message> = log
+            .iter()
+            .filter(|m| m.key.as_ref() != b"DCF_SUBSCRIBED")
+            .cloned()
+            .collect();
+        let rep = replay_guidance(&file(&no_sub), "pGuideDCF", &[], 10).unwrap();
+        assert_eq!((rep.connections, rep.mark_mismatches), (0, 1));
+        assert!(!rep.exact());
         // Without the markers, the same log reproduces only approximately.
         let unmarked: Vec<Message> = log
             .iter()
-            .filter(|m| m.key.as_ref() != b"DCF_TICK")
+            .filter(|m| !m.key.as_ref().starts_with(b"DCF_"))
             .cloned()
             .collect();
         let rep = replay_guidance(&file(&unmarked), "pGuideDCF", &[], 10).unwrap();

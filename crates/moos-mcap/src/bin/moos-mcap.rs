@@ -240,7 +240,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 let diffs: Vec<_> = rep.diffs.iter().map(|d| serde_json::json!({"time": d.time, "key": d.key, "recorded": d.recorded, "replayed": d.replayed})).collect();
                 println!(
                     "{}",
-                    serde_json::json!({"ticks": rep.ticks, "ticks_from": rep.ticks_from, "inputs": rep.inputs, "mark_mismatches": rep.mark_mismatches, "marks_not_found": rep.marks_not_found, "divergent_ticks": rep.divergent_ticks, "exact": rep.exact(), "max_abs": rep.max_abs, "first_diffs": diffs})
+                    serde_json::json!({"ticks": rep.ticks, "ticks_from": rep.ticks_from, "inputs": rep.inputs, "mark_mismatches": rep.mark_mismatches, "marks_not_found": rep.marks_not_found, "connections": rep.connections, "divergent_ticks": rep.divergent_ticks, "exact": rep.exact(), "max_abs": rep.max_abs, "first_diffs": diffs})
                 );
             } else {
                 println!(
