@@ -1,7 +1,8 @@
 //! pGuideDCF: the guidance law of "Decentralized Control Functions in trajectory guidance of a
 //! non-holonomic AUV" as a MOOS app. It reads navigation, sonar contacts, known obstacles and
 //! other vehicles' reports, runs [`dcf::Guidance`] once per AppTick (T = 1/AppTick of MOOS time),
-//! and publishes DESIRED_SPEED, DESIRED_YAWRATE and DESIRED_HEADING. Frames are converted in
+//! and publishes DESIRED_SPEED, DESIRED_YAWRATE and DESIRED_HEADING, each tick after a
+//! DCF_TICK marker of what the tick used (so a log replays exactly). Frames are converted in
 //! `dcf_moos::nav`, once.
 
 pub mod config;
