@@ -82,7 +82,7 @@ impl Sink {
         let writer = LogWriter::new(file, run, opts.layout.clone())?;
         let limit = opts.queue.max(1);
         // every item holds at least one message, so the channel never fills before the count
-        let (tx, rx) = sync_channel(limit.min(4096));
+        let (tx, rx) = sync_channel(limit);
         let counters = Arc::new(SinkCounters::default());
         let waiting = Arc::new(AtomicUsize::new(0));
         let (c, w) = (counters.clone(), waiting.clone());

@@ -173,7 +173,10 @@ fn main() -> Result<()> {
     let replay = rt.block_on(async {
         let server = Server::bind(ServerConfig {
             bind: "127.0.0.1:0".parse().unwrap(),
+            // the subscriber may lag the replay by the whole run: the DB must not drop for it
             outbox_limit: 1 << 20,
+            outbox_bytes: 1 << 30,
+            outbox_total_bytes: 1 << 31,
             ..Default::default()
         })
         .await?;
