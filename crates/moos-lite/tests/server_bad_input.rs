@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use moos_lite::server::{AllowList, ServerConfig, ServerHandle};
 use moos_lite::wire::{Message, MsgType, Packet, banner_bytes};
-use server_support::{Raw, register, server};
+use server_support::{Got, Raw, register, server};
 use tokio::io::AsyncWriteExt;
 
 const LIMIT: Duration = Duration::from_secs(3);
@@ -213,6 +213,58 @@ async fn connections_above_the_limit_are_closed() {
     assert!(fourth.closed_without_reply(LIMIT).await);
     assert_eq!(server.stats().refused, 1);
     others.still_served().await;
+    server.shutdown().await;
+}
+
+#[tokio::test]
+async fn one_address_may_hold_only_its_share_of_connections() {
+    let server = server(ServerConfig {
+        max_clients_per_address: 2,
+        ..cfg()
+    })
+    .await;
+    let addr = server.local_addr();
+    let (a, w) = Raw::join(addr, "a", true).await;
+    assert_eq!(w.msg_type, MsgType::WELCOME);
+    let (_b, w) = Raw::join(addr, "b", true).await;
+    assert_eq!(w.msg_type, MsgType::WELCOME);
+    let mut third = Raw::connect(addr).await;
+    third.try_send_bytes(&banner_bytes()).await;
+    assert!(third.closed_without_reply(LIMIT).await);
+    assert_eq!(server.stats().refused_per_address, 1);
+    // another address is not held back by the first one's connections
+    let hello = |name: &'static str| {
+        let mut m = Message::new(MsgType::DATA, "asynchronous");
+        m.data_type = moos_lite::wire::DataType::STRING;
+        m.sval = bytes::Bytes::from_static(name.as_bytes());
+        m
+    };
+    let mut other = Raw::connect_from(addr, "127.0.0.2".parse().unwrap()).await;
+    other.send_bytes(&banner_bytes()).await;
+    other.send(&[hello("elsewhere")]).await;
+    assert_eq!(
+        other.expect_packet().await.messages[0].msg_type,
+        MsgType::WELCOME
+    );
+    // a connection that ends gives its place back
+    drop(a);
+    let deadline = tokio::time::Instant::now() + LIMIT;
+    loop {
+        let mut c = Raw::connect(addr).await;
+        c.try_send_bytes(&banner_bytes()).await;
+        c.try_send_bytes(&moos_lite::wire::encode_packet([hello("c")].iter()))
+            .await;
+        if let Got::Packet(p) = c.recv(Duration::from_millis(500)).await {
+            assert_eq!(p.messages[0].msg_type, MsgType::WELCOME);
+            break;
+        }
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "the place of `a` never came back"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_eq!(server.stats().clients, 3, "b, elsewhere and c");
     server.shutdown().await;
 }
 

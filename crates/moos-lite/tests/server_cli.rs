@@ -115,6 +115,7 @@ fn help_says_loopback_by_default_and_shows_the_limits() {
         "--moos_bind",
         "127.0.0.1",
         "--max_clients",
+        "--max_clients_per_address",
         "--max_packet_size",
         "--outbox_limit",
         "--outbox_bytes",

@@ -35,8 +35,10 @@ async fn a_client_that_never_reads_is_bounded_and_harms_nobody() {
 /// stay within `outbox_bytes` (mail it cannot drop, being written, counts too).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_byte_bound_holds_for_a_client_that_never_reads() {
-    // above the publisher's flow-control window towards the healthy reader (550 messages)
-    const BYTES: usize = 8 << 20;
+    // The publisher lets the healthy reader fall up to 1000 messages (4.4 MB) behind. Mail a
+    // writer has written stays charged until the writer, woken again, says so: under a starved
+    // scheduler that is one more batch of up to 1000 messages. 16 MiB holds both.
+    const BYTES: usize = 16 << 20;
     let stats = never_reading_client(ServerConfig {
         outbox_bytes: BYTES,
         ..ServerConfig::default()

@@ -2,6 +2,7 @@
 //!
 //! `moosdb-lite [MISSION.moos] [--moos_port=N] [--moos_community=C] [--moos_time_warp=W]
 //! [--moos_timeout=S] [--moos_bind=ADDR] [--allow=ADDR[/BITS],...] [--max_clients=N]
+//! [--max_clients_per_address=N]
 //! [--max_packet_size=BYTES] [--outbox_limit=N] [--outbox_bytes=BYTES] [--outbox_total_bytes=BYTES]
 //! [--max_variables=N]`: command-line values win
 //! over the mission file's `ServerPort`, `Community` and `MOOSTimeWarp` (PROTOCOL.md §11).
@@ -58,6 +59,14 @@ struct Args {
     /// Maximum simultaneous connections; further ones are closed at once.
     #[arg(long = "max_clients", value_name = "N", default_value_t = DEFAULT_MAX_CLIENTS)]
     max_clients: usize,
+    /// Maximum simultaneous connections from one address; 0 sets no limit beyond --max_clients
+    /// (every app on the vehicle connects from 127.0.0.1).
+    #[arg(
+        long = "max_clients_per_address",
+        value_name = "N",
+        default_value_t = 0
+    )]
+    max_clients_per_address: usize,
     /// Maximum packet size in bytes; a larger packet closes the connection that sent it.
     #[arg(long = "max_packet_size", value_name = "BYTES", default_value_t = DEFAULT_MAX_PACKET_SIZE)]
     max_packet_size: usize,
@@ -144,6 +153,7 @@ fn config(args: &Args) -> Result<ServerConfig> {
         time_warp,
         client_timeout: Duration::from_secs_f64(args.timeout),
         max_clients: args.max_clients.max(1),
+        max_clients_per_address: args.max_clients_per_address,
         max_packet_size: args.max_packet_size.max(1024),
         outbox_limit: args.outbox_limit.max(1),
         outbox_bytes: args.outbox_bytes.max(1),

@@ -1,10 +1,11 @@
 //! The accept loop (mini-redis style): a connection limit, one task per connection, graceful
 //! shutdown that stops accepting, tells every session to end and waits for them.
 
+use std::collections::HashMap;
 use std::future::Future;
 use std::io;
-use std::net::SocketAddr;
-use std::sync::Arc;
+use std::net::{IpAddr, SocketAddr};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use tokio::net::TcpListener;
@@ -18,6 +19,39 @@ use crate::server::{Counters, ServerConfig, ServerStats, Shared, session};
 
 /// How long shutdown waits for sessions before aborting them.
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(2);
+
+/// Open connections per peer address, for `max_clients_per_address`.
+#[derive(Default)]
+struct PerAddress(Mutex<HashMap<IpAddr, usize>>);
+
+impl PerAddress {
+    /// Counts one more connection from `ip` unless it has `limit` open (0: no limit).
+    fn admit(self: &Arc<Self>, ip: IpAddr, limit: usize) -> Option<AddressSlot> {
+        let mut m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let n = m.entry(ip).or_insert(0);
+        if limit > 0 && *n >= limit {
+            return None;
+        }
+        *n += 1;
+        Some(AddressSlot(self.clone(), ip))
+    }
+}
+
+/// One open connection's place in its address's count, given back when the session ends
+/// (however it ends: aborted tasks drop it too).
+struct AddressSlot(Arc<PerAddress>, IpAddr);
+
+impl Drop for AddressSlot {
+    fn drop(&mut self) {
+        let mut m = (self.0).0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(n) = m.get_mut(&self.1) {
+            *n -= 1;
+            if *n == 0 {
+                m.remove(&self.1);
+            }
+        }
+    }
+}
 
 /// A bound MOOSDB server, not yet running.
 pub struct Server {
@@ -58,6 +92,7 @@ impl Server {
             community = %shared.config.community,
             allow = %shared.config.allow,
             max_clients = shared.config.max_clients,
+            max_clients_per_address = shared.config.max_clients_per_address,
             max_packet_size = shared.config.max_packet_size,
             outbox_limit = shared.config.outbox_limit,
             outbox_bytes = shared.config.outbox_bytes,
@@ -66,6 +101,7 @@ impl Server {
         );
         let stop = CancellationToken::new();
         let mut sessions = JoinSet::new();
+        let per_address = Arc::new(PerAddress::default());
         tokio::pin!(shutdown);
         loop {
             tokio::select! {
@@ -86,8 +122,18 @@ impl Server {
                             drop(stream);
                             continue;
                         }
+                        let Some(slot) = per_address.admit(peer.ip(), shared.config.max_clients_per_address) else {
+                            Counters::bump(&shared.counters.refused_per_address);
+                            limited!(shared.log, "address limit", warn, %peer, max = shared.config.max_clients_per_address, "connection limit of this address reached: closing the new connection");
+                            drop(stream);
+                            continue;
+                        };
                         Counters::bump(&shared.counters.accepted);
-                        sessions.spawn(session::run(stream, peer, shared.clone(), stop.child_token()));
+                        let session = session::run(stream, peer, shared.clone(), stop.child_token());
+                        sessions.spawn(async move {
+                            session.await;
+                            drop(slot);
+                        });
                     }
                     Err(e) => {
                         // e.g. out of file descriptors: back off instead of spinning

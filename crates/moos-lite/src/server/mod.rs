@@ -55,6 +55,9 @@ pub struct ServerConfig {
     pub client_timeout: Duration,
     /// Simultaneous connections; more are closed at once.
     pub max_clients: usize,
+    /// Simultaneous connections from one address; more are closed at once. Zero (the default)
+    /// sets no limit beyond `max_clients` (every app of a vehicle shares 127.0.0.1).
+    pub max_clients_per_address: usize,
     /// Largest packet accepted (a larger length field closes the connection) and sent.
     pub max_packet_size: usize,
     /// Messages held per client before the oldest are dropped.
@@ -84,6 +87,7 @@ impl Default for ServerConfig {
             time_warp: 1.0,
             client_timeout: Duration::from_secs(5),
             max_clients: DEFAULT_MAX_CLIENTS,
+            max_clients_per_address: 0,
             max_packet_size: DEFAULT_MAX_PACKET_SIZE,
             outbox_limit: DEFAULT_OUTBOX_LIMIT,
             outbox_bytes: DEFAULT_OUTBOX_BYTES,
@@ -114,6 +118,8 @@ pub struct ServerStats {
     pub accepted: u64,
     /// Connections closed at once because `max_clients` were open.
     pub refused: u64,
+    /// Connections closed at once because their address had `max_clients_per_address` open.
+    pub refused_per_address: u64,
     /// Connections closed at once because their address is not in the allow-list.
     pub not_allowed: u64,
     /// Clients past the handshake right now.
@@ -146,6 +152,7 @@ pub struct ServerStats {
 struct Counters {
     accepted: AtomicU64,
     refused: AtomicU64,
+    refused_per_address: AtomicU64,
     not_allowed: AtomicU64,
     clients: AtomicU64,
     handshake_failures: AtomicU64,
@@ -210,6 +217,7 @@ impl Shared {
         ServerStats {
             accepted: l(&c.accepted),
             refused: l(&c.refused),
+            refused_per_address: l(&c.refused_per_address),
             not_allowed: l(&c.not_allowed),
             clients: l(&c.clients),
             handshake_failures: l(&c.handshake_failures),

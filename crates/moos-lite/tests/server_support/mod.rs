@@ -48,6 +48,20 @@ impl Raw {
         }
     }
 
+    /// Connects from a chosen local address (any of 127.0.0.0/8 is loopback on Linux).
+    #[allow(dead_code)] // not every test binary uses every helper
+    pub async fn connect_from(addr: SocketAddr, from: std::net::IpAddr) -> Raw {
+        let socket = tokio::net::TcpSocket::new_v4().unwrap();
+        socket.bind(SocketAddr::new(from, 0)).unwrap();
+        let stream = socket.connect(addr).await.unwrap();
+        stream.set_nodelay(true).unwrap();
+        Raw {
+            stream,
+            buf: BytesMut::new(),
+            codec: PacketCodec::default(),
+        }
+    }
+
     /// Banner + name message; returns the peer and the server's first reply (WELCOME or POISON).
     pub async fn join(addr: SocketAddr, name: &str, asynchronous: bool) -> (Raw, Message) {
         let mut r = Raw::connect(addr).await;
