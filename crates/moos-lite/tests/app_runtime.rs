@@ -30,6 +30,11 @@ impl MoosApp for SlowReader {
     fn on_connect(&mut self, ctx: &mut AppContext) {
         ctx.register("FLOOD", 0.0);
     }
+    fn client_config(&self, mut cfg: ClientConfig) -> ClientConfig {
+        // a small inbox, so that falling behind loses mail whatever the machine's speed
+        cfg.inbox_limit = 64;
+        cfg
+    }
     fn on_new_mail(&mut self, _: &mut AppContext, _: &[Message]) {
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -70,10 +75,10 @@ async fn an_app_that_falls_behind_counts_the_mail_it_lost() {
         })
     });
 
-    let (client, mut mail) =
-        Client::connect(ClientConfig::new("flooder").server("127.0.0.1", port))
-            .await
-            .unwrap();
+    let mut flooder = ClientConfig::new("flooder").server("127.0.0.1", port);
+    // the flooder's own queue must not be where the flood is lost
+    flooder.outbox_limit = 1 << 16;
+    let (client, mut mail) = Client::connect(flooder).await.unwrap();
     client.register("SLOW_DROPPED", 0.0).await.unwrap();
     client.register("SLOW_WARNED", 0.0).await.unwrap();
     // Wait until the app is up and subscribed (it posts every tick).
@@ -86,7 +91,7 @@ async fn an_app_that_falls_behind_counts_the_mail_it_lost() {
         }
     }
     tokio::time::sleep(Duration::from_millis(200)).await;
-    // 20 000 messages in a burst: far more than a 2048-message inbox holds over 50 ms.
+    // 20 000 messages in a burst: far more than a 64-message inbox holds over 50 ms.
     for i in 0..20_000 {
         client.notify("FLOOD", i as f64).await.unwrap();
         if i % 1000 == 999 {
