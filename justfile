@@ -4,6 +4,10 @@
 test:
     bash scripts/test.sh
 
+# What CI runs: the suite, then 5 s of each fuzz target
+ci:
+    bash .ci/run
+
 # The MOOSDB-compatible server on loopback
 db *ARGS:
     cargo run --release -p moos-lite --bin moosdb-lite -- {{ARGS}}
@@ -11,7 +15,7 @@ db *ARGS:
 fmt:
     cargo fmt --all
 
-# Each fuzz target of moos-lite for FUZZ_SECONDS (default 10); installs cargo-fuzz if absent
+# Each fuzz target of moos-lite for FUZZ_SECONDS (default 10), built with cargo (no cargo-fuzz install)
 fuzz-smoke *TARGETS:
     bash scripts/fuzz-smoke.sh {{TARGETS}}
 
