@@ -10,7 +10,7 @@ use moos_lite::app::{AppContext, AppInfo, MoosApp};
 use moos_lite::client::ClientConfig;
 use moos_lite::db::filter::wild_cmp;
 use moos_lite::ivp::AppCast;
-use moos_lite::mission::{Block, Entry, Mission, MissionError};
+use moos_lite::mission::{Block, Mission, MissionError};
 use moos_lite::wire::Message;
 
 use crate::foxglove::{LEVEL_INFO, LEVEL_WARNING};
@@ -69,16 +69,6 @@ pub struct LoggerConfig {
     pub appcast_request: bool,
 }
 
-fn bad(e: &Entry, expected: &str, hint: &str) -> MissionError {
-    MissionError::BadValue {
-        at: e.at.clone(),
-        key: e.key.clone(),
-        value: e.value.clone(),
-        expected: expected.into(),
-        hint: hint.into(),
-    }
-}
-
 fn patterns(block: &Block, key: &str) -> Vec<String> {
     block
         .all(key)
@@ -115,8 +105,7 @@ impl LoggerConfig {
             Some(e) => match e.as_i64()? {
                 n if (1..=10_000_000).contains(&n) => n as usize,
                 _ => {
-                    return Err(bad(
-                        e,
+                    return Err(e.bad_value(
                         "a count between 1 and 10000000",
                         "65536 holds about a second of a very busy bus",
                     ));
@@ -128,8 +117,7 @@ impl LoggerConfig {
             Some(e) => match e.as_f64()? {
                 v if v > 0.0 && v <= 1.0 => v,
                 _ => {
-                    return Err(bad(
-                        e,
+                    return Err(e.bad_value(
                         "seconds in (0, 1]",
                         "a crash loses at most this much of the log",
                     ));
@@ -142,11 +130,7 @@ impl LoggerConfig {
             .to_string();
         if pattern.contains('/') {
             let e = block.get("file_pattern").expect("present");
-            return Err(bad(
-                e,
-                "a file name (no folder)",
-                "put the folder in log_dir",
-            ));
+            return Err(e.bad_value("a file name (no folder)", "put the folder in log_dir"));
         }
         Ok(LoggerConfig {
             dir: mission_relative(mission, block.get_str("log_dir").unwrap_or(".")),

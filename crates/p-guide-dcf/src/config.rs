@@ -3,7 +3,7 @@
 use dcf::frames::{KNOT, deg_to_rad};
 use dcf::{GuidanceParams, Occlusion, Profile, SpeedCmd, Vec2, YawLaw};
 use moos_lite::ivp::parse_pts;
-use moos_lite::mission::{Block, Entry, MissionError};
+use moos_lite::mission::{Block, MissionError};
 
 pub const KEYS: &[&str] = &[
     "waypoints",
@@ -151,16 +151,6 @@ pub struct GuideConfig {
     pub tick_marks: bool,
 }
 
-fn bad(e: &Entry, expected: &str, hint: &str) -> MissionError {
-    MissionError::BadValue {
-        at: e.at.clone(),
-        key: e.key.clone(),
-        value: e.value.clone(),
-        expected: expected.into(),
-        hint: hint.into(),
-    }
-}
-
 fn num(
     block: &Block,
     key: &str,
@@ -175,7 +165,7 @@ fn num(
             if ok(v) {
                 Ok(v)
             } else {
-                Err(bad(e, expected, "see pGuideDCF -e for the usual values"))
+                Err(e.bad_value(expected, "see pGuideDCF -e for the usual values"))
             }
         }
     }
@@ -203,8 +193,7 @@ fn choice<T: Copy>(
             .map(|(_, v)| *v)
             .ok_or_else(|| {
                 let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
-                bad(
-                    e,
+                e.bad_value(
                     &format!("one of {}", names.join(", ")),
                     &format!("write {key} = {}", names[0]),
                 )
@@ -320,7 +309,7 @@ impl GuideConfig {
         let waypoints = match block.get("waypoints") {
             None => Vec::new(),
             Some(e) => {
-                parse_waypoints(&e.value).map_err(|why| bad(e, "pts={x,y:x,y:...}", &why))?
+                parse_waypoints(&e.value).map_err(|why| e.bad_value("pts={x,y:x,y:...}", &why))?
             }
         };
         Ok(GuideConfig {

@@ -109,16 +109,6 @@ pub struct SimConfig {
     pub origin: Option<(f64, f64)>,
 }
 
-fn bad(e: &Entry, expected: &str, hint: &str) -> MissionError {
-    MissionError::BadValue {
-        at: e.at.clone(),
-        key: e.key.clone(),
-        value: e.value.clone(),
-        expected: expected.into(),
-        hint: hint.into(),
-    }
-}
-
 /// A positive finite number, or the default.
 fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
     match block.get(key) {
@@ -128,7 +118,7 @@ fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError>
             if v > 0.0 {
                 Ok(v)
             } else {
-                Err(bad(e, "a positive number", "use a value greater than 0"))
+                Err(e.bad_value("a positive number", "use a value greater than 0"))
             }
         }
     }
@@ -153,15 +143,14 @@ impl SimConfig {
         let (mut x, mut y, mut hdg, mut spd) = (0.0, 0.0, 0.0, 0.0);
         if let Some(e) = block.get("start_pos") {
             let kv = parse_kv(&e.value)
-                .map_err(|err| bad(e, "x=,y=,heading=,speed=", &err.to_string()))?;
+                .map_err(|err| e.bad_value("x=,y=,heading=,speed=", &err.to_string()))?;
             for (k, v) in kv {
                 let n = v
                     .parse::<f64>()
                     .ok()
                     .filter(|n| n.is_finite())
                     .ok_or_else(|| {
-                        bad(
-                            e,
+                        e.bad_value(
                             "x=,y=,heading=,speed= with numbers",
                             &format!("`{k}={v}` is not a number"),
                         )
@@ -172,8 +161,7 @@ impl SimConfig {
                     "heading" | "hdg" => hdg = n,
                     "speed" | "spd" => spd = n,
                     other => {
-                        return Err(bad(
-                            e,
+                        return Err(e.bad_value(
                             "x=,y=,heading=,speed=",
                             &format!("unknown field `{other}`"),
                         ));
@@ -195,8 +183,7 @@ impl SimConfig {
         for key in ["zeta_v", "zeta_w"] {
             if let Some(e) = block.get(key) {
                 if e.as_f64()? >= 1.0 {
-                    return Err(bad(
-                        e,
+                    return Err(e.bad_value(
                         "a damping below 1 (the dynamics are underdamped)",
                         "Table I gives 0.622 and 0.470",
                     ));
@@ -206,8 +193,7 @@ impl SimConfig {
         let v_max = dynamics.limits().v_max;
         if !(0.0..=v_max).contains(&spd) {
             let e = block.get("start_pos").expect("speed came from start_pos");
-            return Err(bad(
-                e,
+            return Err(e.bad_value(
                 &format!("a start speed in [0, {v_max:.3}] m/s"),
                 "speed=0 starts at rest",
             ));
@@ -218,16 +204,15 @@ impl SimConfig {
                 "cover" => Occlusion::Cover,
                 "wider" => Occlusion::Wider,
                 "none" => Occlusion::None,
-                _ => return Err(bad(e, "cover, wider or none", "cover is the paper's rule")),
+                _ => return Err(e.bad_value("cover, wider or none", "cover is the paper's rule")),
             },
         };
         let sample_time = positive(block, "sample_time", 0.1)?;
         if sample_time > 1.0 {
-            return Err(bad(
-                block.get("sample_time").unwrap(),
-                "at most 1 s",
-                "the paper's dynamics want 0.1 s",
-            ));
+            return Err(block
+                .get("sample_time")
+                .unwrap()
+                .bad_value("at most 1 s", "the paper's dynamics want 0.1 s"));
         }
         let origin = match (
             mission.global_f64("LatOrigin")?,
@@ -264,7 +249,7 @@ impl SimConfig {
                     if v >= 0.0 {
                         v
                     } else {
-                        return Err(bad(e, "seconds >= 0", "0 turns the timeout off"));
+                        return Err(e.bad_value("seconds >= 0", "0 turns the timeout off"));
                     }
                 }
             },

@@ -51,7 +51,8 @@ impl Entry {
         self.key.eq_ignore_ascii_case(key)
     }
 
-    fn bad_value(&self, expected: &str, hint: &str) -> MissionError {
+    /// The error for this entry's value: what was expected, and a one-line fix.
+    pub fn bad_value(&self, expected: &str, hint: &str) -> MissionError {
         MissionError::BadValue {
             at: self.at.clone(),
             key: self.key.clone(),
