@@ -7,43 +7,15 @@ use std::process::Command;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use e2e_tests::{Proc, bench_mission, bin_dir, free_port, temp_dir, wait_for_port, workspace};
+use e2e_tests::{Proc, bench_mission, bin_dir, free_port, temp_dir, wait_for_port};
 use moos_lite::client::{Client, ClientConfig, Event};
 use moos_lite::wire::Message;
 use moos_mcap::reader::LogFile;
 use moos_mcap::replay::{Filters, Window, select};
 
-fn python() -> PathBuf {
-    let p = std::env::var("MOOS_LITE_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| workspace().join(".venv/bin/python"));
-    let ok = Command::new(&p)
-        .args(["-c", "import mcap"])
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    assert!(
-        ok,
-        "Python with mcap not found at {}: run scripts/setup-python.sh (or set MOOS_LITE_PYTHON)",
-        p.display()
-    );
-    p
-}
-
-fn python_read(path: &Path) -> serde_json::Value {
-    let out = Command::new(python())
-        .arg(workspace().join("crates/moos-mcap/tests/read_mcap.py"))
-        .arg(path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "the Python reader failed on {}: {}",
-        path.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+#[path = "../../crates/moos-mcap/tests/support/python_reader.rs"]
+mod python_reader;
+use python_reader::python_read;
 
 fn mcap_files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)

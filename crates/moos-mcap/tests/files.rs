@@ -3,7 +3,7 @@
 //! missing one fails the test.
 
 use std::io::Cursor;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 use base64::Engine;
@@ -15,42 +15,9 @@ use moos_mcap::record;
 use moos_mcap::writer::{LayoutOptions, LogWriter, RunInfo};
 use serde_json::Value as Json;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn python() -> PathBuf {
-    let p = std::env::var("MOOS_LITE_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| repo().join(".venv/bin/python"));
-    let ok = Command::new(&p)
-        .args(["-c", "import mcap"])
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    assert!(
-        ok,
-        "Python with mcap not found at {}: run scripts/setup-python.sh (or set MOOS_LITE_PYTHON)",
-        p.display()
-    );
-    p
-}
-
-/// What the Python reader finds in a file.
-fn python_read(path: &Path) -> Json {
-    let out = Command::new(python())
-        .arg(repo().join("crates/moos-mcap/tests/read_mcap.py"))
-        .arg(path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "the Python reader failed on {}: {}",
-        path.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+#[path = "support/python_reader.rs"]
+mod python_reader;
+use python_reader::python_read;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("moos-mcap-{name}-{}", std::process::id()));

@@ -8,20 +8,14 @@ use moos_lite::wire::{Message, Value};
 use p_guide_dcf::{GuideConfig, GuideCore};
 use proptest::prelude::*;
 
-const KEYS: &[&str] = &[
-    "NAV_X",
-    "NAV_Y",
-    "NAV_HEADING",
-    "NAV_SPEED",
-    "NAV_YAW_RATE",
-    "SONAR_CONTACT",
-    "GIVEN_OBSTACLE",
-    "NODE_REPORT",
-    "DCF_WAYPOINTS",
-    "DEPLOY",
-    "DCF_ACTIVE",
-    "DCF_WPT_INDEX",
-];
+/// Every variable pGuideDCF subscribes to, and the one it reads while resuming.
+fn keys() -> Vec<&'static str> {
+    p_guide_dcf::guide::SUBSCRIPTIONS
+        .iter()
+        .copied()
+        .chain(["DCF_WPT_INDEX"])
+        .collect()
+}
 
 /// Boxed strategies: the nested value trees of unboxed ones overflow a test thread's stack in
 /// a debug build.
@@ -65,7 +59,7 @@ fn mail() -> BoxedStrategy<Message> {
         number().prop_map(Value::Double),
         text().prop_map(|t| Value::String(Bytes::from(t))),
     ];
-    (prop::sample::select(KEYS), value)
+    (prop::sample::select(keys()), value)
         .prop_map(|(k, v)| Message::notify(Bytes::from_static(k.as_bytes()), v, 0.0))
         .boxed()
 }
