@@ -277,15 +277,14 @@ impl Clients {
         // a message larger than the bound itself is still delivered to an empty outbox
         let fits = c.charged() == 0 || c.charged() + charge <= self.byte_limit;
         if dropped > 0 || !fits {
-            let limit = (self.limit, self.byte_limit);
-            self.lost(slot, dropped + u64::from(!fits), limit);
+            self.lost(slot, dropped + u64::from(!fits));
         }
         if !fits {
             return;
         }
         while self.total_bytes > 0 && self.total_bytes + charge > self.total_limit {
             let Some(victim) = self.largest_holder(slot) else {
-                self.lost(slot, 1, (self.limit, self.byte_limit));
+                self.lost(slot, 1);
                 return;
             };
             let v = self.slots[victim].as_mut().expect("occupied");
@@ -293,7 +292,7 @@ impl Clients {
             let b = mail_charge(&old);
             v.held_bytes -= b;
             self.total_bytes -= b;
-            self.lost(victim, 1, (self.limit, self.byte_limit));
+            self.lost(victim, 1);
         }
         let c = self.slots[slot].as_mut().expect("occupied");
         c.mailbox.push_back(msg);
@@ -326,7 +325,7 @@ impl Clients {
     }
 
     /// Counts `n` messages lost by the client in `slot`, and says so the first time.
-    fn lost(&mut self, slot: usize, n: u64, (limit, byte_limit): (usize, usize)) {
+    fn lost(&mut self, slot: usize, n: u64) {
         let Some(c) = self.slots[slot].as_mut() else {
             return;
         };
@@ -337,8 +336,8 @@ impl Clients {
             self.stats.slow_clients += 1;
             tracing::warn!(
                 client = %String::from_utf8_lossy(&c.name),
-                limit,
-                byte_limit,
+                limit = self.limit,
+                byte_limit = self.byte_limit,
                 "client is not reading its mail fast enough: its outbox is full, dropping the oldest mail"
             );
         }
