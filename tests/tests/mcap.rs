@@ -1,6 +1,6 @@
 //! pLogMCAP and moos-mcap over real processes: a bench mission recorded by the launcher, read
-//! by the Python reader, replayed into a fresh server at warp 1 and 10, replayed through the
-//! guidance; a logger killed with SIGKILL.
+//! by the Python and the Foxglove app's (@mcap/core) readers, replayed into a fresh server at
+//! warp 1 and 10, replayed through the guidance; a logger killed with SIGKILL.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -13,9 +13,9 @@ use moos_lite::wire::Message;
 use moos_mcap::reader::LogFile;
 use moos_mcap::replay::{Filters, Window, select};
 
-#[path = "../../crates/moos-mcap/tests/support/python_reader.rs"]
-mod python_reader;
-use python_reader::python_read;
+#[path = "../../crates/moos-mcap/tests/support/reference_readers.rs"]
+mod reference_readers;
+use reference_readers::reference_read;
 
 fn mcap_files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -62,7 +62,7 @@ fn bench_log() -> &'static (PathBuf, PathBuf) {
 }
 
 #[test]
-fn the_bench_log_is_complete_and_the_python_reader_finds_the_same_messages() {
+fn the_bench_log_is_complete_and_the_reference_readers_find_the_same_messages() {
     let (mission, log) = bench_log();
     let name = log.file_name().unwrap().to_string_lossy().into_owned();
     assert!(
@@ -71,7 +71,7 @@ fn the_bench_log_is_complete_and_the_python_reader_finds_the_same_messages() {
     );
     let f = LogFile::open(log).unwrap();
     assert!(f.complete, "{:?}", f.damage);
-    let py = python_read(log);
+    let py = reference_read(log);
     assert_eq!(
         py["summary"]["message_count"].as_u64().unwrap() as usize,
         f.messages.len()
@@ -436,7 +436,7 @@ async fn a_logger_killed_with_sigkill_loses_at_most_the_last_second_and_recover_
     let r = LogFile::open(&out).unwrap();
     assert!(r.complete && r.damage.is_none());
     assert_eq!(r.messages.len(), f.messages.len());
-    let py = python_read(&out);
+    let py = reference_read(&out);
     assert_eq!(
         py["summary"]["message_count"].as_u64().unwrap() as usize,
         f.messages.len()

@@ -1,5 +1,6 @@
-//! Files we write, read by the reference Python reader; truncated files; alog round trips.
-//! Python is `$MOOS_LITE_PYTHON` or `<repo>/.venv/bin/python` (scripts/setup-python.sh); a
+//! Files we write, read by the two reference readers (Python `mcap` and the Foxglove app's
+//! `@mcap/core`, which must agree); truncated files; alog round trips. The readers come from
+//! scripts/setup-python.sh and scripts/setup-node.sh (see support/reference_readers.rs); a
 //! missing one fails the test.
 
 use std::io::Cursor;
@@ -15,9 +16,9 @@ use moos_mcap::record;
 use moos_mcap::writer::{LayoutOptions, LogWriter, RunInfo};
 use serde_json::Value as Json;
 
-#[path = "support/python_reader.rs"]
-mod python_reader;
-use python_reader::python_read;
+#[path = "support/reference_readers.rs"]
+mod reference_readers;
+use reference_readers::reference_read;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("moos-mcap-{name}-{}", std::process::id()));
@@ -131,13 +132,13 @@ fn same(a: &Message, b: &Message) -> bool {
 }
 
 #[test]
-fn the_python_reader_reads_every_message_summary_included() {
+fn the_reference_readers_read_every_message_summary_included() {
     let msgs = feed();
     let bytes = write(&msgs, 500);
-    let d = tmp("python");
+    let d = tmp("readers");
     let p = d.join("feed.mcap");
     std::fs::write(&p, &bytes).unwrap();
-    let py = python_read(&p);
+    let py = reference_read(&p);
     let ours = LogFile::parse(&bytes).unwrap();
     assert!(ours.complete && ours.damage.is_none());
 
@@ -159,7 +160,7 @@ fn the_python_reader_reads_every_message_summary_included() {
         "a chunk per flush: {s}"
     );
 
-    // Every MOOS message, in order, decodes from Python's bytes to the message written.
+    // Every MOOS message, in order, decodes from the readers' bytes to the message written.
     let pm = py["messages"].as_array().unwrap();
     assert_eq!(pm.len(), ours.messages.len());
     let chans = &py["channels"];
@@ -269,7 +270,7 @@ fn a_cut_file_reads_to_its_last_whole_message_and_recover_completes_it() {
     // Where each chunk ends (by counting messages readable at growing cut points).
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let d = tmp("cut");
-    let mut checked_python = 0;
+    let mut checked_readers = 0;
     let mut max_seen = 0;
     for k in 0..24 {
         rng ^= rng << 13;
@@ -309,11 +310,11 @@ fn a_cut_file_reads_to_its_last_whole_message_and_recover_completes_it() {
             r.damage
         );
         assert_eq!(r.messages.len(), f.messages.len());
-        if checked_python < 3 && f.messages.len() > 100 {
-            checked_python += 1;
+        if checked_readers < 3 && f.messages.len() > 100 {
+            checked_readers += 1;
             let p = d.join(format!("rec{k}.mcap"));
             std::fs::write(&p, out.get_ref()).unwrap();
-            let py = python_read(&p);
+            let py = reference_read(&p);
             assert_eq!(
                 py["summary"]["message_count"].as_u64().unwrap() as usize,
                 f.messages.len()
@@ -321,7 +322,7 @@ fn a_cut_file_reads_to_its_last_whole_message_and_recover_completes_it() {
             assert_eq!(py["messages"].as_array().unwrap().len(), f.messages.len());
         }
     }
-    assert!(checked_python > 0);
+    assert!(checked_readers > 0);
     assert!(max_seen > 0);
     // Whole messages inside a chunk cut short are read too (the zstd stream is decoded as far
     // as it goes): cut in the middle of the last chunk's records.
@@ -399,8 +400,8 @@ fn alog_to_mcap_to_alog_is_lossless_for_typed_data() {
     assert_eq!(types[3], ("DCF_STATUS".into(), 'S'));
     assert_eq!(types[4], ("DEPLOY".into(), 'S'));
     assert_eq!(types[5], ("NAV_HEADING".into(), 'D'));
-    // And the Python reader reads the converted file.
-    let py = python_read(&m);
+    // And the reference readers read the converted file.
+    let py = reference_read(&m);
     assert_eq!(
         py["summary"]["message_count"].as_u64().unwrap() as usize,
         f.messages.len()

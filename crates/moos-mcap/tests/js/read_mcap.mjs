@@ -1,0 +1,118 @@
+// Reads an MCAP file with the reader of the Foxglove app (npm @mcap/core, pinned in
+// package.json, with @foxglove/wasm-zstd for the zstd chunks) and prints what it found as JSON,
+// in the shape of ../read_mcap.py: the summary, channels, schemas, every message in file order
+// (the stream reader, CRCs checked), the attachments and the metadata records; and what of the
+// JSON messages and schemas JSON.parse rejects, as the app would. It also prints
+// the messages as the indexed reader gives them (log-time order, through the summary and the
+// message indexes, as the app reads a file when it seeks). The Rust tests compare both with
+// what they wrote and with the Python reader.
+import { readFileSync } from "node:fs";
+import { McapIndexedReader, McapStreamReader } from "@mcap/core";
+import * as zstd from "@foxglove/wasm-zstd";
+
+const path = process.argv[2];
+if (!path) {
+  console.error("usage: node read_mcap.mjs FILE.mcap");
+  process.exit(2);
+}
+await zstd.isLoaded;
+const decompressHandlers = {
+  zstd: (buffer, decompressedSize) => zstd.decompress(buffer, Number(decompressedSize)),
+};
+const bytes = new Uint8Array(readFileSync(path));
+
+// JSON numbers for the 64-bit fields, written exactly (not as strings, not through a double).
+const BIG = "\u0000big:";
+const big = (v) => `${BIG}${v}`;
+const message = (m) => [
+  m.channelId,
+  m.sequence,
+  big(m.logTime),
+  big(m.publishTime),
+  Buffer.from(m.data).toString("base64"),
+];
+
+// The whole file in order, as a stream. The app decodes `json` messages with JSON.parse, and
+// `jsonschema` schemas too: what it cannot parse is listed in `json_errors`.
+const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
+stream.append(bytes);
+const messages = [];
+const jsonErrors = [];
+const jsonChannels = new Set();
+const text = new TextDecoder("utf-8", { fatal: true });
+const parses = (data, what) => {
+  try {
+    JSON.parse(text.decode(data));
+  } catch (e) {
+    jsonErrors.push([what, String(e)]);
+  }
+};
+for (let rec; (rec = stream.nextRecord()); ) {
+  if (rec.type === "Schema" && rec.encoding === "jsonschema") {
+    parses(rec.data, `schema ${rec.name}`);
+  } else if (rec.type === "Channel" && rec.messageEncoding === "json") {
+    jsonChannels.add(rec.id);
+  } else if (rec.type === "Message") {
+    messages.push(message(rec));
+    if (jsonChannels.has(rec.channelId)) {
+      parses(rec.data, `channel ${rec.channelId} sequence ${rec.sequence}`);
+    }
+  }
+}
+if (!stream.done()) {
+  throw new Error(`the stream reader did not reach the end magic (${stream.bytesRemaining()} bytes left)`);
+}
+
+// The same file through its summary and indexes.
+const readable = {
+  size: async () => BigInt(bytes.length),
+  read: async (offset, size) => bytes.subarray(Number(offset), Number(offset + size)),
+};
+const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
+const st = reader.statistics;
+if (!st) {
+  throw new Error("no statistics record in the summary");
+}
+const schemaName = (id) => (id === 0 ? "" : reader.schemasById.get(id).name);
+const schemaEncoding = (id) => (id === 0 ? "" : reader.schemasById.get(id).encoding);
+const out = {
+  summary: {
+    message_count: big(st.messageCount),
+    channel_count: st.channelCount,
+    schema_count: st.schemaCount,
+    attachment_count: st.attachmentCount,
+    metadata_count: st.metadataCount,
+    chunk_count: st.chunkCount,
+    chunk_compression: [...new Set(reader.chunkIndexes.map((c) => c.compression))].sort(),
+    channel_message_counts: Object.fromEntries(
+      [...st.channelMessageCounts].map(([id, n]) => [String(id), big(n)]),
+    ),
+  },
+  channels: Object.fromEntries(
+    [...reader.channelsById.values()].map((c) => [
+      String(c.id),
+      {
+        topic: c.topic,
+        message_encoding: c.messageEncoding,
+        metadata: Object.fromEntries(c.metadata),
+        schema_name: schemaName(c.schemaId),
+        schema_encoding: schemaEncoding(c.schemaId),
+      },
+    ]),
+  ),
+  messages,
+  json_errors: jsonErrors,
+  indexed_messages: [],
+  attachments: [],
+  metadata: [],
+};
+for await (const m of reader.readMessages({ validateCrcs: true })) {
+  out.indexed_messages.push(message(m));
+}
+for await (const a of reader.readAttachments({ validateCrcs: true })) {
+  out.attachments.push([a.name, a.mediaType, a.data.length]);
+}
+for await (const m of reader.readMetadata()) {
+  out.metadata.push([m.name, Object.fromEntries(m.metadata)]);
+}
+process.stdout.write(JSON.stringify(out).replace(/"\\u0000big:(\d+)"/g, "$1"));
