@@ -1,6 +1,6 @@
 # Convenience recipes; every one is a plain command that also works without `just`.
 
-# The whole test suite (sets up the Python peers first)
+# The whole test suite (sets up its peers first: the Python venv and the npm MCAP reader)
 test:
     bash scripts/test.sh
 
