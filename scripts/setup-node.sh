@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Foxglove app's MCAP reader, the second independent reader the tests check our
-# files with: npm @mcap/core and @foxglove/wasm-zstd, at the versions pinned in
+# files with: npm @mcap/core and @foxglove/wasm-zstd, and Foxglove's own JSON schemas
+# (@foxglove/schemas, checked with ajv), at the versions pinned in
 # crates/moos-mcap/tests/js/package-lock.json, into that folder's node_modules.
 # Needs Node.js (18 or later) and npm. Idempotent: an install that matches the lock file is
 # left as it is.

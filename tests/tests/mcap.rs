@@ -126,6 +126,21 @@ fn the_bench_log_is_complete_and_the_reference_readers_find_the_same_messages() 
     for t in ["/nav/pose", "/nav/path", "/nav/fix", "/log"] {
         assert!(topics.contains(&t), "{t}");
     }
+    // Every message of the derived channels was checked against Foxglove's own schema.
+    for (t, schema) in [
+        ("/nav/pose", "foxglove.PoseInFrame"),
+        ("/nav/path", "foxglove.PosesInFrame"),
+        ("/nav/fix", "foxglove.LocationFix"),
+        ("/log", "foxglove.Log"),
+    ] {
+        let n = f.messages.iter().filter(|m| &*m.topic == t).count() as u64;
+        assert_eq!(
+            py["foxglove_checked"][schema].as_u64().unwrap_or(0),
+            n,
+            "{t}: messages checked against {schema}"
+        );
+        assert!(n > 0 || t == "/log", "{t} has no message");
+    }
     assert!(
         f.messages
             .iter()

@@ -228,6 +228,18 @@ fn the_reference_readers_read_every_message_summary_included() {
     ] {
         assert!(names.iter().any(|n| n == want), "{want} not in {names:?}");
     }
+    // The derived channels' messages were checked against Foxglove's own schemas.
+    for schema in [
+        "foxglove.PoseInFrame",
+        "foxglove.PosesInFrame",
+        "foxglove.LocationFix",
+    ] {
+        assert!(
+            py["foxglove_checked"][schema].as_u64().unwrap_or(0) > 0,
+            "no {schema} message checked: {}",
+            py["foxglove_checked"]
+        );
+    }
     let odd_d = chans
         .as_object()
         .unwrap()
@@ -255,6 +267,53 @@ fn the_reference_readers_read_every_message_summary_included() {
         0,
         "the APPCAST lines reach /log only through pLogMCAP"
     );
+}
+
+#[test]
+fn the_derived_channels_match_foxglove_schemas_message_by_message() {
+    // Navigation for /nav/pose, /nav/path and /nav/fix, and /log entries of every level with
+    // text that needs escaping.
+    let msgs = feed();
+    let mut w = LogWriter::new(
+        Cursor::new(Vec::new()),
+        &run_info(),
+        LayoutOptions::default(),
+    )
+    .unwrap();
+    let t0 = 1_765_630_000_000_000_000u64;
+    for (i, m) in msgs.iter().enumerate() {
+        w.write_moos(m, t0 + i as u64 * 1000).unwrap();
+    }
+    let texts = [
+        "plain",
+        "a \"quoted\" path C:\\x",
+        "non-ASCII: 12° → ok",
+        "tab\tand\nnewline",
+    ];
+    for (level, text) in (1u8..=5).zip(texts.iter().cycle()) {
+        w.write_log(t0 + 10_000_000 + level as u64, level, "pGuideDCF", text)
+            .unwrap();
+    }
+    let bytes = w.finish_into_inner().unwrap().into_inner();
+    let d = tmp("foxglove");
+    let p = d.join("derived.mcap");
+    std::fs::write(&p, &bytes).unwrap();
+    let found = reference_read(&p);
+    let f = LogFile::parse(&bytes).unwrap();
+    for (topic, schema) in [
+        ("/nav/pose", "foxglove.PoseInFrame"),
+        ("/nav/path", "foxglove.PosesInFrame"),
+        ("/nav/fix", "foxglove.LocationFix"),
+        ("/log", "foxglove.Log"),
+    ] {
+        let n = f.messages.iter().filter(|m| &*m.topic == topic).count() as u64;
+        assert!(n > 0, "{topic}: no message");
+        assert_eq!(
+            found["foxglove_checked"][schema].as_u64().unwrap_or(0),
+            n,
+            "{topic}: messages checked against {schema}"
+        );
+    }
 }
 
 #[test]

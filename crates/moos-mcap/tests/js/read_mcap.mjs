@@ -2,13 +2,20 @@
 // package.json, with @foxglove/wasm-zstd for the zstd chunks) and prints what it found as JSON,
 // in the shape of ../read_mcap.py: the summary, channels, schemas, every message in file order
 // (the stream reader, CRCs checked), the attachments and the metadata records; and what of the
-// JSON messages and schemas JSON.parse rejects, as the app would. It also prints
+// JSON messages and schemas JSON.parse rejects, as the app would; and every message of a
+// `foxglove.*` schema checked against Foxglove's own JSON schema of that name (npm
+// @foxglove/schemas, with ajv), the schema we wrote against it field by field. It also prints
 // the messages as the indexed reader gives them (log-time order, through the summary and the
 // message indexes, as the app reads a file when it seeks). The Rust tests compare both with
 // what they wrote and with the Python reader.
 import { readFileSync } from "node:fs";
+import { createRequire } from "node:module";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import * as zstd from "@foxglove/wasm-zstd";
+
+const require = createRequire(import.meta.url);
+const Ajv = require("ajv");
+const foxglove = require("@foxglove/schemas/jsonschema");
 
 const path = process.argv[2];
 if (!path) {
@@ -40,22 +47,74 @@ const messages = [];
 const jsonErrors = [];
 const jsonChannels = new Set();
 const text = new TextDecoder("utf-8", { fatal: true });
-const parses = (data, what) => {
+const parsed = (data, what) => {
   try {
-    JSON.parse(text.decode(data));
+    return JSON.parse(text.decode(data));
   } catch (e) {
     jsonErrors.push([what, String(e)]);
+    return undefined;
   }
 };
+
+// Foxglove's schemas: each field we declare must be one of theirs, of the same type (they
+// may have more, optional ones); each message must validate against theirs.
+const ajv = new Ajv({ strict: false, allErrors: true });
+const foxgloveErrors = [];
+const foxgloveChecked = {};
+const validators = new Map(); // schema id -> [name, validate]
+const sameFields = (ours, theirs, at) => {
+  if (!theirs) {
+    foxgloveErrors.push([at, "not a field of Foxglove's schema"]);
+    return;
+  }
+  if (ours.type !== theirs.type) {
+    foxgloveErrors.push([at, `type ${ours.type}, Foxglove's is ${theirs.type}`]);
+  }
+  for (const [k, v] of Object.entries(ours.properties ?? {})) {
+    sameFields(v, (theirs.properties ?? {})[k], `${at}.${k}`);
+  }
+  if (ours.items) {
+    sameFields(ours.items, theirs.items, `${at}[]`);
+  }
+};
+const schemasSeen = new Set(); // the summary section repeats the schemas
+const schemaRecord = (rec) => {
+  if (!rec.name.startsWith("foxglove.") || schemasSeen.has(rec.id)) {
+    return;
+  }
+  schemasSeen.add(rec.id);
+  const theirs = foxglove[rec.name.slice("foxglove.".length)];
+  if (!theirs || theirs.title !== rec.name) {
+    foxgloveErrors.push([rec.name, "not one of Foxglove's schemas"]);
+    return;
+  }
+  const ours = parsed(rec.data, `schema ${rec.name}`);
+  if (ours) {
+    sameFields(ours, theirs, rec.name);
+  }
+  validators.set(rec.id, [rec.name, ajv.compile(theirs)]);
+};
+
+const channelSchema = new Map(); // channel id -> schema id
 for (let rec; (rec = stream.nextRecord()); ) {
   if (rec.type === "Schema" && rec.encoding === "jsonschema") {
-    parses(rec.data, `schema ${rec.name}`);
+    schemaRecord(rec);
   } else if (rec.type === "Channel" && rec.messageEncoding === "json") {
     jsonChannels.add(rec.id);
+    channelSchema.set(rec.id, rec.schemaId);
   } else if (rec.type === "Message") {
     messages.push(message(rec));
     if (jsonChannels.has(rec.channelId)) {
-      parses(rec.data, `channel ${rec.channelId} sequence ${rec.sequence}`);
+      const what = `channel ${rec.channelId} sequence ${rec.sequence}`;
+      const value = parsed(rec.data, what);
+      const check = validators.get(channelSchema.get(rec.channelId));
+      if (value !== undefined && check) {
+        const [name, validate] = check;
+        foxgloveChecked[name] = (foxgloveChecked[name] ?? 0) + 1;
+        if (!validate(value) && foxgloveErrors.length < 20) {
+          foxgloveErrors.push([`${name} ${what}`, ajv.errorsText(validate.errors)]);
+        }
+      }
     }
   }
 }
@@ -102,6 +161,8 @@ const out = {
   ),
   messages,
   json_errors: jsonErrors,
+  foxglove_errors: foxgloveErrors,
+  foxglove_checked: foxgloveChecked,
   indexed_messages: [],
   attachments: [],
   metadata: [],

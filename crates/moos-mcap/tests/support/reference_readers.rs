@@ -3,7 +3,8 @@
 //!
 //! - The reference Python reader (PyPI `mcap`, pinned 1.6.0, in `<repo>/.venv` from
 //!   scripts/setup-python.sh, or `$MOOS_LITE_PYTHON`): crates/moos-mcap/tests/read_mcap.py.
-//! - The reader of the Foxglove app (npm `@mcap/core` with `@foxglove/wasm-zstd`, pinned in
+//! - The reader of the Foxglove app (npm `@mcap/core` with `@foxglove/wasm-zstd`, and
+//!   Foxglove's own JSON schemas from `@foxglove/schemas`, checked with `ajv`; pinned in
 //!   crates/moos-mcap/tests/js/package-lock.json, installed by scripts/setup-node.sh; Node.js
 //!   from `$MOOS_LITE_NODE` or `node` on the PATH): crates/moos-mcap/tests/js/read_mcap.mjs.
 
@@ -90,8 +91,9 @@ pub fn python_read(path: &Path) -> Value {
 }
 
 /// What the Foxglove app's reader finds (read_mcap.mjs's JSON): the same fields as
-/// [`python_read`], plus `indexed_messages`, as its indexed reader gives them, and
-/// `json_errors`, the JSON messages and schemas that JSON.parse rejects.
+/// [`python_read`], plus `indexed_messages`, as its indexed reader gives them;
+/// `json_errors`, the JSON messages and schemas that JSON.parse rejects; `foxglove_errors`,
+/// what does not match Foxglove's schemas, and `foxglove_checked`, messages checked per schema.
 pub fn foxglove_read(path: &Path) -> Value {
     run_reader(
         node(),
@@ -103,8 +105,9 @@ pub fn foxglove_read(path: &Path) -> Value {
 
 /// Reads a file with both readers and asserts they find the same file: the same summary,
 /// channels, messages (in file order), attachments and metadata; the indexed reader the same
-/// messages, in log-time order; every JSON message and schema parses as the app parses it.
-/// Returns what they found.
+/// messages, in log-time order; every JSON message and schema parses as the app parses it; every
+/// `foxglove.*` schema and message matches Foxglove's own schema. Returns what they found, with
+/// `foxglove_checked` added.
 pub fn reference_read(path: &Path) -> Value {
     let py = python_read(path);
     let js = foxglove_read(path);
@@ -112,6 +115,12 @@ pub fn reference_read(path: &Path) -> Value {
         js["json_errors"],
         serde_json::json!([]),
         "{}: JSON the Foxglove app cannot parse",
+        path.display()
+    );
+    assert_eq!(
+        js["foxglove_errors"],
+        serde_json::json!([]),
+        "{}: not as Foxglove's schemas say",
         path.display()
     );
     for field in ["summary", "channels", "attachments", "metadata"] {
@@ -157,5 +166,7 @@ pub fn reference_read(path: &Path) -> Value {
         b.len(),
         a.len()
     );
-    py
+    let mut found = py;
+    found["foxglove_checked"] = js["foxglove_checked"].clone();
+    found
 }
