@@ -1,13 +1,14 @@
-// Reads an MCAP file with the reader of the Foxglove app (npm @mcap/core, pinned in
-// package.json, with @foxglove/wasm-zstd for the zstd chunks) and prints what it found as JSON,
-// in the shape of ../read_mcap.py: the summary, channels, schemas, every message in file order
-// (the stream reader, CRCs checked), the attachments and the metadata records; and what of the
-// JSON messages and schemas JSON.parse rejects, as the app would; and every message of a
-// `foxglove.*` schema checked against Foxglove's own JSON schema of that name (npm
-// @foxglove/schemas, with ajv), the schema we wrote against it field by field. It also prints
-// the messages as the indexed reader gives them (log-time order, through the summary and the
-// message indexes, as the app reads a file when it seeks). The Rust tests compare both with
-// what they wrote and with the Python reader.
+// Reads an MCAP file as the Foxglove app does and prints what it found as JSON, for the Rust
+// tests to compare with what they wrote and with ../read_mcap.py (same shape):
+// - the summary, channels, schemas, attachments and metadata records, with npm @mcap/core
+//   (@foxglove/wasm-zstd for the zstd chunks; versions pinned by package-lock.json);
+// - `messages`: every message in file order, read as a stream with CRCs checked;
+// - `indexed_messages`: the same through the summary and the message indexes (log-time order),
+//   as the app reads a file when it seeks;
+// - `json_errors`: the `json` messages and `jsonschema` schemas JSON.parse rejects;
+// - `foxglove_errors`, `foxglove_checked`: every `foxglove.*` schema compared field by field
+//   with Foxglove's own of that name (npm @foxglove/schemas), and every message on its
+//   channels validated against Foxglove's (ajv).
 import { readFileSync } from "node:fs";
 import { createRequire } from "node:module";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
