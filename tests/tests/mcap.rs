@@ -15,7 +15,7 @@ use moos_mcap::replay::{Filters, Window, select};
 
 #[path = "../../crates/moos-mcap/tests/support/reference_readers.rs"]
 mod reference_readers;
-use reference_readers::reference_read;
+use reference_readers::{derived_checked, reference_read};
 
 fn mcap_files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -127,18 +127,8 @@ fn the_bench_log_is_complete_and_the_reference_readers_find_the_same_messages() 
         assert!(topics.contains(&t), "{t}");
     }
     // Every message of the derived channels was checked against Foxglove's own schema.
-    for (t, schema) in [
-        ("/nav/pose", "foxglove.PoseInFrame"),
-        ("/nav/path", "foxglove.PosesInFrame"),
-        ("/nav/fix", "foxglove.LocationFix"),
-        ("/log", "foxglove.Log"),
-    ] {
-        let n = f.messages.iter().filter(|m| &*m.topic == t).count() as u64;
-        assert_eq!(
-            py["foxglove_checked"][schema].as_u64().unwrap_or(0),
-            n,
-            "{t}: messages checked against {schema}"
-        );
+    for (t, schema, n, checked) in derived_checked(&py, &f) {
+        assert_eq!(checked, n, "{t}: messages checked against {schema}");
         assert!(n > 0 || t == "/log", "{t} has no message");
     }
     assert!(

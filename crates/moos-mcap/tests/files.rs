@@ -18,7 +18,7 @@ use serde_json::Value as Json;
 
 #[path = "support/reference_readers.rs"]
 mod reference_readers;
-use reference_readers::reference_read;
+use reference_readers::{derived_checked, reference_read};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("moos-mcap-{name}-{}", std::process::id()));
@@ -300,19 +300,9 @@ fn the_derived_channels_match_foxglove_schemas_message_by_message() {
     std::fs::write(&p, &bytes).unwrap();
     let found = reference_read(&p);
     let f = LogFile::parse(&bytes).unwrap();
-    for (topic, schema) in [
-        ("/nav/pose", "foxglove.PoseInFrame"),
-        ("/nav/path", "foxglove.PosesInFrame"),
-        ("/nav/fix", "foxglove.LocationFix"),
-        ("/log", "foxglove.Log"),
-    ] {
-        let n = f.messages.iter().filter(|m| &*m.topic == topic).count() as u64;
+    for (topic, schema, n, checked) in derived_checked(&found, &f) {
         assert!(n > 0, "{topic}: no message");
-        assert_eq!(
-            found["foxglove_checked"][schema].as_u64().unwrap_or(0),
-            n,
-            "{topic}: messages checked against {schema}"
-        );
+        assert_eq!(checked, n, "{topic}: messages checked against {schema}");
     }
 }
 

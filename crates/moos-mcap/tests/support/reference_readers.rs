@@ -170,3 +170,25 @@ pub fn reference_read(path: &Path) -> Value {
     found["foxglove_checked"] = js["foxglove_checked"].clone();
     found
 }
+
+/// Each derived channel: (topic, its Foxglove schema, messages of `file` on it, messages the
+/// Foxglove check of [`reference_read`] validated against that schema).
+pub fn derived_checked(
+    found: &Value,
+    file: &moos_mcap::reader::LogFile,
+) -> Vec<(&'static str, &'static str, u64, u64)> {
+    use moos_mcap::foxglove::*;
+    [
+        (POSE_TOPIC, pose_in_frame_schema().0),
+        (PATH_TOPIC, poses_in_frame_schema().0),
+        (FIX_TOPIC, location_fix_schema().0),
+        (LOG_TOPIC, log_schema().0),
+    ]
+    .into_iter()
+    .map(|(topic, schema)| {
+        let n = file.messages.iter().filter(|m| &*m.topic == topic).count() as u64;
+        let checked = found["foxglove_checked"][schema].as_u64().unwrap_or(0);
+        (topic, schema, n, checked)
+    })
+    .collect()
+}
