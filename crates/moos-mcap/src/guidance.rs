@@ -616,15 +616,17 @@ mod tests {
     #[test]
     fn a_lost_input_is_reported_and_the_replay_resynchronises() {
         let log = live_log();
-        let at = |m: &Message, k: &[u8]| m.key.as_ref() == k && m.src.as_ref() == b"uSimAUV";
+        // The log without the 31st `key` from uSimAUV.
+        let without = |key: &[u8]| -> Vec<Message> {
+            let lost = log
+                .iter()
+                .filter(|m| m.key.as_ref() == key && m.src.as_ref() == b"uSimAUV")
+                .nth(30)
+                .unwrap();
+            log.iter().filter(|m| *m != lost).cloned().collect()
+        };
         // One NAV_Y (not the last input of its tick) the logger never got.
-        let lost = log
-            .iter()
-            .filter(|m| at(m, b"NAV_Y"))
-            .nth(30)
-            .unwrap()
-            .clone();
-        let missing: Vec<Message> = log.iter().filter(|m| **m != lost).cloned().collect();
+        let missing = without(b"NAV_Y");
         assert_eq!(missing.len(), log.len() - 1);
         let rep = replay_guidance(&file(&missing), "pGuideDCF", &[], 10).unwrap();
         assert_eq!((rep.mark_mismatches, rep.marks_not_found), (1, 0));
@@ -632,13 +634,7 @@ mod tests {
         assert_eq!(rep.ticks, 60);
 
         // The last input of a tick lost: that tick gets nothing, the next resynchronises.
-        let lost = log
-            .iter()
-            .filter(|m| at(m, b"NAV_SPEED"))
-            .nth(30)
-            .unwrap()
-            .clone();
-        let missing: Vec<Message> = log.iter().filter(|m| **m != lost).cloned().collect();
+        let missing = without(b"NAV_SPEED");
         let rep = replay_guidance(&file(&missing), "pGuideDCF", &[], 10).unwrap();
         assert_eq!(rep.marks_not_found, 1);
         assert_eq!(rep.mark_mismatches, 2);
