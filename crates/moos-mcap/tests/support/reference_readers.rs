@@ -157,8 +157,8 @@ pub fn reference_read(path: &Path) -> Value {
     let key = |m: &&Value| m.to_string();
     let mut a: Vec<&Value> = pm.iter().collect();
     let mut b: Vec<&Value> = indexed.iter().collect();
-    a.sort_by_key(key);
-    b.sort_by_key(key);
+    a.sort_by_cached_key(key);
+    b.sort_by_cached_key(key);
     assert!(
         a == b,
         "{}: the indexed reader found other messages ({} of {})",
