@@ -4,6 +4,7 @@
 //! `NAV_YAW_RATE` and `DESIRED_YAWRATE` degrees per second, clockwise positive.
 //! The paper: the same x and y; heading φ in radians counter-clockwise from east; yaw rate ω
 //! in rad/s counter-clockwise.
+//! Latitude and longitude are not converted here: `moos_lite::geodesy` does it as MOOS does.
 
 pub use dcf::frames::{
     compass_deg_to_paper, compass_rate_deg_s_to_paper, paper_rate_to_compass_deg_s,
@@ -15,15 +16,6 @@ pub use dcf::frames::{
 pub fn compass_deg_to_paper_near(deg: f64, near: f64) -> f64 {
     let phi = compass_deg_to_paper(deg);
     near + wrap(phi - near)
-}
-
-/// Local metres to latitude and longitude about an origin, on a sphere of radius 6 378 137 m
-/// (flat-earth approximation, good to centimetres over the few kilometres of a mission).
-pub fn local_to_latlon(x: f64, y: f64, lat0: f64, lon0: f64) -> (f64, f64) {
-    const R: f64 = 6_378_137.0;
-    let lat = lat0 + (y / R).to_degrees();
-    let lon = lon0 + (x / (R * lat0.to_radians().cos())).to_degrees();
-    (lat, lon)
 }
 
 #[cfg(test)]
@@ -54,12 +46,5 @@ mod tests {
             (phi - near - (-2.0f64).to_radians()).abs() < 1e-9,
             "{phi} {near}"
         );
-    }
-
-    #[test]
-    fn latlon_moves_the_right_way() {
-        let (lat, lon) = local_to_latlon(1000.0, 1000.0, 43.0, -70.0);
-        assert!(lat > 43.0 && lon > -70.0);
-        assert!((lat - 43.0 - 0.008983).abs() < 1e-5);
     }
 }

@@ -1,6 +1,7 @@
 //! moos-lite: the MOOS V10 protocol in Rust.
 //!
 //! - [`app`]: the MOOS app runtime (command line, AppTick, status, AppCast);
+//! - [`geodesy`]: latitude/longitude <-> local metres as MOOS's `CMOOSGeodesy` computes them;
 //! - [`ivp`]: MOOS-IvP string formats (polygons, node reports, AppCast);
 //! - [`launch`]: the ANTLER block (which processes a mission runs);
 //! - [`mission`]: the `.moos` mission-file reader;
@@ -14,6 +15,7 @@
 pub mod app;
 pub mod client;
 pub mod db;
+pub mod geodesy;
 pub mod ivp;
 pub mod launch;
 pub mod mission;

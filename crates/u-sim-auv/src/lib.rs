@@ -10,11 +10,12 @@ use std::path::PathBuf;
 use auv_sim::{Sonar, Vehicle, VehicleState};
 use dcf::Vec2;
 use dcf_moos::nav::{
-    compass_deg_to_paper, compass_rate_deg_s_to_paper, local_to_latlon,
-    paper_rate_to_compass_deg_s, paper_to_compass_deg, wrap,
+    compass_deg_to_paper, compass_rate_deg_s_to_paper, paper_rate_to_compass_deg_s,
+    paper_to_compass_deg, wrap,
 };
 use dcf_moos::{LabeledObstacle, format_contact, view_polygon};
 use moos_lite::app::{AppContext, AppInfo, MoosApp};
+use moos_lite::geodesy::{Geodesy, GeodesyError};
 use moos_lite::ivp::NodeReport;
 use moos_lite::mission::{Block, Mission, MissionError};
 use moos_lite::wire::Message;
@@ -51,6 +52,9 @@ pub struct USimAuv {
     min_clearance: f64,
     hits: u64,
     trajectory: Option<std::io::BufWriter<std::fs::File>>,
+    /// MOOS's geodesy about the mission's LatOrigin/LongOrigin, when it has both: NAV_LAT and
+    /// NAV_LONG from NAV_X/NAV_Y by its UTM pair, as uSimMarine computes them.
+    geodesy: Option<Geodesy>,
 }
 
 impl USimAuv {
@@ -99,10 +103,21 @@ impl USimAuv {
         ctx.notify("NAV_SPEED", s.surge.y);
         ctx.notify("NAV_YAW_RATE", paper_rate_to_compass_deg_s(s.yaw.y));
         ctx.notify("NAV_DEPTH", 0.0);
-        let latlon = self
-            .cfg
-            .origin
-            .map(|(lat0, lon0)| local_to_latlon(s.position.x, s.position.y, lat0, lon0));
+        let latlon = match self
+            .geodesy
+            .map(|g| g.utm_to_latlon(s.position.x, s.position.y))
+        {
+            Some(Ok(latlon)) => Some(latlon),
+            Some(Err(_)) => {
+                // Only far from the origin or across a UTM zone boundary (MOOS would not
+                // return at all there); one counted warning text, not one per position.
+                ctx.run_warning(
+                    "no latitude/longitude for this position: NAV_LAT/NAV_LONG not published",
+                );
+                None
+            }
+            None => None,
+        };
         if let Some((lat, lon)) = latlon {
             ctx.notify("NAV_LAT", lat);
             ctx.notify("NAV_LONG", lon);
@@ -224,7 +239,7 @@ impl MoosApp for USimAuv {
         block: &Block,
         mission: &Mission,
     ) -> Result<Self, MissionError> {
-        let (cfg, vehicle, obstacles) = read_config(block, mission)?;
+        let (cfg, vehicle, obstacles, geodesy) = read_config(block, mission)?;
         let trajectory = match &cfg.trajectory_file {
             Some(p) => Some(open_trajectory(p).map_err(|e| {
                 MissionError::BadValue {
@@ -268,6 +283,7 @@ impl MoosApp for USimAuv {
             min_clearance: f64::INFINITY,
             hits: 0,
             trajectory,
+            geodesy,
             cfg,
         };
         sim.min_clearance = sim.clearance(sim.state.position);
@@ -385,12 +401,14 @@ impl MoosApp for USimAuv {
     }
 }
 
-/// The block, the vehicle it describes and the obstacle file, read (nothing written).
+/// The block, the vehicle it describes, the obstacle file and the geodesy about the mission's
+/// origin, read (nothing written).
 fn read_config(
     block: &Block,
     mission: &Mission,
-) -> Result<(SimConfig, Vehicle, Vec<LabeledObstacle>), MissionError> {
+) -> Result<(SimConfig, Vehicle, Vec<LabeledObstacle>, Option<Geodesy>), MissionError> {
     let cfg = SimConfig::from_block(block, mission)?;
+    let geodesy = geodesy_about(cfg.origin, block, mission)?;
     let vehicle =
         Vehicle::new(&cfg.dynamics, cfg.sample_time).map_err(|e| cfg.dynamics_error(block, e))?;
     let obstacles = match &cfg.obstacle_file {
@@ -405,7 +423,36 @@ fn read_config(
         }
         None => Vec::new(),
     };
-    Ok((cfg, vehicle, obstacles))
+    Ok((cfg, vehicle, obstacles, geodesy))
+}
+
+/// MOOS's geodesy about the mission's origin, built once here; a bad origin is an error at
+/// the global that holds it.
+fn geodesy_about(
+    origin: Option<(f64, f64)>,
+    block: &Block,
+    mission: &Mission,
+) -> Result<Option<Geodesy>, MissionError> {
+    let Some((lat0, lon0)) = origin else {
+        return Ok(None);
+    };
+    Geodesy::new(lat0, lon0).map(Some).map_err(|e| {
+        let key = match e {
+            GeodesyError::BadOriginLongitude(_) => "LongOrigin",
+            _ => "LatOrigin",
+        };
+        let expected = "a latitude strictly between -90 and 90, a longitude within -180..180";
+        match mission.global(key) {
+            Some(entry) => entry.bad_value(expected, &e.to_string()),
+            None => MissionError::BadValue {
+                at: block.at.clone(),
+                key: key.into(),
+                value: String::new(),
+                expected: expected.into(),
+                hint: e.to_string(),
+            },
+        }
+    })
 }
 
 fn open_trajectory(p: &PathBuf) -> std::io::Result<std::io::BufWriter<std::fs::File>> {
