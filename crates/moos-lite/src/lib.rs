@@ -4,6 +4,7 @@
 //! - [`geodesy`]: latitude/longitude <-> local metres as MOOS's `CMOOSGeodesy` computes them;
 //! - [`ivp`]: MOOS-IvP string formats (polygons, node reports, AppCast);
 //! - [`launch`]: the ANTLER block (which processes a mission runs);
+//! - [`local_time`]: wall-clock dates as `ctime` prints them;
 //! - [`mission`]: the `.moos` mission-file reader;
 //! - [`wire`]: messages, packets, the banner (bytes <-> values, no I/O);
 //! - [`db`]: the variable store and subscription rules of a MOOSDB (pure state);
@@ -18,6 +19,7 @@ pub mod db;
 pub mod geodesy;
 pub mod ivp;
 pub mod launch;
+pub mod local_time;
 pub mod mission;
 pub mod server;
 pub mod wire;

@@ -3,6 +3,13 @@
 /// A double as a default C++ `ostream` writes it (`%g`, 6 significant digits): `0`, `0.306129`,
 /// `1e+09`. DB_QOS uses it.
 pub fn fmt_g(x: f64) -> String {
+    fmt_g_precision(x, 6)
+}
+
+/// A double as a C++ `ostream` writes it after `setprecision(digits)` in its default float
+/// notation (`%.<digits>g`): pLogger writes LOGSTART with 16 digits.
+pub fn fmt_g_precision(x: f64, digits: usize) -> String {
+    let digits = digits.max(1);
     if x == 0.0 {
         return "0".into();
     }
@@ -15,12 +22,12 @@ pub fn fmt_g(x: f64) -> String {
             "-inf".into()
         };
     }
-    // Round to 6 significant digits first: the exponent after rounding decides the notation.
-    let sci = format!("{x:.5e}");
+    // Round to the significant digits first: the exponent after rounding decides the notation.
+    let sci = format!("{x:.*e}", digits - 1);
     let (mantissa, exp) = sci.split_once('e').expect("`e` in {:e} output");
     let exp: i32 = exp.parse().expect("exponent");
-    if (-4..6).contains(&exp) {
-        let decimals = (5 - exp).max(0) as usize;
+    if (-4..digits as i32).contains(&exp) {
+        let decimals = (digits as i32 - 1 - exp).max(0) as usize;
         trim_zeros(format!("{x:.decimals$}"))
     } else {
         let sign = if exp < 0 { '-' } else { '+' };
@@ -94,6 +101,15 @@ pub fn push_padded(out: &mut Vec<u8>, bytes: &[u8], width: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sixteen_digits_as_plogger_writes_logstart() {
+        assert_eq!(fmt_g_precision(1765897374.123456, 16), "1765897374.123456");
+        assert_eq!(fmt_g_precision(1765897374.5, 16), "1765897374.5");
+        assert_eq!(fmt_g_precision(35318947480.25, 16), "35318947480.25");
+        assert_eq!(fmt_g_precision(1765897374.0, 16), "1765897374");
+        assert_eq!(fmt_g_precision(0.000_012_5, 3), "1.25e-05");
+    }
 
     #[test]
     fn g_format_like_cpp_streams() {

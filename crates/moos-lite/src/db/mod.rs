@@ -17,6 +17,7 @@ pub mod filter;
 pub mod format;
 pub mod qos;
 mod request;
+pub mod response;
 pub mod var;
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
@@ -29,6 +30,7 @@ use crate::wire::{DataType, Message, MsgType, Value};
 
 pub use filter::MsgFilter;
 pub use qos::Qos;
+pub use response::{ResponseError, ResponseList};
 pub use var::{RegisterInfo, Var};
 
 /// Default bound of a client's held mail, in messages.
@@ -134,6 +136,8 @@ pub struct Client {
     pub filters: Vec<MsgFilter>,
     pub qos: Qos,
     pub lost_mail: u64,
+    /// Write-consolidation period (s) from `--response`, sent in this client's TIMING replies.
+    pub response_period: f64,
 }
 
 impl Client {
@@ -151,6 +155,7 @@ impl Client {
             filters: Vec::new(),
             qos: Qos::default(),
             lost_mail: 0,
+            response_period: 0.0,
         }
     }
 
@@ -368,9 +373,11 @@ pub struct Db {
     clients: Clients,
     start_time: f64,
     summary_time: f64,
-    /// `--response` write-consolidation period sent in TIMING replies (dval2).
-    response_period: f64,
+    /// `--response`: each client's write-consolidation period, sent in its TIMING replies (dval2).
+    response: ResponseList,
     var_limit: usize,
+    /// `--event_log`: connects, registrations and creations waiting to be written (None: off).
+    events: Option<EventQueue>,
 }
 
 /// src of the placeholder built-ins made before the DB knows its community (§8).
@@ -388,8 +395,9 @@ impl Db {
             clients: Clients::new(DEFAULT_OUTBOX_LIMIT),
             start_time: now,
             summary_time: now,
-            response_period: 0.0,
+            response: ResponseList::default(),
             var_limit: DEFAULT_MAX_VARIABLES,
+            events: None,
         };
         for (key, data_type, dval) in [
             ("DB_TIME", DataType::DOUBLE, now),
@@ -434,9 +442,41 @@ impl Db {
         self.var_limit = limit;
     }
 
-    /// The write-consolidation period reported to async clients (`--response`), seconds.
-    pub fn set_response_period(&mut self, seconds: f64) {
-        self.response_period = seconds;
+    /// The write-consolidation periods reported to async clients (`--response`), looked up by
+    /// name when a client connects.
+    pub fn set_response(&mut self, list: ResponseList) {
+        self.response = list;
+    }
+
+    /// Starts keeping the events of `--event_log` (at most [`EVENT_QUEUE_LIMIT`] between two
+    /// [`Db::take_events`]; more are counted, not kept).
+    pub fn enable_event_log(&mut self) {
+        self.events.get_or_insert_with(EventQueue::default);
+    }
+
+    /// The events since the last call, and how many were dropped because too many waited.
+    pub fn take_events(&mut self, into: &mut Vec<DbEvent>) -> u64 {
+        match self.events.as_mut() {
+            Some(q) => {
+                into.extend(q.events.drain(..));
+                std::mem::take(&mut q.dropped)
+            }
+            None => 0,
+        }
+    }
+
+    fn event(&mut self, kind: DbEventKind, client: &[u8], detail: impl FnOnce() -> String) {
+        if let Some(q) = self.events.as_mut() {
+            if q.events.len() >= EVENT_QUEUE_LIMIT {
+                q.dropped += 1;
+            } else {
+                q.events.push_back(DbEvent {
+                    kind,
+                    client: String::from_utf8_lossy(client).into_owned(),
+                    detail: detail(),
+                });
+            }
+        }
     }
 
     pub fn community(&self) -> &Bytes {
@@ -506,7 +546,10 @@ impl Db {
                 String::from_utf8_lossy(&name).into_owned(),
             ));
         }
-        self.clients.insert(Client::new(name.clone(), asynchronous));
+        let mut client = Client::new(name.clone(), asynchronous);
+        client.response_period = self.response.period_for(&name);
+        self.clients.insert(client);
+        self.event(DbEventKind::Connect, &name, || "client connects".into());
         let mut event = b"connected=".to_vec();
         event.extend_from_slice(&name);
         self.publish(b"DB_EVENT", Value::String(event.into()), now);
@@ -522,6 +565,9 @@ impl Db {
         for v in self.vars.values_mut() {
             v.subscribers.remove(&name);
         }
+        self.event(DbEventKind::Disconnect, &name, || {
+            "client disconnects".into()
+        });
         let mut event = b"disconnected=".to_vec();
         event.extend_from_slice(&name);
         self.publish(b"DB_EVENT", Value::String(event.into()), now);
@@ -544,6 +590,7 @@ impl Db {
             return;
         };
         let name = c.name.clone();
+        let response_period = c.response_period;
         let is_notification = messages.iter().any(|m| m.msg_type == MsgType::NOTIFY);
         let mut rx: VecDeque<Message> = messages.into();
         let timing = if rx.front().is_some_and(|m| m.msg_type == MsgType::TIMING) {
@@ -552,7 +599,7 @@ impl Db {
                 c.qos.add(t.time, now);
             }
             t.dval = now;
-            t.dval2 = self.response_period;
+            t.dval2 = response_period;
             Some(t)
         } else {
             None
@@ -653,6 +700,10 @@ impl Db {
         }
         // what the DB keeps (the variable's value, held mail) must not keep the packet alive
         msg.detach();
+        if self.events.is_some() && !self.vars.contains_key(&msg.key) {
+            let key = String::from_utf8_lossy(&msg.key).into_owned();
+            self.event(DbEventKind::Create, &msg.src.clone(), || key);
+        }
         let Db {
             vars,
             clients,
@@ -716,6 +767,14 @@ impl Db {
             return;
         };
         let already = self.vars.contains_key(key);
+        if !already {
+            self.event(DbEventKind::Create, name, || {
+                String::from_utf8_lossy(key).into_owned()
+            });
+        }
+        self.event(DbEventKind::Register, name, || {
+            format!("{}@{interval:.1}", String::from_utf8_lossy(key))
+        });
         let var = self
             .vars
             .entry(key.clone())
@@ -740,6 +799,9 @@ impl Db {
         if name.is_empty() {
             return;
         }
+        self.event(DbEventKind::Wildcard, name, || {
+            String::from_utf8_lossy(spec).into_owned()
+        });
         let filter = MsgFilter::parse(spec);
         let matching: Vec<Bytes> = self
             .vars
@@ -800,6 +862,46 @@ impl Db {
         m.community = self.community.clone();
         self.notify(m, now);
     }
+}
+
+/// Events kept for `--event_log` between two takes; past it they are counted, not kept.
+pub const EVENT_QUEUE_LIMIT: usize = 65_536;
+
+/// What `--event_log` records (`MOOSDBLogger`'s events).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DbEventKind {
+    Connect,
+    Disconnect,
+    Register,
+    Wildcard,
+    Create,
+}
+
+impl DbEventKind {
+    /// The event's name as the reference writes it (upper case).
+    pub fn name(self) -> &'static str {
+        match self {
+            DbEventKind::Connect => "CONNECT",
+            DbEventKind::Disconnect => "DISCONNECT",
+            DbEventKind::Register => "REGISTER",
+            DbEventKind::Wildcard => "WILDCARD",
+            DbEventKind::Create => "CREATE",
+        }
+    }
+}
+
+/// One event: what happened, the client it concerns, details (`NAV_X@0.0` for a registration).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DbEvent {
+    pub kind: DbEventKind,
+    pub client: String,
+    pub detail: String,
+}
+
+#[derive(Debug, Default)]
+struct EventQueue {
+    events: VecDeque<DbEvent>,
+    dropped: u64,
 }
 
 #[cfg(test)]

@@ -107,6 +107,21 @@ fn async_timing_is_echoed_with_db_clock_and_consolidation_period() {
 }
 
 #[test]
+fn each_client_gets_its_response_period_in_the_timing_reply() {
+    let mut d = db();
+    d.set_response(crate::db::ResponseList::parse("x_app:20,*_instrument:250").unwrap());
+    for n in ["x_app", "gps_instrument", "other"] {
+        d.connect(b(n), true, T0).unwrap();
+    }
+    for (n, want) in [("x_app", 0.020), ("gps_instrument", 0.250), ("other", 0.0)] {
+        send(&mut d, n, vec![timing(T0 + 0.1)], T0 + 0.2);
+        let o = out(&mut d, n);
+        assert_eq!(o[0][0].msg_type, MsgType::TIMING);
+        assert_eq!(o[0][0].dval2, want, "{n}");
+    }
+}
+
+#[test]
 fn async_packet_without_timing_or_mail_gets_nothing() {
     let mut d = connected(&[("bob", true)]);
     let wake = send(&mut d, "bob", vec![note("X", "bob", 1.0, 0)], T0 + 0.1);
@@ -765,4 +780,50 @@ fn wildcard_filters_per_client_are_bounded() {
         MAX_FILTERS_PER_CLIENT
     );
     assert_eq!(d.stats().filters_refused, 5);
+}
+
+#[test]
+fn the_event_log_records_connects_registrations_and_creations() {
+    let mut d = db();
+    let mut ev = Vec::new();
+    d.connect(b("quiet"), true, T0).unwrap();
+    assert_eq!(d.take_events(&mut ev), 0);
+    assert!(ev.is_empty(), "off until enabled");
+    d.enable_event_log();
+    d.connect(b("a"), true, T0).unwrap();
+    send(&mut d, "a", vec![reg("X", "a", 0.5)], T0);
+    send(
+        &mut d,
+        "a",
+        vec![note("X", "a", 1.0, 0), note("Y", "a", 2.0, 0)],
+        T0,
+    );
+    send(&mut d, "a", vec![note("Y", "a", 3.0, 0)], T0);
+    send(
+        &mut d,
+        "a",
+        vec![wild(
+            MsgType::WILDCARD_REGISTER,
+            "VarPattern=N*,Interval=0",
+            "a",
+        )],
+        T0,
+    );
+    d.disconnect(b"a", T0);
+    assert_eq!(d.take_events(&mut ev), 0);
+    let got: Vec<(&str, &str, &str)> = ev
+        .iter()
+        .map(|e| (e.kind.name(), e.client.as_str(), e.detail.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("CONNECT", "a", "client connects"),
+            ("CREATE", "a", "X"),
+            ("REGISTER", "a", "X@0.5"),
+            ("CREATE", "a", "Y"),
+            ("WILDCARD", "a", "VarPattern=N*,Interval=0"),
+            ("DISCONNECT", "a", "client disconnects"),
+        ]
+    );
 }

@@ -53,6 +53,69 @@ impl Drop for AddressSlot {
     }
 }
 
+/// `--print_heart_beat`: one line a second on stderr, as the reference's server loop prints.
+async fn heart_beat(stop: CancellationToken) {
+    let mut tick = tokio::time::interval(Duration::from_secs(1));
+    loop {
+        tokio::select! {
+            _ = stop.cancelled() => return,
+            _ = tick.tick() => {
+                let t = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_secs());
+                eprintln!("DB::ServerLoop ticks at {t}");
+            }
+        }
+    }
+}
+
+/// `--event_log`: every half second, the DB's new events appended to the file in the
+/// reference's layout (`MOOSDBLogger`): local time, event, client, details.
+async fn event_log(file: std::fs::File, shared: Arc<Shared>, port: u16, stop: CancellationToken) {
+    use std::io::Write;
+    let mut out = io::BufWriter::new(file);
+    let mut events = Vec::new();
+    let line = |out: &mut io::BufWriter<std::fs::File>, name: &str, client: &str, detail: &str| {
+        let _ = writeln!(
+            out,
+            "{:<20} {:<20} {:<15} {} ",
+            crate::local_time::event_stamp(),
+            name,
+            client,
+            detail
+        );
+    };
+    line(&mut out, "DBSTART", "MOOSDB", &format!("Port={port}"));
+    let _ = out.flush();
+    let mut tick = tokio::time::interval(Duration::from_millis(500));
+    loop {
+        let stopping = tokio::select! {
+            _ = stop.cancelled() => true,
+            _ = tick.tick() => false,
+        };
+        if stopping {
+            // sessions are ending: give their disconnects a moment to reach the DB
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        events.clear();
+        let dropped = shared.lock().db.take_events(&mut events);
+        for e in &events {
+            line(&mut out, e.kind.name(), &e.client, &e.detail);
+        }
+        if dropped > 0 {
+            line(
+                &mut out,
+                "DROPPED",
+                "MOOSDB",
+                &format!("{dropped} events not logged: too many at once"),
+            );
+        }
+        if out.flush().is_err() || stopping {
+            return;
+        }
+    }
+}
+
 /// A bound MOOSDB server, not yet running.
 pub struct Server {
     listener: TcpListener,
@@ -101,6 +164,25 @@ impl Server {
         );
         let stop = CancellationToken::new();
         let mut sessions = JoinSet::new();
+        let mut background = JoinSet::new();
+        if shared.config.print_heart_beat {
+            background.spawn(heart_beat(stop.clone()));
+        }
+        if let Some(path) = shared.config.event_log.clone() {
+            let file = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&path)
+                .map_err(|e| {
+                    io::Error::new(e.kind(), format!("--event_log {}: {e}", path.display()))
+                })?;
+            background.spawn(event_log(
+                file,
+                shared.clone(),
+                local_addr.port(),
+                stop.clone(),
+            ));
+        }
         let per_address = Arc::new(PerAddress::default());
         tokio::pin!(shutdown);
         loop {
@@ -150,6 +232,8 @@ impl Server {
         if tokio::time::timeout(SHUTDOWN_GRACE, drain).await.is_err() {
             sessions.abort_all();
         }
+        // the event log writes the last disconnects before it ends
+        while background.join_next().await.is_some() {}
         Ok(())
     }
 

@@ -19,13 +19,14 @@ mod log_limit;
 mod session;
 
 use std::net::{Ipv4Addr, SocketAddr};
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use crate::db::{
     DEFAULT_MAX_VARIABLES, DEFAULT_OUTBOX_BYTES, DEFAULT_OUTBOX_LIMIT, DEFAULT_OUTBOX_TOTAL_BYTES,
-    Db,
+    Db, ResponseList,
 };
 use crate::wire::DEFAULT_MAX_PACKET_SIZE;
 
@@ -77,6 +78,17 @@ pub struct ServerConfig {
     /// Client addresses allowed to connect; empty (the default) allows every address. Others
     /// are closed before the banner is read.
     pub allow: AllowList,
+    /// `--response`: each client's write-consolidation period, sent in its TIMING replies.
+    pub response: ResponseList,
+    /// `--warning_latency`: a packet whose first NOTIFY is older than this (times the warp) gets
+    /// a warning line (rate-limited); 50 ms as in the reference.
+    pub warning_latency: Duration,
+    /// `tcpnodelay`: Nagle off on every connection (the reference build's default too).
+    pub tcp_nodelay: bool,
+    /// `--event_log`: append connects, disconnects, registrations and creations to this file.
+    pub event_log: Option<PathBuf>,
+    /// `--print_heart_beat`: a line on stderr every second.
+    pub print_heart_beat: bool,
 }
 
 impl Default for ServerConfig {
@@ -97,6 +109,11 @@ impl Default for ServerConfig {
             handshake_delay: Duration::ZERO,
             hostname: hostname(),
             allow: AllowList::default(),
+            response: ResponseList::default(),
+            warning_latency: Duration::from_millis(50),
+            tcp_nodelay: true,
+            event_log: None,
+            print_heart_beat: false,
         }
     }
 }
@@ -189,6 +206,10 @@ impl Shared {
         db.set_outbox_limit(config.outbox_limit);
         db.set_outbox_bytes(config.outbox_bytes, config.outbox_total_bytes);
         db.set_max_variables(config.max_variables);
+        db.set_response(config.response.clone());
+        if config.event_log.is_some() {
+            db.enable_event_log();
+        }
         Shared {
             state: Mutex::new(State {
                 db,

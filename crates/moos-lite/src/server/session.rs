@@ -19,6 +19,28 @@ use crate::server::log_limit::{Budget, limited};
 use crate::server::{Counters, HANDSHAKE_MAX_PACKET, Shared};
 use crate::wire::{DataType, Message, MsgType, WireError, check_banner};
 
+/// `--warning_latency` (`ThreadedCommServer::ProcessClient`): the first NOTIFY of a packet that
+/// is older than the latency (in MOOS time) is named in a warning, within the log budget.
+fn warn_if_late(shared: &Shared, who: &str, messages: &[Message], now: f64) {
+    let Some(m) = messages.iter().find(|m| m.msg_type == MsgType::NOTIFY) else {
+        return;
+    };
+    let late = now - m.time;
+    if late > shared.config.warning_latency.as_secs_f64() * shared.config.time_warp {
+        limited!(
+            shared.log,
+            "late",
+            warn,
+            client = %who,
+            "message {} from {} is {:.0} ms delayed (--warning_latency {} ms)",
+            m.key_str(),
+            m.src_str(),
+            late * 1000.0,
+            shared.config.warning_latency.as_millis()
+        );
+    }
+}
+
 /// A client whose writer is this many replies behind is not read until it catches up.
 const MAX_PENDING_REPLIES: usize = 64;
 
@@ -34,7 +56,7 @@ pub(super) async fn run(
     shared: Arc<Shared>,
     shutdown: CancellationToken,
 ) {
-    let _ = stream.set_nodelay(true);
+    let _ = stream.set_nodelay(shared.config.tcp_nodelay);
     let Some(client) = handshake(stream, peer, &shared, &shutdown).await else {
         Counters::bump(&shared.counters.handshake_failures);
         return;
@@ -250,8 +272,9 @@ async fn serve(client: Joined, shared: &Arc<Shared>, shutdown: CancellationToken
         };
         deadline = Instant::now() + client_timeout;
         Counters::bump(&shared.counters.packets_in);
+        let now = shared.now();
+        warn_if_late(shared, &who, &packet.messages, now);
         let pending = {
-            let now = shared.now();
             let mut st = shared.lock();
             wake.clear();
             st.db.on_packet(&name, packet.messages, now, &mut wake);
