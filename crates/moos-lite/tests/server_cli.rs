@@ -128,7 +128,7 @@ fn help_says_loopback_by_default_and_shows_the_limits() {
         "[default: 1048576]",
         "[default: 16777216]",
         "[default: 268435456]",
-        "[default: 5]",
+        "else 5]",
     ] {
         assert!(help.contains(needle), "--help lacks {needle}:\n{help}");
     }
@@ -276,4 +276,196 @@ fn a_bad_allow_entry_is_a_usage_error() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// Starts moosdb-lite with `args`, its stderr kept, and waits until it listens on `port`.
+async fn start_listening(args: &[&str], port: u16) -> (Db, std::path::PathBuf) {
+    let started = start_logged(args, &format!("listening-{port}"));
+    let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    for _ in 0..100 {
+        if tokio::net::TcpStream::connect(addr).await.is_ok() {
+            return started;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    panic!("moosdb-lite {args:?} never listened on {port}");
+}
+
+fn mission_with(name: &str, text: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("moosdb-lite-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mission = dir.join("mission.moos");
+    std::fs::write(&mission, text).unwrap();
+    (dir, mission)
+}
+
+#[tokio::test]
+async fn pantlers_command_line_with_a_run_name_and_every_moosdb_flag_starts_it() {
+    let port = free_port();
+    let (dir, mission) = mission_with(
+        "pantler",
+        &format!("ServerPort = {port}\nCommunity = alpha\n"),
+    );
+    let m = mission.to_str().unwrap();
+    // exactly what pAntler runs for `Run = MOOSDB`: the mission file and the run name
+    let (mut db, log) = start_listening(&[m, "MOOSDB"], port).await;
+    let w = join(port, "probe").await;
+    assert_eq!(w.community.as_ref(), b"alpha");
+    drop(db);
+    // ... followed by a line's ExtraProcessParams: every flag of `MOOSDB --help`
+    let port2 = free_port();
+    let flags = [
+        format!("--moos_port={port2}"),
+        "--moos_suicide_disable".into(),
+        "--moos_suicide_channel=224.1.1.11".into(),
+        "--moos_suicide_port=9010".into(),
+        "--moos_suicide_phrase=bye".into(),
+        "--moos_suicide_print".into(),
+        "--moos_no_colour".into(),
+        "--dns".into(),
+        "--single_threaded".into(),
+        "--moos_boost".into(),
+        "--moos_timeout=8".into(),
+        "--response=x_app:20,*_instrument:0".into(),
+        "--warning_latency=100".into(),
+        "--tcpnodelay".into(),
+        "--audit_port=9020".into(),
+        "--print_heart_beat".into(),
+        "--webserver_port=9080".into(),
+        "--moos_community=bravo".into(),
+        "--moos_time_warp=2".into(),
+    ];
+    let mut args = vec![m, "MOOSDB"];
+    args.extend(flags.iter().map(String::as_str));
+    let log2;
+    (db, log2) = start_listening(&args, port2).await;
+    let w = join(port2, "probe2").await;
+    assert_eq!(w.community.as_ref(), b"bravo");
+    // the heart beat is printed every second
+    tokio::time::sleep(Duration::from_millis(1300)).await;
+    drop(db);
+    let said = std::fs::read_to_string(&log).unwrap();
+    let said2 = std::fs::read_to_string(&log2).unwrap();
+    assert!(!said.contains("no effect"), "no flag, no note: {said}");
+    for flag in [
+        "--moos_suicide_disable: no effect here",
+        "--moos_suicide_channel: no effect here",
+        "-d/--dns: no effect here",
+        "-s/--single_threaded: no effect here",
+        "-b/--moos_boost: no effect here",
+        "--audit_port: no effect here",
+        "--webserver_port: no effect here",
+        "remote-kill",
+        "--response: clients matched in this order: *_instrument:0ms, x_app:20ms",
+        "DB::ServerLoop ticks at",
+    ] {
+        assert!(said2.contains(flag), "`{flag}` in {said2}");
+    }
+    assert!(!said2.contains('\u{1b}'), "no colour codes: {said2}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[tokio::test]
+async fn the_db_block_of_the_mission_sets_what_the_globals_do_not() {
+    let port = free_port();
+    let (dir, mission) = mission_with(
+        "block",
+        &format!(
+            "ServerPort = {port}\nProcessConfig = MOOSDB\n{{\n  Community = fromblock\n  ClientTimeout = 0.5\n  WebServerPort = 9080\n}}\n"
+        ),
+    );
+    let (_db, log) = start_listening(
+        &[mission.to_str().unwrap(), "MOOSDB", "-d", "-s", "-b"],
+        port,
+    )
+    .await;
+    let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    let (mut raw, w) = Raw::join(addr, "quiet", true).await;
+    assert_eq!(w.community.as_ref(), b"fromblock");
+    // ClientTimeout = 0.5: a silent client is dropped well before the 5 s default
+    let t0 = std::time::Instant::now();
+    assert!(raw.closed_without_reply(Duration::from_secs(4)).await);
+    assert!(t0.elapsed() < Duration::from_secs(3), "{:?}", t0.elapsed());
+    let said = std::fs::read_to_string(&log).unwrap();
+    for note in [
+        "mission.moos:6: WebServerPort = 9080: no effect here",
+        "-d/--dns: no effect here",
+        "-s/--single_threaded: no effect here",
+        "-b/--moos_boost: no effect here",
+    ] {
+        assert!(said.contains(note), "`{note}` in {said}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[tokio::test]
+async fn response_reaches_each_client_in_its_timing_reply_and_the_event_log_records_it() {
+    let port = free_port();
+    let (dir, _) = mission_with("events", "");
+    let events = dir.join("events.txt");
+    let (db, _) = start_listening(
+        &[
+            &format!("--moos_port={port}"),
+            "--response=x_app:20,*_instrument:250",
+            &format!("--event_log={}", events.display()),
+        ],
+        port,
+    )
+    .await;
+    let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    for (name, want) in [("x_app", 0.020), ("gps_instrument", 0.250), ("other", 0.0)] {
+        let (mut raw, _) = Raw::join(addr, name, true).await;
+        raw.send(&[
+            server_support::timing(),
+            server_support::register("NAV_X", 0.0),
+        ])
+        .await;
+        let p = raw.expect_packet().await;
+        assert_eq!(p.messages[0].msg_type, MsgType::TIMING);
+        assert_eq!(p.messages[0].dval2, want, "{name}");
+    }
+    tokio::time::sleep(Duration::from_millis(700)).await;
+    let log = std::fs::read_to_string(&events).unwrap();
+    drop(db);
+    let lines: Vec<Vec<&str>> = log
+        .lines()
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    // `HH:MM:SS D/M/YYYY EVENT client details`
+    assert_eq!(
+        &lines[0][2..],
+        ["DBSTART", "MOOSDB", &format!("Port={port}")]
+    );
+    assert!(
+        lines
+            .iter()
+            .any(|l| l[2..] == ["CONNECT", "x_app", "client", "connects"])
+    );
+    assert!(lines.iter().any(|l| l[2..] == ["CREATE", "x_app", "NAV_X"]));
+    assert!(
+        lines
+            .iter()
+            .any(|l| l[2..] == ["REGISTER", "gps_instrument", "NAV_X@0.0"])
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn print_version_exits_and_a_bad_response_list_is_exit_code_2() {
+    let out = Command::new(env!("CARGO_BIN_EXE_moosdb-lite"))
+        .arg("--moos_print_version")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("moosdb-lite"));
+    let out = Command::new(env!("CARGO_BIN_EXE_moosdb-lite"))
+        .args(["--response=x_app:soon", "--moos_port=1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("`x_app:soon`"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
