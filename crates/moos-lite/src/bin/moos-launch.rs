@@ -1,5 +1,6 @@
 //! `moos-launch mission.moos`: starts a mission's processes as pAntler does, from its ANTLER
-//! block, with each child's output prefixed by its run name. Ctrl-C stops them all.
+//! block (`App mission.moos RunName [ExtraProcessParams...]`), with each child's output prefixed
+//! by its run name. Ctrl-C stops them all: the apps first, then the MOOSDB.
 //!
 //! `--until VAR=VALUE` and `--timeout SECONDS` (MOOS time) end the mission when a condition
 //! holds on the bus, as pMissionEval and uMayFinish do; the exit code says whether it passed.
@@ -58,6 +59,13 @@ struct Args {
     /// Restart the MOOSDB this many times at most when it dies during the mission (0: never).
     #[arg(long, value_name = "N", default_value_t = 3)]
     db_restarts: u32,
+    /// Wall seconds between --until holding and the first stop signal, so that every app
+    /// (a logger above all) takes the mail that ended the mission.
+    #[arg(long, value_name = "SECONDS", default_value_t = 1.0)]
+    drain: f64,
+    /// Wall seconds each process has to exit after SIGTERM before it is killed.
+    #[arg(long, value_name = "SECONDS", default_value_t = 5.0)]
+    stop_grace: f64,
 }
 
 /// An app that exits with code 2 this soon after its start refused its configuration: the
@@ -75,6 +83,10 @@ struct Running {
 }
 
 fn find_exe(app: &str, bin_dir: Option<&Path>) -> Option<PathBuf> {
+    if app.contains('/') {
+        let p = PathBuf::from(app);
+        return p.is_file().then_some(p);
+    }
     let mut dirs: Vec<PathBuf> = Vec::new();
     if let Some(d) = bin_dir {
         dirs.push(d.to_path_buf());
@@ -214,20 +226,32 @@ async fn preflight(name: &str, exe: &Path, args: &[String]) -> Result<()> {
     Ok(())
 }
 
-/// Stops the children last-started first: SIGTERM, then SIGKILL after a grace period.
-async fn stop_all(children: &mut Vec<Running>) {
-    for r in children.iter().rev() {
-        if let Some(pid) = r.child.id() {
-            let _ = kill(Pid::from_raw(pid as i32), Signal::SIGTERM);
+/// Stops the children in two rounds: every app (last started first), then the MOOSDB, so no app
+/// loses its DB while it runs. Each round sends SIGTERM to all of its processes, then waits for
+/// each at most `grace` before killing it.
+async fn stop_all(
+    children: &mut Vec<Running>,
+    plan: &[(RunSpec, PathBuf, Vec<String>)],
+    grace: Duration,
+) {
+    let is_db = |r: &Running| plan.get(r.plan).is_some_and(|(s, _, _)| s.is_moosdb());
+    for db_round in [false, true] {
+        let round: Vec<usize> = (0..children.len())
+            .rev()
+            .filter(|&i| is_db(&children[i]) == db_round)
+            .collect();
+        for &i in &round {
+            if let Some(pid) = children[i].child.id() {
+                let _ = kill(Pid::from_raw(pid as i32), Signal::SIGTERM);
+            }
         }
-    }
-    for r in children.iter_mut().rev() {
-        match tokio::time::timeout(Duration::from_secs(3), r.child.wait()).await {
-            Ok(_) => {}
-            Err(_) => {
+        for &i in &round {
+            let r = &mut children[i];
+            if tokio::time::timeout(grace, r.child.wait()).await.is_err() {
                 eprintln!(
-                    "moos-launch: {} ignored SIGTERM for 3 s: killing it",
-                    r.name
+                    "moos-launch: {} ignored SIGTERM for {:.1} s: killing it",
+                    r.name,
+                    grace.as_secs_f64()
                 );
                 let _ = r.child.kill().await;
             }
@@ -291,6 +315,17 @@ async fn run(args: Args) -> Result<Outcome> {
             );
         }
     }
+    for (what, v) in [("--drain", args.drain), ("--stop-grace", args.stop_grace)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Usage(if what == "--drain" {
+                "--drain must be a number of seconds, 0 or more"
+            } else {
+                "--stop-grace must be a number of seconds, 0 or more"
+            })
+            .into());
+        }
+    }
+    let grace = Duration::from_secs_f64(args.stop_grace);
     let mission_arg = args.mission.to_string_lossy().into_owned();
 
     // Resolve every executable before starting anything: no partial start.
@@ -311,11 +346,7 @@ async fn run(args: Args) -> Result<Outcome> {
                 spec.line
             )
         })?;
-        let mut a = vec![mission_arg.clone()];
-        if let Some(alias) = &spec.alias {
-            a.push(alias.clone());
-        }
-        plan.push((spec.clone(), exe, a));
+        plan.push((spec.clone(), exe, spec.launch_args(&mission_arg)));
     }
 
     // Every app that can check its block does so before anything starts.
@@ -340,12 +371,12 @@ async fn run(args: Args) -> Result<Outcome> {
                 children.push(r)
             }
             Err(e) => {
-                stop_all(&mut children).await;
+                stop_all(&mut children, &plan, grace).await;
                 return Err(e);
             }
         }
         if spec.is_moosdb() && !wait_for_port(&host, port, Duration::from_secs(10)).await {
-            stop_all(&mut children).await;
+            stop_all(&mut children, &plan, grace).await;
             bail!("the MOOSDB did not listen on {host}:{port} within 10 s");
         }
     }
@@ -433,7 +464,12 @@ async fn run(args: Args) -> Result<Outcome> {
         }
         _ => eprintln!("moos-launch: stopping"),
     }
-    stop_all(&mut children).await;
+    if outcome == Outcome::Passed && args.drain > 0.0 {
+        // the apps are still running: let each take the mail that made --until hold
+        tokio::time::sleep(Duration::from_secs_f64(args.drain)).await;
+    }
+    stop_all(&mut children, &plan, grace).await;
+    eprintln!("moos-launch: every process stopped (the apps first, then the MOOSDB)");
     Ok(outcome)
 }
 

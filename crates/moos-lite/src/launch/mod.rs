@@ -10,7 +10,10 @@
 //! }
 //! ```
 //!
-//! Each app is started as `App mission.moos [Alias]`, the way pAntler starts it.
+//! Each process is started the way pAntler starts it: `App mission.moos RunName`, where RunName
+//! is the `~ Alias`, else the executable's name without its directory, followed by the words of
+//! the `ExtraProcessParams = NAME` launch option (`NAME = a,b,c` in the ANTLER block). With
+//! `InhibitMOOSParams = true` the mission file and the run name are left out.
 
 use std::time::Duration;
 
@@ -25,14 +28,46 @@ pub struct RunSpec {
     pub alias: Option<String>,
     /// Launch options after `@` (`NewConsole = false`, ...), as written.
     pub options: Vec<(String, String)>,
+    /// The words of the `ExtraProcessParams` option, resolved in the ANTLER block.
+    pub extra_params: Vec<String>,
     /// Where the line is, for messages.
     pub line: usize,
 }
 
 impl RunSpec {
-    /// The name the process runs under: its alias, else its executable name.
+    /// The name the process runs under: its alias, else its executable's name without the
+    /// directory (pAntler's rule: `Run = ../bin/pHelmIvP` runs as `pHelmIvP`).
     pub fn run_name(&self) -> &str {
-        self.alias.as_deref().unwrap_or(&self.app)
+        self.alias
+            .as_deref()
+            .unwrap_or_else(|| self.app.rsplit('/').next().unwrap_or(&self.app))
+    }
+
+    /// A launch option's value (option names ignore case, as pAntler's do).
+    pub fn option(&self, key: &str) -> Option<&str> {
+        self.options
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(key))
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// `InhibitMOOSParams = true`: start the process without the mission file and run name.
+    pub fn inhibits_moos_params(&self) -> bool {
+        self.option("InhibitMOOSParams").is_some_and(|v| {
+            v.eq_ignore_ascii_case("true") || v.parse::<f64>().is_ok_and(|n| n > 0.0)
+        })
+    }
+
+    /// The arguments pAntler gives this process: `mission RunName` (unless
+    /// `InhibitMOOSParams`), then the `ExtraProcessParams` words.
+    pub fn launch_args(&self, mission: &str) -> Vec<String> {
+        let mut a = Vec::new();
+        if !self.inhibits_moos_params() {
+            a.push(mission.to_string());
+            a.push(self.run_name().to_string());
+        }
+        a.extend(self.extra_params.iter().cloned());
+        a
     }
 
     /// Whether this line starts the MOOSDB itself.
@@ -78,6 +113,7 @@ impl RunSpec {
             app: app.to_string(),
             alias,
             options,
+            extra_params: Vec::new(),
             line: e.at.line,
         })
     }
@@ -94,10 +130,28 @@ pub struct Antler {
 impl Antler {
     pub fn from_mission(m: &Mission) -> Result<Antler, MissionError> {
         let block = m.require_block("ANTLER")?;
-        let runs = block
+        let mut runs = block
             .all("Run")
             .map(RunSpec::parse)
             .collect::<Result<Vec<_>, _>>()?;
+        for (r, e) in runs.iter_mut().zip(block.all("Run")) {
+            let Some(name) = r.option("ExtraProcessParams").map(str::to_string) else {
+                continue;
+            };
+            let Some(p) = block.get(&name) else {
+                return Err(e.bad_value(
+                    &format!("an `{name} = ...` line in the ANTLER block for ExtraProcessParams"),
+                    &format!("add `{name} = --flag,--other=1` to the ANTLER block"),
+                ));
+            };
+            r.extra_params = p
+                .value
+                .split(',')
+                .map(str::trim)
+                .filter(|w| !w.is_empty())
+                .map(str::to_string)
+                .collect();
+        }
         if runs.is_empty() {
             return Err(MissionError::BadValue {
                 at: block.at.clone(),
@@ -172,6 +226,39 @@ mod tests {
         assert_eq!(a.runs[2].run_name(), "pGuideDCF_a");
         assert_eq!(a.runs[3].run_name(), "pLogMCAP");
         assert_eq!(a.runs[3].line, 7);
+    }
+
+    #[test]
+    fn launch_lines_are_pantlers() {
+        let a = antler(
+            "ProcessConfig = ANTLER\n{\n Run = MOOSDB @ NewConsole = false, ExtraProcessParams = DbArgs\n \
+             Run = ../bin/pHelmIvP @ NewConsole = false\n Run = uTimerScript @ NewConsole = false ~ uTimer_b\n \
+             Run = iGPS @ inhibitmoosparams = true, ExtraProcessParams = gps\n \
+             DbArgs = --moos_suicide_disable, --response=*:0\n gps = /dev/ttyS0,4800\n}\n",
+        )
+        .unwrap();
+        let args: Vec<Vec<String>> = a.runs.iter().map(|r| r.launch_args("m.moos")).collect();
+        assert_eq!(
+            args,
+            vec![
+                vec![
+                    "m.moos",
+                    "MOOSDB",
+                    "--moos_suicide_disable",
+                    "--response=*:0"
+                ],
+                vec!["m.moos", "pHelmIvP"],
+                vec!["m.moos", "uTimer_b"],
+                vec!["/dev/ttyS0", "4800"],
+            ]
+            .into_iter()
+            .map(|v| v.into_iter().map(String::from).collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+        );
+        assert_eq!(a.runs[1].run_name(), "pHelmIvP");
+        let e = antler("ProcessConfig = ANTLER\n{\n Run = uX @ ExtraProcessParams = nope\n}\n")
+            .unwrap_err();
+        assert_eq!(e.location().unwrap().line, 3);
     }
 
     #[test]
