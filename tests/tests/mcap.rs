@@ -140,6 +140,57 @@ fn the_bench_log_is_complete_and_the_reference_readers_find_the_same_messages() 
     );
 }
 
+/// `moos-mcap to-alog` of a live log (warp 10) writes pLogger's header: the real wall-clock
+/// date the log opened (not one built from warped MOOS time), the logger's start in MOOS time,
+/// and times with five decimals.
+#[test]
+fn to_alog_of_a_live_log_has_ploggers_header_with_the_real_date() {
+    let (_, log) = bench_log();
+    let alog = log.with_extension("alog");
+    let out = Command::new(bin_dir().join("moos-mcap"))
+        .args(["to-alog", log.to_str().unwrap(), alog.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&alog).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let rule = "%".repeat(59);
+    assert_eq!(lines[0], rule);
+    assert!(lines[1].starts_with("%% LOG FILE:       "), "{}", lines[1]);
+    assert!(lines[2].starts_with("%% FILE OPENED ON  "), "{}", lines[2]);
+    assert!(lines[3].starts_with("%% LOGSTART        "), "{}", lines[3]);
+    assert_eq!(lines[4], rule);
+    // the date is today's, from the wall clock
+    let opened = lines[2].trim_start_matches("%% FILE OPENED ON  ");
+    let year: i64 = opened.rsplit(' ').next().unwrap().parse().unwrap();
+    let now_year = 1970 + (moos_lite::local_time::unix_now() / (365.2425 * 86_400.0)) as i64;
+    assert!((year - now_year).abs() <= 1, "{opened}");
+    // LOGSTART is MOOS time, warped: about 10 x the Unix time at warp 10
+    let logstart: f64 = lines[3][19..].trim().parse().unwrap();
+    let ratio = logstart / moos_lite::local_time::unix_now();
+    assert!((ratio - 10.0).abs() < 0.01, "LOGSTART {logstart}");
+    assert_eq!(
+        &lines[3][19..].len(),
+        &20,
+        "LOGSTART in 20 columns: {}",
+        lines[3]
+    );
+    // every line's time has five decimals, in 15 columns
+    for l in &lines[5..] {
+        let t = l.split(' ').next().unwrap();
+        assert_eq!(t.split('.').nth(1).map(str::len), Some(5), "{l}");
+        assert!(l.len() > 16 && l.as_bytes()[15] == b' ', "{l}");
+    }
+    // and it reads back
+    let (h, e) = moos_mcap::alog::parse(&text).unwrap();
+    assert_eq!(h.logstart, logstart);
+    assert!(e.iter().any(|e| e.key == "DCF_COMPLETE"));
+}
+
 #[test]
 fn the_guidance_replay_reproduces_its_own_recording_and_shows_a_changed_parameter() {
     let (_, log) = bench_log();

@@ -1,16 +1,21 @@
 //! pLogger's `.alog` text, both ways.
 //!
 //! ```text
-//! %% LOGFILE:       /home/auv/logs/bench_13_12_2026_____12_00_00.alog
-//! %% FILE OPENED ON Sun Dec 13 12:00:00 2026
-//! %% LOGSTART           1765627200.000
-//! %%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
-//! 0.125      NAV_X                uSimAUV              12.5
+//! %%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
+//! %% LOG FILE:       ./LOG_BENCH_13_12_2026_____12_00_00/LOG_BENCH_13_12_2026_____12_00_00.alog
+//! %% FILE OPENED ON  Sun Dec 13 12:00:00 2026
+//! %% LOGSTART               1765627200.25
+//! %%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
+//! 0.12500         NAV_X                uSimAUV         12.5
 //! ```
 //!
-//! A line is: time since `LOGSTART` (s, 3 decimals), key, source (`src:src_aux` when the
-//! message carried a source aux, as pLogger's `LogAuxSrc` writes it), value (the rest of the
-//! line). The text loses types, so reading infers them as the MOOS-IvP alog tools do
+//! The header is MOOS-IvP's pLogger's (`CMOOSLogger::DoLogBanner`): `FILE OPENED ON` is the
+//! wall-clock date in `ctime`'s layout (local time), and `LOGSTART` the logger's start in MOOS
+//! time with 16 significant digits, right-aligned in 20 columns. A line is pLogger's too: time
+//! since `LOGSTART` (s, 5 decimals, 15 columns), key (20 columns), source (`src:src_aux` when the
+//! message carried a source aux, as pLogger's `LogAuxSrc` writes it, 15 columns), value (the
+//! rest of the line, followed by pLogger's one space). Reading also takes the older
+//! `%% LOGFILE:` header and lines without the trailing space. The text loses types, so reading infers them as the MOOS-IvP alog tools do
 //! (`ALogEntry` via MBUtils' `isNumber`): a value that is a number — an optional sign, digits
 //! with at most one decimal point, surrounding blanks allowed, no exponent — becomes a double,
 //! anything else a string. So a string `"12"` comes back as the double 12, and a non-finite
@@ -89,17 +94,6 @@ pub fn infer(value: &str) -> AlogValue {
     }
 }
 
-/// `asctime`-style date of a Unix time, UTC: `Sun Dec 13 12:00:00 2026`.
-pub fn asctime(secs: i64) -> String {
-    let ((y, mo, d), (h, mi, s)) = crate::utc_parts(secs);
-    let wd = ["Thu", "Fri", "Sat", "Sun", "Mon", "Tue", "Wed"]
-        [secs.div_euclid(86_400).rem_euclid(7) as usize];
-    let mn = [
-        "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
-    ][(mo - 1) as usize];
-    format!("{wd} {mn} {d:2} {h:02}:{mi:02}:{s:02} {y}")
-}
-
 /// Parses a whole alog text.
 pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
     let mut h = Header {
@@ -113,7 +107,10 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
         let line = raw.strip_suffix('\r').unwrap_or(raw);
         if let Some(rest) = line.strip_prefix("%%") {
             let rest = rest.trim_start();
-            if let Some(v) = rest.strip_prefix("LOGFILE:") {
+            if let Some(v) = rest
+                .strip_prefix("LOG FILE:")
+                .or_else(|| rest.strip_prefix("LOGFILE:"))
+            {
                 h.logfile = v.trim().to_string();
             } else if let Some(v) = rest.strip_prefix("FILE OPENED ON") {
                 h.opened_on = v.trim().to_string();
@@ -139,7 +136,8 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
         let time_text = field().to_string();
         let key = field().to_string();
         let src_field = field().to_string();
-        let value = rest.to_string();
+        // pLogger ends every value with one space
+        let value = rest.strip_suffix(' ').unwrap_or(rest).to_string();
         let rel_time: f64 = time_text.parse().map_err(|_| AlogError::Line {
             line: i + 1,
             what: format!("bad time `{time_text}`"),
@@ -191,13 +189,21 @@ impl Entry {
     }
 }
 
-/// Writes the header.
+/// pLogger's rule above and below the header.
+pub const BANNER_RULE: &str = "%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%";
+
+/// Writes the header, as pLogger does.
 pub fn write_header(out: &mut String, h: &Header) {
-    let _ = writeln!(out, "%% LOGFILE:       {}", h.logfile);
-    let _ = writeln!(out, "%% FILE OPENED ON {}", h.opened_on);
-    let _ = writeln!(out, "%% LOGSTART           {}", h.logstart_text);
-    out.push_str(&"%".repeat(80));
-    out.push('\n');
+    let _ = writeln!(out, "{BANNER_RULE}");
+    let _ = writeln!(out, "%% LOG FILE:       {}", h.logfile);
+    let _ = writeln!(out, "%% FILE OPENED ON  {}", h.opened_on);
+    let _ = writeln!(out, "%% LOGSTART        {:>20}", h.logstart_text);
+    let _ = writeln!(out, "{BANNER_RULE}");
+}
+
+/// pLogger's text of a LOGSTART time (`setprecision(16)`, C++'s default notation).
+pub fn logstart_text(t: f64) -> String {
+    moos_lite::db::format::fmt_g_precision(t, 16)
 }
 
 fn clean(s: &str) -> String {
@@ -239,7 +245,7 @@ pub fn write_line(out: &mut String, m: &Message, logstart: f64) {
     };
     let _ = writeln!(
         out,
-        "{:<10.3} {:<20} {:<20} {}",
+        "{:<15.5} {:<20} {:<15} {} ",
         m.time - logstart,
         clean(&m.key_str()),
         clean(&src),
@@ -290,8 +296,31 @@ mod tests {
         );
     }
 
+    /// A header and two lines laid out as MOOS-IvP's pLogger writes them (`DoLogBanner`,
+    /// `DoAsyncLog`: `setw(20) << setprecision(16)` for LOGSTART; `setw(15)`, fixed, 5 decimals
+    /// for the time; key in 20 columns, source in 15; one space after the value).
+    const PLOGGER: &str = "\
+%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
+%% LOG FILE:       ./LOG_ALPHA_16_12_2026_____15_02_54/LOG_ALPHA_16_12_2026_____15_02_54.alog
+%% FILE OPENED ON  Wed Dec 16 15:02:54 2026
+%% LOGSTART           1765897374.123456
+%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
+0.25000         NAV_X                uSimAUV         12.5 
+12.00125        DCF_STATUS           pGuideDCF:aux   state=running, wpt=1 
+";
+
     #[test]
-    fn asctime_is_c_style() {
-        assert_eq!(asctime(0), "Thu Jan  1 00:00:00 1970");
+    fn the_header_and_lines_are_ploggers_byte_for_byte() {
+        let (h, e) = parse(PLOGGER).unwrap();
+        assert_eq!(h.logstart, 1765897374.123456);
+        assert_eq!(h.opened_on, "Wed Dec 16 15:02:54 2026");
+        assert_eq!(e[1].value, AlogValue::String("state=running, wpt=1".into()));
+        let mut out = String::new();
+        write_header(&mut out, &h);
+        for x in &e {
+            write_line(&mut out, &x.to_message(&h, ""), h.logstart);
+        }
+        assert_eq!(out, PLOGGER);
+        assert_eq!(logstart_text(1765897374.123456), "1765897374.123456");
     }
 }

@@ -56,6 +56,11 @@ Publishes:
   APPCAST_REQ       string  node=all,app=all,duration=3,key=pLogMCAP,thresh=run_warning (every 2 s, appcast_request = true)
 "#;
 
+/// Metadata key: the wall-clock Unix time (s) the log was opened.
+pub const OPENED_UNIX_KEY: &str = "opened_unix";
+/// Metadata key: the logger's start in MOOS time (pLogger's LOGSTART), as pLogger writes it.
+pub const APP_START_KEY: &str = "app_start_moos_time";
+
 /// The logger's configuration.
 #[derive(Debug, Clone)]
 pub struct LoggerConfig {
@@ -274,7 +279,20 @@ impl MoosApp for LogMcap {
             mission_text: std::fs::read_to_string(&mission.path).ok(),
             writer: format!("pLogMCAP {}", env!("CARGO_PKG_VERSION")),
             start_ns,
-            extra: [("run_name".to_string(), ctx.run_name().to_string())].into(),
+            extra: [
+                ("run_name".to_string(), ctx.run_name().to_string()),
+                // what an alog written from this file puts in its header (`moos-mcap to-alog`):
+                // the wall-clock time the log opened, and the logger's start in MOOS time
+                (
+                    OPENED_UNIX_KEY.to_string(),
+                    format!("{:.6}", start_ns as f64 / 1e9),
+                ),
+                (
+                    APP_START_KEY.to_string(),
+                    crate::alog::logstart_text(ctx.moos_time()),
+                ),
+            ]
+            .into(),
         };
         let opts = SinkOptions {
             queue: cfg.queue,

@@ -380,19 +380,21 @@ fn a_cut_file_reads_to_its_last_whole_message_and_recover_completes_it() {
     assert!(!f.messages.is_empty() && f.messages.len() < chunk_ends);
 }
 
-const ALOG: &str = "%% LOGFILE:       /home/auv/logs/bench.alog
-%% FILE OPENED ON Sun Dec 13 12:00:00 2026
-%% LOGSTART           1765627200.25
-%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
-0.000      DB_TIME              MOOSDB_auv1          1765627200.25
-0.125      NAV_X                uSimAUV              12.5
-0.125      NAV_Y                uSimAUV              -3
-0.130      DCF_STATUS           pGuideDCF            state=running,wpt=1,of=2,dist=12.30
-0.200      DEPLOY               pMarineViewer:shore  true
-0.250      NAV_HEADING          uSimAUV              +359.999999999
-0.250      VIEW_POINT           pGuideDCF            x=40,y=8,label=wpt
-1.000      SONAR_CONTACT        uSimAUV              label=c1, x=3.5, y=-2, range=4.1
-12.345     NAV_DEPTH            uSimAUV              0
+const ALOG: &str = "\
+%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
+%% LOG FILE:       ./LOG_BENCH_13_12_2026_____12_00_00/LOG_BENCH_13_12_2026_____12_00_00.alog
+%% FILE OPENED ON  Sun Dec 13 12:00:00 2026
+%% LOGSTART               1765627200.25
+%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%%
+0.00000         DB_TIME              MOOSDB_auv1     1765627200.25 
+0.12500         NAV_X                uSimAUV         12.5 
+0.12500         NAV_Y                uSimAUV         -3 
+0.13000         DCF_STATUS           pGuideDCF       state=running,wpt=1,of=2,dist=12.30 
+0.20000         DEPLOY               pMarineViewer:shore true 
+0.25000         NAV_HEADING          uSimAUV         +359.999999999 
+0.25000         VIEW_POINT           pGuideDCF       x=40,y=8,label=wpt 
+1.00000         SONAR_CONTACT        uSimAUV         label=c1, x=3.5, y=-2, range=4.1 
+12.34567        NAV_DEPTH            uSimAUV         0 
 ";
 
 fn bin() -> &'static str {
@@ -435,6 +437,13 @@ fn alog_to_mcap_to_alog_is_lossless_for_typed_data() {
     assert_eq!(
         e1, e2,
         "every line: time as written, key, source, source aux, typed value"
+    );
+    // byte for byte, but for a number's text: the shortest that reads back as the same double
+    // (the leading `+` is not kept)
+    assert_eq!(
+        std::fs::read_to_string(&b).unwrap(),
+        ALOG.replace("+359.999999999 ", "359.999999999 "),
+        "a pLogger file comes back byte for byte"
     );
     // The types in the MCAP file are MOOS-IvP's inference.
     let f = LogFile::open(&m).unwrap();
@@ -483,8 +492,8 @@ fn mcap_to_alog_to_mcap_keeps_every_message() {
     for (o, b) in msgs.iter().zip(&back) {
         assert_eq!((&o.key, &o.src, &o.src_aux), (&b.key, &b.src, &b.src_aux));
         assert!(
-            (o.time - b.time).abs() <= 0.0005 + 1e-6,
-            "time to the alog's millisecond"
+            (o.time - b.time).abs() <= 0.000005 + 1e-6,
+            "time to the alog's five decimals"
         );
         match o.data_type {
             DataType::DOUBLE if o.dval.is_finite() => {

@@ -436,12 +436,31 @@ fn to_alog(input: &PathBuf, output: &PathBuf) -> Result<ExitCode> {
     for (lm, m) in f.moos_messages() {
         msgs.push(m.with_context(|| format!("channel {}", lm.topic))?);
     }
-    let (logstart, logstart_text) = match meta.get("alog.logstart") {
-        Some(t) => (t.parse().context("alog.logstart")?, t.clone()),
+    // LOGSTART: the alog's own (a file made by from-alog), else the logger's start in MOOS time,
+    // else the first message's time
+    let logstart_text = meta
+        .get("alog.logstart")
+        .or_else(|| meta.get(moos_mcap::logger::APP_START_KEY))
+        .cloned()
+        .unwrap_or_else(|| alog::logstart_text(msgs.first().map_or(0.0, |m| m.time)));
+    let logstart: f64 = logstart_text.trim().parse().context("LOGSTART")?;
+    // FILE OPENED ON: the alog's own, else the wall-clock date the log was opened, else (a file
+    // from before that was recorded) LOGSTART taken back out of warped MOOS time
+    let opened_on = match meta.get("alog.opened_on") {
+        Some(t) => t.clone(),
         None => {
-            let t = msgs.first().map_or(0.0, |m| m.time);
-            let t = (t * 1000.0).floor() / 1000.0;
-            (t, format!("{t:.3}"))
+            let unix = match meta.get(moos_mcap::logger::OPENED_UNIX_KEY) {
+                Some(t) => t.parse::<f64>().context("opened_unix")?,
+                None => {
+                    let warp = meta
+                        .get("time_warp")
+                        .and_then(|w| w.parse::<f64>().ok())
+                        .filter(|w| *w > 0.0)
+                        .unwrap_or(1.0);
+                    logstart / warp
+                }
+            };
+            moos_lite::local_time::ctime(unix.floor() as i64)
         }
     };
     let h = alog::Header {
@@ -449,10 +468,7 @@ fn to_alog(input: &PathBuf, output: &PathBuf) -> Result<ExitCode> {
             .get("alog.logfile")
             .cloned()
             .unwrap_or_else(|| output.display().to_string()),
-        opened_on: meta
-            .get("alog.opened_on")
-            .cloned()
-            .unwrap_or_else(|| alog::asctime(logstart as i64)),
+        opened_on,
         logstart_text,
         logstart,
     };
