@@ -1,27 +1,42 @@
 #!/usr/bin/env bash
-# Runs each moos-lite fuzz target (crates/moos-lite/fuzz, cargo-fuzz's layout) for a few seconds
-# (FUZZ_SECONDS, default 10), one process and one thread each, starting from the seeds built from
-# the wire vectors (scripts/fuzz-corpus.py). .ci/run runs it with FUZZ_SECONDS=5 after the suite.
+# Runs each fuzz target (crates/moos-lite/fuzz and crates/iver2/fuzz, cargo-fuzz's layout) for a
+# few seconds (FUZZ_SECONDS, default 10), one process and one thread each, starting from the
+# committed seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py), iver2's
+# are sentences written by hand. .ci/run runs it with FUZZ_SECONDS=5 after the suite.
 #
 #   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
 #   FUZZ_SECONDS=180 FUZZ_RELEASE=1 bash scripts/fuzz-smoke.sh decode_packet
+#   bash scripts/fuzz-smoke.sh parse_sentence                   # only iver2's target
 #
 # It needs only the stable toolchain and no cargo-fuzz install: it builds the targets with
 # cargo and the instrumentation cargo-fuzz 0.13 passes for `cargo fuzz build -s none`
 # (SanitizerCoverage for libFuzzer, `--cfg fuzzing`, no sanitizer: our crates forbid unsafe
-# code), then runs the libFuzzer executables. By default the build is a quick one (opt-level 1,
-# debug assertions on); FUZZ_RELEASE=1 builds as `cargo fuzz build -O` does (release, one codegen
-# unit: slower to build, faster to run) for long runs. `RUSTC_BOOTSTRAP=1 cargo fuzz run <target>`
-# from crates/moos-lite works too, where cargo-fuzz is installed.
+# code), then runs the libFuzzer executables. Only the fuzz crates of the targets asked for are
+# built. By default the build is a quick one (opt-level 1, debug assertions on); FUZZ_RELEASE=1
+# builds as `cargo fuzz build -O` does (release, one codegen unit: slower to build, faster to
+# run) for long runs. `RUSTC_BOOTSTRAP=1 cargo fuzz run <target>` from crates/moos-lite or
+# crates/iver2 works too, where cargo-fuzz is installed.
 #
-# A crash leaves its input in crates/moos-lite/fuzz/artifacts/<target>/ and fails the script.
+# A crash leaves its input in crates/<crate>/fuzz/artifacts/<target>/ and fails the script.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-fuzz="$root/crates/moos-lite/fuzz"
-cd "$fuzz"
 seconds="${FUZZ_SECONDS:-10}"
+all_targets=(decode_packet server_connection db_rules parse_sentence)
+# the crate whose fuzz/ directory holds a target
+crate_of() {
+    case "$1" in
+        decode_packet | server_connection | db_rules) echo moos-lite ;;
+        parse_sentence) echo iver2 ;;
+        *) return 1 ;;
+    esac
+}
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(decode_packet server_connection db_rules)
+[ ${#targets[@]} -eq 0 ] && targets=("${all_targets[@]}")
+crates=()
+for t in "${targets[@]}"; do
+    c="$(crate_of "$t")" || { echo "unknown fuzz target $t (known: ${all_targets[*]})" >&2; exit 2; }
+    [[ " ${crates[*]-} " == *" $c "* ]] || crates+=("$c")
+done
 triple="$(rustc -vV | sed -n 's/^host: //p')"
 flags="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4"
 flags+=" -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table"
@@ -37,14 +52,21 @@ else
     flags+=" -Cdebug-assertions"
     dir=debug
 fi
-# a target directory of its own: other RUSTFLAGS, so nothing is shared with the normal build
-target_dir="$fuzz/target/smoke"
-echo "building the fuzz targets ($dir, $triple)"
-start=$(date +%s)
-RUSTFLAGS="$flags" cargo build --locked --manifest-path "$fuzz/Cargo.toml" --target "$triple" \
-    --target-dir "$target_dir" "${profile[@]}" --bins -q
-echo "built in $(( $(date +%s) - start )) s"
+# a target directory of its own per fuzz crate: other RUSTFLAGS, so nothing is shared with the
+# normal build
+for c in "${crates[@]}"; do
+    fuzz="$root/crates/$c/fuzz"
+    echo "building the $c fuzz targets ($dir, $triple)"
+    start=$(date +%s)
+    RUSTFLAGS="$flags" cargo build --locked --manifest-path "$fuzz/Cargo.toml" --target "$triple" \
+        --target-dir "$fuzz/target/smoke" "${profile[@]}" --bins -q
+    echo "built in $(( $(date +%s) - start )) s"
+done
 for t in "${targets[@]}"; do
+    c="$(crate_of "$t")"
+    fuzz="$root/crates/$c/fuzz"
+    target_dir="$fuzz/target/smoke"
+    cd "$fuzz"
     mkdir -p "corpus/$t" "artifacts/$t"
     echo "== $t: ${seconds}s"
     # the first folder collects what this run finds (not committed); the seeds are read only
@@ -60,7 +82,7 @@ for t in "${targets[@]}"; do
     # libFuzzer exits non-zero on a crash; the artifacts are checked too so no failure is hidden
     if [ $rc -ne 0 ] || compgen -G "artifacts/$t/*" >/dev/null; then
         tail -n 30 "artifacts/$t.log" >&2
-        echo "$t: fuzzing failed (exit $rc); inputs in crates/moos-lite/fuzz/artifacts/$t/" >&2
+        echo "$t: fuzzing failed (exit $rc); inputs in crates/$c/fuzz/artifacts/$t/" >&2
         exit 1
     fi
 done
