@@ -5,11 +5,13 @@
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod heading;
 pub mod lag;
 pub mod sonar;
 pub mod vehicle;
 
 pub use error::SimError;
+pub use heading::heading_control;
 pub use lag::{LagState, SecondOrderLag};
 pub use sonar::Sonar;
 pub use vehicle::{DynamicsParams, Vehicle, VehicleState};
