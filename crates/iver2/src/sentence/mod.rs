@@ -87,7 +87,8 @@ pub enum Parsed {
 /// Reads one line (with or without its line end) as a sentence.
 ///
 /// Never panics. A line that is not a well-formed sentence is an error; a well-formed one of
-/// a talker this crate does not know is [`Parsed::Ignored`].
+/// a talker this crate does not know is [`Parsed::Ignored`]. Fields after the last one a
+/// sentence defines are ignored (a later firmware may add some).
 pub fn parse(line: impl AsRef<[u8]>) -> Result<Parsed, SentenceError> {
     let body = unframe(line.as_ref())?;
     let (talker, rest) = match body.split_once(',') {

@@ -359,15 +359,24 @@ impl Rmc {
         let course_deg = f.opt_number("course")?;
         let date_text = f.raw("date")?;
         let date = parse_date(&f, date_text)?;
-        let variation = f.opt_number("magnetic_variation")?;
+        let variation_text = f.raw("magnetic_variation")?;
         let variation_hemisphere = f.raw("variation_hemisphere")?;
-        let magnetic_variation_deg = match (variation, variation_hemisphere) {
-            (None, "") => None,
-            (None, _) => return Err(f.missing("magnetic_variation")),
-            (Some(_), "") => return Err(f.missing("variation_hemisphere")),
-            (Some(v), "E") if v >= 0.0 => Some(v),
-            (Some(v), "W") if v >= 0.0 => Some(-v),
-            (Some(_), h) => return Err(f.bad_value("variation_hemisphere", h)),
+        let magnetic_variation_deg = match (variation_text, variation_hemisphere) {
+            ("", "") => None,
+            ("", _) => return Err(f.missing("magnetic_variation")),
+            (_, "") => return Err(f.missing("variation_hemisphere")),
+            (text, hemisphere) => {
+                // a magnitude: the hemisphere gives the sign
+                if text.starts_with(['-', '+']) {
+                    return Err(f.bad_value("magnetic_variation", text));
+                }
+                let v = f.number_of("magnetic_variation", text)?;
+                match hemisphere {
+                    "E" => Some(v),
+                    "W" => Some(-v),
+                    h => return Err(f.bad_value("variation_hemisphere", h)),
+                }
+            }
         };
         let mode_text = f.raw_if_present();
         let mode_indicator = parse_letter(&f, "mode_indicator", mode_text)?;
