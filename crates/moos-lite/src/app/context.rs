@@ -71,6 +71,8 @@ pub struct AppContext {
     pub(crate) run_warnings: Vec<(u64, String)>,
     pub(crate) events: VecDeque<String>,
     pub(crate) mail_dropped: u64,
+    /// Asks the runtime for an iterate now (see [`AppContext::wake_handle`]).
+    wake: std::sync::Arc<tokio::sync::Notify>,
 }
 
 impl AppContext {
@@ -92,7 +94,15 @@ impl AppContext {
             run_warnings: Vec::new(),
             events: VecDeque::new(),
             mail_dropped: 0,
+            wake: Default::default(),
         }
+    }
+
+    /// A handle that asks the runtime for an iterate as soon as possible (within `MaxAppTick`),
+    /// from any task or thread: an app with I/O of its own (a serial driver) calls
+    /// `notify_one()` on it when its data arrives, instead of waiting for the next AppTick.
+    pub fn wake_handle(&self) -> std::sync::Arc<tokio::sync::Notify> {
+        self.wake.clone()
     }
 
     /// The name this process runs under (its alias, when given).

@@ -92,6 +92,14 @@ pub trait MoosApp: Sized {
         Vec::new()
     }
 
+    /// Whether new mail makes the runtime iterate at once (CMOOSApp's `IterateMode = 1`,
+    /// comms-driven), besides every AppTick, at most `MaxAppTick` times a second. The block's
+    /// `IterateMode` overrides this default. An app whose commands must reach the hardware
+    /// without waiting for its tick (a front-seat driver) says yes.
+    fn iterate_on_mail(&self) -> bool {
+        false
+    }
+
     /// Adjusts the connection's settings before it is made (called once, after `on_startup`):
     /// a logger, say, reads in bigger gulps (`read_pause`) and keeps a bigger inbox.
     fn client_config(&self, cfg: ClientConfig) -> ClientConfig {
@@ -299,6 +307,10 @@ struct Prepared {
     host: String,
     port: u16,
     tick: f64,
+    /// `IterateMode` from the block (0 regular, 1 comms-driven), when given.
+    iterate_mode: Option<u8>,
+    /// `MaxAppTick`: most iterates per MOOS second driven by mail or wakes (0: no bound).
+    max_tick: f64,
     /// Unknown keys as warnings (empty under `StrictConfig`, where they are errors).
     warnings: Vec<String>,
 }
@@ -324,6 +336,29 @@ fn prepare(
         None => mission.server_port()?,
     };
     let tick = app_tick(&block, info.default_app_tick)?;
+    let iterate_mode = match block.get("IterateMode") {
+        None => None,
+        Some(e) => match e.as_i64() {
+            Ok(0) => Some(0),
+            Ok(1) => Some(1),
+            _ => {
+                return Err(e.bad_value(
+                    "0 (iterate every AppTick) or 1 (also iterate when mail arrives)",
+                    "IterateMode = 1 makes the app answer mail at once",
+                ));
+            }
+        },
+    };
+    let max_tick = match block.get("MaxAppTick") {
+        None => 40.0,
+        Some(e) => {
+            let v = e.as_f64()?;
+            if v < 0.0 {
+                return Err(e.bad_value("a rate in Hz, 0 or more (0: no bound)", "MaxAppTick = 40"));
+            }
+            v
+        }
+    };
     let strict = strict_config(&mission, &block)?;
     let known: Vec<&str> = info.keys.iter().chain(STANDARD_KEYS).copied().collect();
     let mut warnings = Vec::new();
@@ -349,6 +384,8 @@ fn prepare(
         host,
         port,
         tick,
+        iterate_mode,
+        max_tick,
         warnings,
     })
 }
@@ -394,6 +431,8 @@ async fn run_app<A: MoosApp>(
         host,
         port,
         tick,
+        iterate_mode,
+        max_tick,
         warnings,
     } = prepare(info, args, path)?;
     let mut ctx = AppContext::new(info.name, &run_name, wall_clock() * warp);
@@ -432,9 +471,27 @@ async fn run_app<A: MoosApp>(
     stats.cpu_load(wall_clock());
     let mut held = HeldPosts::default();
     let mut pending_dropped: u64 = 0;
+    let comms_driven = iterate_mode.map_or_else(|| app.iterate_on_mail(), |m| m == 1);
+    let wake = ctx.wake_handle();
+    // iterates driven by mail or wakes come at most this often (wall time)
+    let min_gap = if max_tick > 0.0 {
+        Duration::from_secs_f64(1.0 / (max_tick * warp))
+    } else {
+        Duration::ZERO
+    };
+    let mut last_driven = tokio::time::Instant::now()
+        .checked_sub(min_gap)
+        .unwrap_or_else(tokio::time::Instant::now);
+    // a wake or mail inside the gap is served when the gap ends
+    let mut driven_due = false;
 
     loop {
+        let gap_end = last_driven + min_gap;
         tokio::select! {
+            _ = wake.notified() => {
+                driven_due = true;
+            }
+            _ = tokio::time::sleep_until(gap_end), if driven_due => {}
             _ = int.recv() => break,
             _ = term.recv() => break,
             ev = mail.recv() => {
@@ -481,6 +538,9 @@ async fn run_app<A: MoosApp>(
                         }
                     }
                 }
+                if comms_driven && !pending.is_empty() {
+                    driven_due = true;
+                }
                 send(&client, ctx.take_outbox(), &mut held, &ctx).await;
             }
             _ = ticker.tick() => {
@@ -497,6 +557,7 @@ async fn run_app<A: MoosApp>(
                 }
                 app.iterate(&mut ctx);
                 ctx.bump_iteration();
+                driven_due = false;
                 if ctx.is_connected() && now - last_status >= STATUS_PERIOD {
                     last_status = now;
                     ctx.published.insert(status_key.clone());
@@ -519,6 +580,20 @@ async fn run_app<A: MoosApp>(
                 }
                 send(&client, ctx.take_outbox(), &mut held, &ctx).await;
             }
+        }
+        // An iterate asked for by mail (IterateMode 1) or by the app's wake handle, within
+        // MaxAppTick.
+        if driven_due && tokio::time::Instant::now() >= last_driven + min_gap {
+            driven_due = false;
+            last_driven = tokio::time::Instant::now();
+            ctx.set_now(client.moos_time());
+            if !pending.is_empty() {
+                let batch = std::mem::take(&mut pending);
+                app.take_new_mail(&mut ctx, batch);
+            }
+            app.iterate(&mut ctx);
+            ctx.bump_iteration();
+            send(&client, ctx.take_outbox(), &mut held, &ctx).await;
         }
     }
     // The mail that came before the stop still reaches the app (a logger must not lose the
