@@ -4,11 +4,15 @@ use std::path::PathBuf;
 
 use auv_sim::DynamicsParams;
 use dcf::{Occlusion, Vec2};
-use dcf_moos::nav::compass_deg_to_paper;
-use moos_lite::ivp::parse_kv;
 use moos_lite::mission::{Block, Entry, Mission, MissionError};
 
+use crate::vehicle_config::{
+    mission_origin, obstacle_file, positive, read_dynamics, read_sample_time, read_start_pos,
+    trajectory_file,
+};
+
 pub const KEYS: &[&str] = &[
+    "mode",
     "start_pos",
     "sample_time",
     "t_v",
@@ -36,6 +40,9 @@ pub const KEYS: &[&str] = &[
 pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
 {
   AppTick   = 20               // Hz of MOOS time; publications per second
+  mode      = dynamics         // dynamics: simulate the vehicle and its sonar (the bench);
+                               // sonar_only: the sonar alone, from NAV_X/NAV_Y/NAV_HEADING on the
+                               // bus (hardware in the loop); no dynamics, no NAV_*, no trajectory
   start_pos = x=0, y=0, heading=90, speed=0   // m, m, compass deg, m/s
 
   sample_time = 0.1            // s of MOOS time per dynamics step (exact ZOH)
@@ -52,7 +59,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
 
   obstacle_file = obstacles.txt   // circles and convex polygons, see docs/obstacles.md
   sonar_range   = 10           // m, to the obstacle's boundary
-  sonar_period  = 0.2          // s of MOOS time between SONAR_CONTACT sweeps
+  sonar_period  = 0.2          // s of MOOS time between SONAR_CONTACT sweeps (sonar_only: none
+                               // while the NAV_* are older than 2 s)
   occlusion     = cover        // cover | wider | none
   contact_lifetime = 1.0       // s: the expires= stamped on each contact
 
@@ -67,6 +75,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
 }"#;
 
 pub const INTERFACE: &str = r#"uSimAUV — interface
+
+mode = dynamics (the default):
 
 Subscribes:
   DESIRED_SPEED     double  m/s        surge-speed command
@@ -84,11 +94,33 @@ Publishes:
   OBSTACLE_HIT      string             label of an obstacle the vehicle entered
   VIEW_POLYGON      string             the obstacles, for pMarineViewer
   NODE_REPORT_LOCAL string             with node_report = true: NAME,X,Y,SPD,HDG,DEP,LAT,LON,TYPE,TIME
+  USIMAUV_STATUS, APPCAST
+
+mode = sonar_only (hardware in the loop: iIver2 publishes the navigation):
+
+Subscribes:
+  NAV_X, NAV_Y      double  m          position (x east, y north)
+  NAV_HEADING       double  deg        compass heading; with NAV_X and NAV_Y, fresh within 2 s
+
+Publishes:
+  SONAR_CONTACT     string             as above, from the latest NAV_X/NAV_Y; none while stale
+  VIEW_POLYGON      string             the obstacles, for pMarineViewer
   USIMAUV_STATUS, APPCAST"#;
+
+/// What uSimAUV simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimMode {
+    /// The vehicle's dynamics and the sonar (the bench).
+    Dynamics,
+    /// The sonar only, from NAV_X/NAV_Y/NAV_HEADING on the bus (hardware in the loop: the
+    /// front seat, real or simulated, moves the vehicle).
+    SonarOnly,
+}
 
 /// The block, read and checked.
 #[derive(Debug, Clone)]
 pub struct SimConfig {
+    pub mode: SimMode,
     pub start_position: Vec2,
     pub start_heading: f64,
     pub start_speed: f64,
@@ -109,95 +141,23 @@ pub struct SimConfig {
     pub origin: Option<(f64, f64)>,
 }
 
-/// A positive finite number, or the default.
-fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
-    match block.get(key) {
-        None => Ok(default),
-        Some(e) => {
-            let v = e.as_f64()?;
-            if v > 0.0 {
-                Ok(v)
-            } else {
-                Err(e.bad_value("a positive number", "use a value greater than 0"))
-            }
-        }
-    }
-}
-
-/// A path relative to the mission file's folder.
-pub(crate) fn mission_relative(mission: &Mission, value: &str) -> PathBuf {
-    let p = PathBuf::from(value);
-    if p.is_absolute() {
-        p
-    } else {
-        mission
-            .path
-            .parent()
-            .unwrap_or(std::path::Path::new("."))
-            .join(p)
-    }
-}
-
 impl SimConfig {
     pub fn from_block(block: &Block, mission: &Mission) -> Result<SimConfig, MissionError> {
-        let (mut x, mut y, mut hdg, mut spd) = (0.0, 0.0, 0.0, 0.0);
-        if let Some(e) = block.get("start_pos") {
-            let kv = parse_kv(&e.value)
-                .map_err(|err| e.bad_value("x=,y=,heading=,speed=", &err.to_string()))?;
-            for (k, v) in kv {
-                let n = v
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|n| n.is_finite())
-                    .ok_or_else(|| {
-                        e.bad_value(
-                            "x=,y=,heading=,speed= with numbers",
-                            &format!("`{k}={v}` is not a number"),
-                        )
-                    })?;
-                match k.to_ascii_lowercase().as_str() {
-                    "x" => x = n,
-                    "y" => y = n,
-                    "heading" | "hdg" => hdg = n,
-                    "speed" | "spd" => spd = n,
-                    other => {
-                        return Err(e.bad_value(
-                            "x=,y=,heading=,speed=",
-                            &format!("unknown field `{other}`"),
-                        ));
-                    }
-                }
-            }
-        }
-        let d = DynamicsParams::default();
-        let dynamics = DynamicsParams {
-            t_v: positive(block, "t_v", d.t_v)?,
-            zeta_v: positive(block, "zeta_v", d.zeta_v)?,
-            t_w: positive(block, "t_w", d.t_w)?,
-            zeta_w: positive(block, "zeta_w", d.zeta_w)?,
-            v_max_kts: positive(block, "max_speed", d.v_max_kts)?,
-            a_max_kts_s: positive(block, "max_accel", d.a_max_kts_s)?,
-            w_max_deg_s: positive(block, "max_yaw_rate", d.w_max_deg_s)?,
-            alpha_max_deg_s2: positive(block, "max_yaw_accel", d.alpha_max_deg_s2)?,
-        };
-        for key in ["zeta_v", "zeta_w"] {
-            if let Some(e) = block.get(key) {
-                if e.as_f64()? >= 1.0 {
+        let mode = match block.get("mode") {
+            None => SimMode::Dynamics,
+            Some(e) => match e.value.to_ascii_lowercase().as_str() {
+                "dynamics" => SimMode::Dynamics,
+                "sonar_only" => SimMode::SonarOnly,
+                _ => {
                     return Err(e.bad_value(
-                        "a damping below 1 (the dynamics are underdamped)",
-                        "Table I gives 0.622 and 0.470",
+                        "dynamics or sonar_only",
+                        "sonar_only takes the position from NAV_X/NAV_Y/NAV_HEADING on the bus",
                     ));
                 }
-            }
-        }
-        let v_max = dynamics.limits().v_max;
-        if !(0.0..=v_max).contains(&spd) {
-            let e = block.get("start_pos").expect("speed came from start_pos");
-            return Err(e.bad_value(
-                &format!("a start speed in [0, {v_max:.3}] m/s"),
-                "speed=0 starts at rest",
-            ));
-        }
+            },
+        };
+        let dynamics = read_dynamics(block)?;
+        let start = read_start_pos(block, &dynamics)?;
         let occlusion = match block.get("occlusion") {
             None => Occlusion::Cover,
             Some(e) => match e.value.to_ascii_lowercase().as_str() {
@@ -207,29 +167,15 @@ impl SimConfig {
                 _ => return Err(e.bad_value("cover, wider or none", "cover is the paper's rule")),
             },
         };
-        let sample_time = positive(block, "sample_time", 0.1)?;
-        if sample_time > 1.0 {
-            return Err(block
-                .get("sample_time")
-                .unwrap()
-                .bad_value("at most 1 s", "the paper's dynamics want 0.1 s"));
-        }
-        let origin = match (
-            mission.global_f64("LatOrigin")?,
-            mission.global_f64("LongOrigin")?,
-        ) {
-            (Some(a), Some(b)) => Some((a, b)),
-            _ => None,
-        };
+        let sample_time = read_sample_time(block)?;
         Ok(SimConfig {
-            start_position: Vec2::new(x, y),
-            start_heading: compass_deg_to_paper(hdg),
-            start_speed: spd,
+            mode,
+            start_position: start.position,
+            start_heading: start.heading,
+            start_speed: start.speed,
             sample_time,
             dynamics,
-            obstacle_file: block
-                .get("obstacle_file")
-                .map(|e| (mission_relative(mission, &e.value), e.clone())),
+            obstacle_file: obstacle_file(block, mission),
             sonar_range: positive(block, "sonar_range", 10.0)?,
             sonar_period: positive(block, "sonar_period", 0.2)?,
             occlusion,
@@ -239,9 +185,7 @@ impl SimConfig {
             node_report: block.get_bool("node_report")?.unwrap_or(false),
             vehicle_name: block.get_str("vehicle_name").map(str::to_string),
             vehicle_type: block.get_str("vehicle_type").unwrap_or("UUV").to_string(),
-            trajectory_file: block
-                .get_str("trajectory_file")
-                .map(|v| mission_relative(mission, v)),
+            trajectory_file: trajectory_file(block, mission),
             command_timeout: match block.get("command_timeout") {
                 None => 2.0,
                 Some(e) => {
@@ -253,18 +197,8 @@ impl SimConfig {
                     }
                 }
             },
-            origin,
+            origin: mission_origin(mission)?,
         })
-    }
-
-    pub(crate) fn dynamics_error(&self, block: &Block, e: auv_sim::SimError) -> MissionError {
-        MissionError::BadValue {
-            at: block.at.clone(),
-            key: "t_v/zeta_v/t_w/zeta_w".into(),
-            value: String::new(),
-            expected: "dynamics the simulator can discretise".into(),
-            hint: e.to_string(),
-        }
     }
 }
 
@@ -287,6 +221,8 @@ mod tests {
         assert_eq!(c.sonar_range, 10.0);
         assert_eq!(c.origin, Some((43.0, -70.0)));
         assert!((c.start_heading - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(c.mode, SimMode::Dynamics);
+        assert_eq!(cfg("mode = Sonar_Only").unwrap().mode, SimMode::SonarOnly);
     }
 
     #[test]
@@ -311,6 +247,7 @@ mod tests {
             ("sample_time = 5", "sample_time"),
             ("node_report = maybe", "node_report"),
             ("command_timeout = -2", "command_timeout"),
+            ("mode = hover", "mode"),
         ] {
             let e = cfg(body).unwrap_err();
             let s = e.to_string();

@@ -2,12 +2,19 @@
 //! and yaw-rate dynamics (eqs 17–18, Tables I and III, with level and rate saturation) at a
 //! fixed sample time of MOOS time, whatever the time warp, and simulates the sonar of the
 //! paper's section V. Names and units are uSimMarine's, so it drops in for it.
+//!
+//! With `mode = sonar_only` (hardware in the loop, where the front seat moves the vehicle and
+//! iIver2 publishes its navigation) it runs no dynamics: it simulates the sonar alone, from
+//! the NAV_X/NAV_Y/NAV_HEADING it reads.
+
+// Config errors are moos-lite's `MissionError`, large because it carries the file, line, key
+// and texts; it is built once, at startup, so its size costs nothing.
+#![allow(clippy::result_large_err)]
 
 mod config;
+pub mod vehicle_config;
 
-use std::path::PathBuf;
-
-use auv_sim::{Sonar, Vehicle, VehicleState};
+use auv_sim::{Sonar, Vehicle, VehicleState, heading_control};
 use dcf::Vec2;
 use dcf_moos::nav::{
     compass_deg_to_paper, compass_rate_deg_s_to_paper, paper_rate_to_compass_deg_s,
@@ -15,12 +22,13 @@ use dcf_moos::nav::{
 };
 use dcf_moos::{LabeledObstacle, format_contact, view_polygon};
 use moos_lite::app::{AppContext, AppInfo, MoosApp};
-use moos_lite::geodesy::{Geodesy, GeodesyError};
+use moos_lite::geodesy::Geodesy;
 use moos_lite::ivp::NodeReport;
 use moos_lite::mission::{Block, Mission, MissionError};
 use moos_lite::wire::Message;
 
-pub use config::SimConfig;
+pub use config::{SimConfig, SimMode};
+use vehicle_config::{TrajectoryWriter, geodesy_about, load_obstacle_file};
 
 /// Steps taken in one iterate at most: past this the simulation is too far behind MOOS time
 /// (a stopped process, a jump of the clock) and jumps ahead with a run warning instead.
@@ -30,6 +38,37 @@ const MAX_CATCH_UP_STEPS: usize = 10_000;
 const MAX_ABS_SPEED_CMD: f64 = 20.0; // m/s
 const MAX_ABS_YAW_RATE_CMD: f64 = 360.0; // deg/s
 const MAX_ABS_HEADING_CMD: f64 = 36_000.0; // deg
+
+/// In `sonar_only`: navigation beyond these is rejected (pGuideDCF's bounds).
+const MAX_ABS_NAV_XY: f64 = 1e7; // m
+const MAX_ABS_NAV_HEADING: f64 = 36_000.0; // deg
+
+/// In `sonar_only`: NAV_X, NAV_Y or NAV_HEADING older than this (s of MOOS time) makes the
+/// navigation stale, and the sonar silent.
+pub const NAV_STALE_AFTER: f64 = 2.0;
+
+const NAV_STALE_WARNING: &str =
+    "navigation stale (no NAV_X/NAV_Y/NAV_HEADING for 2 s): no SONAR_CONTACT";
+
+/// The navigation read from the bus in `sonar_only`: each value with the MOOS time it came.
+#[derive(Debug, Clone, Copy, Default)]
+struct NavIn {
+    x: Option<(f64, f64)>,
+    y: Option<(f64, f64)>,
+    heading: Option<(f64, f64)>,
+}
+
+impl NavIn {
+    /// The position and compass heading, when all three came within
+    /// [`NAV_STALE_AFTER`] of `now`.
+    fn fresh(&self, now: f64) -> Option<(Vec2, f64)> {
+        let (x, tx) = self.x?;
+        let (y, ty) = self.y?;
+        let (h, th) = self.heading?;
+        let oldest = tx.min(ty).min(th);
+        (now - oldest <= NAV_STALE_AFTER).then_some((Vec2::new(x, y), h))
+    }
+}
 
 pub struct USimAuv {
     cfg: SimConfig,
@@ -51,7 +90,11 @@ pub struct USimAuv {
     path_length: f64,
     min_clearance: f64,
     hits: u64,
-    trajectory: Option<std::io::BufWriter<std::fs::File>>,
+    trajectory: Option<TrajectoryWriter>,
+    /// `sonar_only`: the navigation read, when the app started, and whether it is stale.
+    nav_in: NavIn,
+    started: f64,
+    nav_stale: bool,
     /// MOOS's geodesy about the mission's LatOrigin/LongOrigin, when it has both: NAV_LAT and
     /// NAV_LONG from NAV_X/NAV_Y by its UTM pair, as uSimMarine computes them.
     geodesy: Option<Geodesy>,
@@ -59,19 +102,22 @@ pub struct USimAuv {
 
 impl USimAuv {
     fn clearance(&self, x: Vec2) -> f64 {
-        self.obstacle_geom
-            .iter()
-            .map(|o| o.signed_distance(x))
-            .fold(f64::INFINITY, f64::min)
+        vehicle_config::clearance(&self.obstacle_geom, x)
+    }
+
+    fn sonar_only(&self) -> bool {
+        self.cfg.mode == SimMode::SonarOnly
     }
 
     fn step_once(&mut self, ctx: &mut AppContext) {
         let omega_cmd = match (self.cfg.heading_control, self.heading_cmd) {
             // A proportional heading loop, so the sim also closes the loop for heading helms.
-            (true, Some(phi_c)) => {
-                let w_max = self.cfg.dynamics.limits().w_max;
-                (self.cfg.heading_gain * wrap(phi_c - self.state.heading)).clamp(-w_max, w_max)
-            }
+            (true, Some(phi_c)) => heading_control(
+                self.cfg.heading_gain,
+                phi_c,
+                self.state.heading,
+                self.cfg.dynamics.limits().w_max,
+            ),
             (true, None) => 0.0,
             (false, _) => self.yaw_rate_cmd,
         };
@@ -144,15 +190,7 @@ impl USimAuv {
         let clearance = self.clearance(self.state.position);
         let s = &self.state;
         if let Some(w) = self.trajectory.as_mut() {
-            use std::io::Write;
-            let _ = writeln!(
-                w,
-                "{t},{},{},{hdg},{},{},{clearance}",
-                s.position.x,
-                s.position.y,
-                s.surge.y,
-                paper_rate_to_compass_deg_s(s.yaw.y),
-            );
+            let _ = w.row(t, s, clearance);
         }
     }
 
@@ -164,7 +202,6 @@ impl USimAuv {
         let expires = ctx.moos_time() + self.cfg.contact_lifetime;
         if let Some(w) = self.trajectory.as_mut() {
             // At every sweep, so a killed simulator loses well under a second of its log.
-            use std::io::Write;
             let _ = w.flush();
         }
         for i in seen {
@@ -198,6 +235,54 @@ impl USimAuv {
         } else if self.commands_timed_out {
             self.commands_timed_out = false;
             ctx.retract_run_warning("commands timed out: speed and yaw rate set to 0");
+        }
+    }
+
+    /// `sonar_only`: takes the latest NAV_X/NAV_Y/NAV_HEADING as the vehicle's position.
+    fn on_nav_mail(&mut self, ctx: &mut AppContext, m: &Message, now: f64) {
+        let (slot, max_abs) = match m.key.as_ref() {
+            b"NAV_X" => (&mut self.nav_in.x, MAX_ABS_NAV_XY),
+            b"NAV_Y" => (&mut self.nav_in.y, MAX_ABS_NAV_XY),
+            b"NAV_HEADING" => (&mut self.nav_in.heading, MAX_ABS_NAV_HEADING),
+            _ => return,
+        };
+        if let Some(v) = Self::accept(ctx, m, max_abs) {
+            *slot = Some((v, now));
+        }
+    }
+
+    /// `sonar_only`, each iterate: the sonar from the latest navigation, or nothing (and one
+    /// run warning) once it is stale.
+    fn iterate_sonar_only(&mut self, ctx: &mut AppContext, now: f64) {
+        match self.nav_in.fresh(now) {
+            Some((position, heading_deg)) => {
+                self.state.position = position;
+                self.state.heading = compass_deg_to_paper(heading_deg);
+                if self.nav_stale {
+                    self.nav_stale = false;
+                    ctx.event("navigation fresh again: sonar on");
+                    ctx.retract_run_warning(NAV_STALE_WARNING);
+                }
+                if now - self.last_sonar >= self.cfg.sonar_period {
+                    self.last_sonar = now;
+                    self.publish_sonar(ctx);
+                }
+            }
+            None => {
+                let oldest = [self.nav_in.x, self.nav_in.y, self.nav_in.heading]
+                    .iter()
+                    .map(|v| v.map_or(self.started, |(_, t)| t))
+                    .fold(f64::INFINITY, f64::min);
+                if !self.nav_stale && now - oldest > NAV_STALE_AFTER {
+                    self.nav_stale = true;
+                    ctx.event("navigation stale: sonar off");
+                    ctx.run_warning(NAV_STALE_WARNING);
+                }
+            }
+        }
+        if now - self.last_views >= 5.0 {
+            self.last_views = now;
+            self.publish_views(ctx);
         }
     }
 
@@ -240,30 +325,31 @@ impl MoosApp for USimAuv {
         mission: &Mission,
     ) -> Result<Self, MissionError> {
         let (cfg, vehicle, obstacles, geodesy) = read_config(block, mission)?;
-        let trajectory = match &cfg.trajectory_file {
-            Some(p) => Some(open_trajectory(p).map_err(|e| {
-                MissionError::BadValue {
-                    at: block
-                        .get("trajectory_file")
-                        .map(|e| e.at.clone())
-                        .unwrap_or(block.at.clone()),
-                    key: "trajectory_file".into(),
-                    value: p.display().to_string(),
-                    expected: "a writable file".into(),
-                    hint: e.to_string(),
-                }
-            })?),
-            None => None,
+        let trajectory = match (&cfg.trajectory_file, cfg.mode) {
+            (Some(_), SimMode::SonarOnly) => {
+                ctx.config_warning(
+                    "trajectory_file is not written with mode = sonar_only (the front seat moves the vehicle)",
+                );
+                None
+            }
+            (Some(p), SimMode::Dynamics) => Some(TrajectoryWriter::create_for(p, block)?),
+            (None, _) => None,
         };
         let mut state = VehicleState::at_rest(cfg.start_position, cfg.start_heading);
         state.surge.y = cfg.start_speed;
         let obstacle_geom: Vec<dcf::Obstacle> =
             obstacles.iter().map(|o| o.obstacle.clone()).collect();
-        ctx.event(format!(
-            "{} obstacles, sample time {} s",
-            obstacles.len(),
-            cfg.sample_time
-        ));
+        match cfg.mode {
+            SimMode::Dynamics => ctx.event(format!(
+                "{} obstacles, sample time {} s",
+                obstacles.len(),
+                cfg.sample_time
+            )),
+            SimMode::SonarOnly => ctx.event(format!(
+                "sonar only: {} obstacles, position from NAV_X/NAV_Y/NAV_HEADING",
+                obstacles.len()
+            )),
+        }
         let mut sim = USimAuv {
             vehicle,
             state,
@@ -283,6 +369,9 @@ impl MoosApp for USimAuv {
             min_clearance: f64::INFINITY,
             hits: 0,
             trajectory,
+            nav_in: NavIn::default(),
+            started: ctx.moos_time(),
+            nav_stale: false,
             geodesy,
             cfg,
         };
@@ -291,16 +380,28 @@ impl MoosApp for USimAuv {
     }
 
     fn on_connect(&mut self, ctx: &mut AppContext) {
+        self.last_views = f64::NEG_INFINITY;
+        if self.sonar_only() {
+            for key in ["NAV_X", "NAV_Y", "NAV_HEADING"] {
+                ctx.register(key, 0.0);
+            }
+            return;
+        }
         ctx.register("DESIRED_SPEED", 0.0);
         ctx.register("DESIRED_YAWRATE", 0.0);
         if self.cfg.heading_control {
             ctx.register("DESIRED_HEADING", 0.0);
         }
-        self.last_views = f64::NEG_INFINITY;
     }
 
     fn on_new_mail(&mut self, ctx: &mut AppContext, mail: &[Message]) {
         let now = ctx.moos_time();
+        if self.sonar_only() {
+            for m in mail {
+                self.on_nav_mail(ctx, m, now);
+            }
+            return;
+        }
         for m in mail {
             // Only a command that is taken feeds the watchdog: a stream of rejected values
             // must not keep the vehicle going on its last good command.
@@ -328,6 +429,10 @@ impl MoosApp for USimAuv {
 
     fn iterate(&mut self, ctx: &mut AppContext) {
         let now = ctx.moos_time();
+        if self.sonar_only() {
+            self.iterate_sonar_only(ctx, now);
+            return;
+        }
         self.check_command_timeout(ctx, now);
         let dt = self.cfg.sample_time;
         let t0 = *self.sim_time.get_or_insert(now);
@@ -360,8 +465,27 @@ impl MoosApp for USimAuv {
         }
     }
 
-    fn build_report(&self, _ctx: &AppContext) -> Vec<String> {
+    fn build_report(&self, ctx: &AppContext) -> Vec<String> {
         let s = &self.state;
+        if self.sonar_only() {
+            let age = [self.nav_in.x, self.nav_in.y, self.nav_in.heading]
+                .iter()
+                .map(|v| v.map_or(f64::INFINITY, |(_, t)| ctx.moos_time() - t))
+                .fold(0.0, f64::max);
+            return vec![
+                format!(
+                    "sonar only: position x={:.2} y={:.2} m from NAV_*, oldest {age:.1} s ago{}",
+                    s.position.x,
+                    s.position.y,
+                    if self.nav_stale { " (stale)" } else { "" }
+                ),
+                format!(
+                    "obstacles {}, sonar contacts {}",
+                    self.obstacles.len(),
+                    self.sonar.last().len()
+                ),
+            ];
+        }
         vec![
             format!(
                 "position: x={:.2} y={:.2} m, heading {:.1} deg",
@@ -391,7 +515,6 @@ impl MoosApp for USimAuv {
 
     fn on_shutdown(&mut self, ctx: &mut AppContext) {
         if let Some(w) = self.trajectory.as_mut() {
-            use std::io::Write;
             let _ = w.flush();
         }
         ctx.event(format!(
@@ -409,58 +532,8 @@ fn read_config(
 ) -> Result<(SimConfig, Vehicle, Vec<LabeledObstacle>, Option<Geodesy>), MissionError> {
     let cfg = SimConfig::from_block(block, mission)?;
     let geodesy = geodesy_about(cfg.origin, block, mission)?;
-    let vehicle =
-        Vehicle::new(&cfg.dynamics, cfg.sample_time).map_err(|e| cfg.dynamics_error(block, e))?;
-    let obstacles = match &cfg.obstacle_file {
-        Some((path, entry)) => {
-            dcf_moos::load_obstacles(path).map_err(|e| MissionError::BadValue {
-                at: entry.at.clone(),
-                key: entry.key.clone(),
-                value: entry.value.clone(),
-                expected: "a readable obstacle file".into(),
-                hint: e.to_string(),
-            })?
-        }
-        None => Vec::new(),
-    };
+    let vehicle = Vehicle::new(&cfg.dynamics, cfg.sample_time)
+        .map_err(|e| vehicle_config::dynamics_error(block, e))?;
+    let obstacles = load_obstacle_file(cfg.obstacle_file.as_ref())?;
     Ok((cfg, vehicle, obstacles, geodesy))
-}
-
-/// MOOS's geodesy about the mission's origin, built once here; a bad origin is an error at
-/// the global that holds it.
-fn geodesy_about(
-    origin: Option<(f64, f64)>,
-    block: &Block,
-    mission: &Mission,
-) -> Result<Option<Geodesy>, MissionError> {
-    let Some((lat0, lon0)) = origin else {
-        return Ok(None);
-    };
-    Geodesy::new(lat0, lon0).map(Some).map_err(|e| {
-        let key = match e {
-            GeodesyError::BadOriginLongitude(_) => "LongOrigin",
-            _ => "LatOrigin",
-        };
-        let expected = "a latitude strictly between -90 and 90, a longitude within -180..180";
-        match mission.global(key) {
-            Some(entry) => entry.bad_value(expected, &e.to_string()),
-            None => MissionError::BadValue {
-                at: block.at.clone(),
-                key: key.into(),
-                value: String::new(),
-                expected: expected.into(),
-                hint: e.to_string(),
-            },
-        }
-    })
-}
-
-fn open_trajectory(p: &PathBuf) -> std::io::Result<std::io::BufWriter<std::fs::File>> {
-    use std::io::Write;
-    if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
-    let mut w = std::io::BufWriter::new(std::fs::File::create(p)?);
-    writeln!(w, "t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance")?;
-    Ok(w)
 }

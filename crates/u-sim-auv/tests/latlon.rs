@@ -1,6 +1,8 @@
 //! NAV_LAT/NAV_LONG are MOOS's own: the UTM pair of `CMOOSGeodesy` about the mission's
 //! LatOrigin/LongOrigin, as uSimMarine publishes them.
 
+#![allow(clippy::result_large_err)] // moos-lite's MissionError, built once
+
 use moos_lite::app::{AppContext, MoosApp, Outgoing};
 use moos_lite::geodesy::Geodesy;
 use moos_lite::mission::{Mission, MissionError};

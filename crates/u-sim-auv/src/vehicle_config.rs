@@ -1,0 +1,316 @@
+//! The parts of uSimAUV's block that describe the simulated Iver 2 itself — start pose,
+//! dynamics, sample time, obstacle and trajectory files — and the trajectory file's writer.
+//! Public so that every simulator of the vehicle (uSimAUV, the simulated front seat
+//! `iver2-frontseat`) reads the same keys with the same defaults and writes the same file,
+//! which `mission-report` reads.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use auv_sim::{DynamicsParams, VehicleState};
+use dcf::Vec2;
+use dcf_moos::LabeledObstacle;
+use dcf_moos::nav::{compass_deg_to_paper, paper_rate_to_compass_deg_s, paper_to_compass_deg};
+use moos_lite::geodesy::{Geodesy, GeodesyError};
+use moos_lite::ivp::parse_kv;
+use moos_lite::mission::{Block, Entry, Mission, MissionError};
+
+/// The keys read here (each simulator adds its own).
+pub const VEHICLE_KEYS: &[&str] = &[
+    "start_pos",
+    "sample_time",
+    "t_v",
+    "zeta_v",
+    "t_w",
+    "zeta_w",
+    "max_speed",
+    "max_accel",
+    "max_yaw_rate",
+    "max_yaw_accel",
+    "obstacle_file",
+    "trajectory_file",
+];
+
+/// The default `sample_time` \[s\]: the paper's.
+pub const DEFAULT_SAMPLE_TIME: f64 = 0.1;
+
+/// Where the vehicle starts: `start_pos = x=, y=, heading=, speed=`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StartPos {
+    /// \[m\], x east, y north.
+    pub position: Vec2,
+    /// Compass degrees, as written.
+    pub heading_deg: f64,
+    /// φ in the paper's frame \[rad\].
+    pub heading: f64,
+    /// Surge speed \[m/s\].
+    pub speed: f64,
+}
+
+impl StartPos {
+    /// The vehicle state it describes: at the pose, at the speed, not turning.
+    pub fn state(&self) -> VehicleState {
+        let mut s = VehicleState::at_rest(self.position, self.heading);
+        s.surge.y = self.speed;
+        s
+    }
+}
+
+/// A positive finite number, or the default.
+pub fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
+    match block.get(key) {
+        None => Ok(default),
+        Some(e) => {
+            let v = e.as_f64()?;
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(e.bad_value("a positive number", "use a value greater than 0"))
+            }
+        }
+    }
+}
+
+/// A path relative to the mission file's folder.
+pub fn mission_relative(mission: &Mission, value: &str) -> PathBuf {
+    let p = PathBuf::from(value);
+    if p.is_absolute() {
+        p
+    } else {
+        mission.path.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+/// The dynamics keys (Table I and III defaults): `t_v`, `zeta_v`, `t_w`, `zeta_w` (dampings
+/// below 1), `max_speed` \[kt\], `max_accel` \[kt/s\], `max_yaw_rate` \[deg/s\],
+/// `max_yaw_accel` \[deg/s²\].
+pub fn read_dynamics(block: &Block) -> Result<DynamicsParams, MissionError> {
+    let d = DynamicsParams::default();
+    let dynamics = DynamicsParams {
+        t_v: positive(block, "t_v", d.t_v)?,
+        zeta_v: positive(block, "zeta_v", d.zeta_v)?,
+        t_w: positive(block, "t_w", d.t_w)?,
+        zeta_w: positive(block, "zeta_w", d.zeta_w)?,
+        v_max_kts: positive(block, "max_speed", d.v_max_kts)?,
+        a_max_kts_s: positive(block, "max_accel", d.a_max_kts_s)?,
+        w_max_deg_s: positive(block, "max_yaw_rate", d.w_max_deg_s)?,
+        alpha_max_deg_s2: positive(block, "max_yaw_accel", d.alpha_max_deg_s2)?,
+    };
+    for key in ["zeta_v", "zeta_w"] {
+        if let Some(e) = block.get(key)
+            && e.as_f64()? >= 1.0
+        {
+            return Err(e.bad_value(
+                "a damping below 1 (the dynamics are underdamped)",
+                "Table I gives 0.622 and 0.470",
+            ));
+        }
+    }
+    Ok(dynamics)
+}
+
+/// `sample_time` \[s\], in (0, 1].
+pub fn read_sample_time(block: &Block) -> Result<f64, MissionError> {
+    let sample_time = positive(block, "sample_time", DEFAULT_SAMPLE_TIME)?;
+    if sample_time > 1.0 {
+        return Err(block
+            .get("sample_time")
+            .expect("a sample time other than the default came from the block")
+            .bad_value("at most 1 s", "the paper's dynamics want 0.1 s"));
+    }
+    Ok(sample_time)
+}
+
+/// `start_pos` (default all zero: at the origin, heading north, at rest); the speed must be
+/// within `[0, max_speed]` of `dynamics`.
+pub fn read_start_pos(block: &Block, dynamics: &DynamicsParams) -> Result<StartPos, MissionError> {
+    let (mut x, mut y, mut hdg, mut spd) = (0.0, 0.0, 0.0, 0.0);
+    if let Some(e) = block.get("start_pos") {
+        let kv = parse_kv(&e.value)
+            .map_err(|err| e.bad_value("x=,y=,heading=,speed=", &err.to_string()))?;
+        for (k, v) in kv {
+            let n = v
+                .parse::<f64>()
+                .ok()
+                .filter(|n| n.is_finite())
+                .ok_or_else(|| {
+                    e.bad_value(
+                        "x=,y=,heading=,speed= with numbers",
+                        &format!("`{k}={v}` is not a number"),
+                    )
+                })?;
+            match k.to_ascii_lowercase().as_str() {
+                "x" => x = n,
+                "y" => y = n,
+                "heading" | "hdg" => hdg = n,
+                "speed" | "spd" => spd = n,
+                other => {
+                    return Err(
+                        e.bad_value("x=,y=,heading=,speed=", &format!("unknown field `{other}`"))
+                    );
+                }
+            }
+        }
+    }
+    let v_max = dynamics.limits().v_max;
+    if !(0.0..=v_max).contains(&spd) {
+        let e = block.get("start_pos").expect("speed came from start_pos");
+        return Err(e.bad_value(
+            &format!("a start speed in [0, {v_max:.3}] m/s"),
+            "speed=0 starts at rest",
+        ));
+    }
+    Ok(StartPos {
+        position: Vec2::new(x, y),
+        heading_deg: hdg,
+        heading: compass_deg_to_paper(hdg),
+        speed: spd,
+    })
+}
+
+/// The error of dynamics that the lags cannot discretise, at the block.
+pub fn dynamics_error(block: &Block, e: auv_sim::SimError) -> MissionError {
+    MissionError::BadValue {
+        at: block.at.clone(),
+        key: "t_v/zeta_v/t_w/zeta_w".into(),
+        value: String::new(),
+        expected: "dynamics the simulator can discretise".into(),
+        hint: e.to_string(),
+    }
+}
+
+/// `obstacle_file`: the path (mission-relative) and its entry, if the block names one.
+pub fn obstacle_file(block: &Block, mission: &Mission) -> Option<(PathBuf, Entry)> {
+    block
+        .get("obstacle_file")
+        .map(|e| (mission_relative(mission, &e.value), e.clone()))
+}
+
+/// `trajectory_file`, mission-relative, if the block names one.
+pub fn trajectory_file(block: &Block, mission: &Mission) -> Option<PathBuf> {
+    block
+        .get_str("trajectory_file")
+        .map(|v| mission_relative(mission, v))
+}
+
+/// Reads the obstacle file (dcf-moos's format, docs/obstacles.md); an unreadable or malformed
+/// one is an error at its entry.
+pub fn load_obstacle_file(
+    file: Option<&(PathBuf, Entry)>,
+) -> Result<Vec<LabeledObstacle>, MissionError> {
+    match file {
+        Some((path, entry)) => dcf_moos::load_obstacles(path).map_err(|e| MissionError::BadValue {
+            at: entry.at.clone(),
+            key: entry.key.clone(),
+            value: entry.value.clone(),
+            expected: "a readable obstacle file".into(),
+            hint: e.to_string(),
+        }),
+        None => Ok(Vec::new()),
+    }
+}
+
+/// MOOS's geodesy about `origin` (the mission's LatOrigin/LongOrigin); a bad origin is an
+/// error at the global that holds it.
+pub fn geodesy_about(
+    origin: Option<(f64, f64)>,
+    block: &Block,
+    mission: &Mission,
+) -> Result<Option<Geodesy>, MissionError> {
+    let Some((lat0, lon0)) = origin else {
+        return Ok(None);
+    };
+    Geodesy::new(lat0, lon0).map(Some).map_err(|e| {
+        let key = match e {
+            GeodesyError::BadOriginLongitude(_) => "LongOrigin",
+            _ => "LatOrigin",
+        };
+        let expected = "a latitude strictly between -90 and 90, a longitude within -180..180";
+        match mission.global(key) {
+            Some(entry) => entry.bad_value(expected, &e.to_string()),
+            None => MissionError::BadValue {
+                at: block.at.clone(),
+                key: key.into(),
+                value: String::new(),
+                expected: expected.into(),
+                hint: e.to_string(),
+            },
+        }
+    })
+}
+
+/// The mission's `LatOrigin` and `LongOrigin`, when it has both.
+pub fn mission_origin(mission: &Mission) -> Result<Option<(f64, f64)>, MissionError> {
+    Ok(
+        match (
+            mission.global_f64("LatOrigin")?,
+            mission.global_f64("LongOrigin")?,
+        ) {
+            (Some(a), Some(b)) => Some((a, b)),
+            _ => None,
+        },
+    )
+}
+
+/// The signed distance from `x` to the nearest obstacle (negative inside one; infinite
+/// without obstacles): the trajectory file's `clearance`.
+pub fn clearance(obstacles: &[dcf::Obstacle], x: Vec2) -> f64 {
+    obstacles
+        .iter()
+        .map(|o| o.signed_distance(x))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The trajectory file, on the simulated truth: one row per published state, in the layout
+/// `mission-report` reads.
+#[derive(Debug)]
+pub struct TrajectoryWriter {
+    out: std::io::BufWriter<std::fs::File>,
+}
+
+impl TrajectoryWriter {
+    /// The header line.
+    pub const HEADER: &'static str = "t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance";
+
+    /// Creates the file (and its folder) and writes the header.
+    pub fn create(path: &Path) -> std::io::Result<TrajectoryWriter> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(out, "{}", Self::HEADER)?;
+        Ok(TrajectoryWriter { out })
+    }
+
+    /// [`TrajectoryWriter::create`], its failure an error at the block's `trajectory_file`.
+    pub fn create_for(path: &Path, block: &Block) -> Result<TrajectoryWriter, MissionError> {
+        Self::create(path).map_err(|e| MissionError::BadValue {
+            at: block
+                .get("trajectory_file")
+                .map(|e| e.at.clone())
+                .unwrap_or(block.at.clone()),
+            key: "trajectory_file".into(),
+            value: path.display().to_string(),
+            expected: "a writable file".into(),
+            hint: e.to_string(),
+        })
+    }
+
+    /// One row: time `t` \[s\], the state in MOOS units (compass heading, clockwise yaw
+    /// rate), and the clearance \[m\].
+    pub fn row(&mut self, t: f64, s: &VehicleState, clearance: f64) -> std::io::Result<()> {
+        writeln!(
+            self.out,
+            "{t},{},{},{},{},{},{clearance}",
+            s.position.x,
+            s.position.y,
+            paper_to_compass_deg(s.heading),
+            s.surge.y,
+            paper_rate_to_compass_deg_s(s.yaw.y),
+        )
+    }
+
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
