@@ -326,10 +326,13 @@ impl MoosApp for USimAuv {
     ) -> Result<Self, MissionError> {
         let (cfg, vehicle, obstacles, geodesy) = read_config(block, mission)?;
         let trajectory = match (&cfg.trajectory_file, cfg.mode) {
-            (Some(_), SimMode::SonarOnly) => {
-                ctx.config_warning(
-                    "trajectory_file is not written with mode = sonar_only (the front seat moves the vehicle)",
-                );
+            (Some(p), SimMode::SonarOnly) => {
+                // Named so that mission-report finds the front seat's trajectory of the same
+                // path: not an error, not written here.
+                ctx.event(format!(
+                    "sonar only: {} is left to the front seat (not written)",
+                    p.display()
+                ));
                 None
             }
             (Some(p), SimMode::Dynamics) => Some(TrajectoryWriter::create_for(p, block)?),

@@ -97,11 +97,9 @@ fn the_same_contacts_as_the_dynamics_mode_and_no_navigation() {
     );
     // The dynamics mode, at rest at the same place, is today's sonar.
     let (mut dynamics, mut dyn_ctx) = start(&d, "start_pos = x=6, y=0, heading=90, speed=0", t0);
+    // trajectory_file names the front seat's file, for mission-report: no warning
     assert!(
-        only_ctx
-            .config_warnings()
-            .iter()
-            .any(|w| w.contains("trajectory_file is not written")),
+        only_ctx.config_warnings().is_empty(),
         "{:?}",
         only_ctx.config_warnings()
     );
