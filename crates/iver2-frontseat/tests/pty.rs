@@ -273,3 +273,42 @@ fn a_dropped_link_comes_back_as_a_new_pty() {
     assert!(fs.stop().success());
     assert!(std::fs::symlink_metadata(&link).is_err());
 }
+
+/// `link = serial:DEVICE` on a pty slave made here, standing in for a USB serial adapter: the
+/// test holds the master, the far end of the cable.
+#[test]
+fn a_serial_device_is_served_the_same_way() {
+    let dir = temp_dir("serial");
+    let pair = nix::pty::openpty(None, None).unwrap();
+    let mut t = tcgetattr(&pair.slave).unwrap();
+    cfmakeraw(&mut t);
+    tcsetattr(&pair.slave, SetArg::TCSANOW, &t).unwrap();
+    let device = nix::unistd::ttyname(&pair.slave).unwrap();
+    let mut mt = tcgetattr(&pair.master).unwrap();
+    mt.control_chars[SpecialCharacterIndices::VMIN as usize] = 0;
+    mt.control_chars[SpecialCharacterIndices::VTIME as usize] = 1;
+    tcsetattr(&pair.master, SetArg::TCSANOW, &mt).unwrap();
+    let fs = FrontSeat::start(
+        &dir,
+        &format!(
+            "link = serial:{}\nbaud = 19200\nstart_pos = x=100, y=50, heading=90, speed=0",
+            device.display()
+        ),
+    );
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !fs.stderr().contains("iver2-frontseat: serial ") {
+        assert!(Instant::now() < deadline, "not started:\n{}", fs.stderr());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        fs.stderr()
+            .contains(&format!("serial {} at 19200 baud, 8N1", device.display())),
+        "{}",
+        fs.stderr()
+    );
+    let mut master = File::from(pair.master);
+    let osi = request_osi(&mut master).unwrap_or_else(|| panic!("no $OSI:\n{}", fs.stderr()));
+    assert_at_start(&osi);
+    assert!(fs.stop().success());
+    drop(pair.slave);
+}
