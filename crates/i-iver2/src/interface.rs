@@ -29,6 +29,11 @@ use moos_lite::wire::Value;
 
 use crate::config::{IverConfig, Projection};
 
+/// `$OMS` lines that may go out back to back. The line carries at most `command_rate` of
+/// them a second on average; a new DESIRED_* goes out at once unless the bucket is empty, so a
+/// helm posting at the command rate is never held back a period by the phase of the timer.
+pub const COMMAND_BURST: f64 = 2.0;
+
 /// `IVER_STATE`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IverState {
@@ -148,6 +153,15 @@ pub struct Interface {
     last_command: Option<(f64, String)>,
     /// Whether the last poll was commanding (to say when it stops, and why).
     commanding: bool,
+    /// The newest DESIRED_* not yet sent: it goes out when the rate allows.
+    unsent: bool,
+    /// The rate limit of `$OMS`: a bucket of [`COMMAND_BURST`] sends, refilled at
+    /// `command_rate`, and the time it was last refilled.
+    tokens: f64,
+    refilled: f64,
+    /// When the next poll should come (MOOS time), if sooner than the tick: a new value
+    /// waiting for the rate limit.
+    next_due: Option<f64>,
     state: Option<IverState>,
     pub counts: Counts,
 }
@@ -169,6 +183,10 @@ impl Interface {
             last_oms: None,
             last_command: None,
             commanding: false,
+            unsent: false,
+            tokens: COMMAND_BURST,
+            refilled: f64::NEG_INFINITY,
+            next_due: None,
             state: None,
             counts: Counts::default(),
         }
@@ -312,6 +330,7 @@ impl Interface {
             "DESIRED_DEPTH" => self.depth = d,
             _ => return false,
         }
+        self.unsent = true;
         true
     }
 
@@ -410,8 +429,15 @@ impl Interface {
         None
     }
 
+    /// When the next poll is due (MOOS time) if sooner than the app's tick: a new DESIRED_*
+    /// that the rate limit holds back goes out at the end of the period, not a tick later.
+    pub fn next_due(&self) -> Option<f64> {
+        self.next_due
+    }
+
     /// The timers: the data request, a queued mission command, the state, and the command.
     pub fn poll(&mut self, now: f64, out: &mut Output) {
+        self.next_due = None;
         self.update_state(now, out);
         if !self.link_up {
             self.commanding = false;
@@ -446,7 +472,22 @@ impl Interface {
             }
             None => {
                 let period = 1.0 / self.cfg.command_rate;
-                if self.last_oms.is_none_or(|t| now - t >= period - eps) {
+                if self.refilled.is_finite() {
+                    self.tokens = (self.tokens
+                        + (now - self.refilled).max(0.0) * self.cfg.command_rate)
+                        .min(COMMAND_BURST);
+                }
+                self.refilled = now;
+                // a new value when the bucket holds a send; the same value again once a
+                // period (it keeps the front seat's own timeout from running out), but only
+                // from a full bucket, so that a refresh never holds back the next new value
+                let refresh = self.last_oms.is_none_or(|t| now - t >= period - eps)
+                    && self.tokens >= COMMAND_BURST - eps;
+                let due = self.tokens >= 1.0 - eps && (self.unsent || refresh);
+                if !due && self.unsent {
+                    self.next_due = Some(now + (1.0 - self.tokens) / self.cfg.command_rate);
+                }
+                if due {
                     let (h, s) = (self.heading.expect("checked"), self.speed.expect("checked"));
                     let oms = Oms {
                         heading_deg: h.value,
@@ -461,6 +502,8 @@ impl Interface {
                                 out.events.push("commanding the front seat".into());
                             }
                             self.commanding = true;
+                            self.unsent = false;
+                            self.tokens -= 1.0;
                             self.last_oms = Some(now);
                             self.counts.oms_sent += 1;
                             self.last_command = Some((now, l.trim_end().to_string()));

@@ -32,9 +32,27 @@ pub struct IIver2 {
     /// The line's description while open, or why it is not.
     link_text: String,
     reported_drops: u64,
+    /// The MOOS time a wake is already asked for.
+    wake_at: Option<f64>,
 }
 
 impl IIver2 {
+    /// A new command held back by the rate limit is sent when the period ends: a wake then.
+    fn schedule_wake(&mut self, ctx: &AppContext, now: f64) {
+        if let Some(t) = self.iface.next_due()
+            && t > now
+            && self.wake_at != Some(t)
+        {
+            self.wake_at = Some(t);
+            let wake = ctx.wake_handle();
+            let wall = Duration::from_secs_f64((t - now) / ctx.time_warp());
+            tokio::spawn(async move {
+                tokio::time::sleep(wall).await;
+                wake.notify_one();
+            });
+        }
+    }
+
     fn apply(&mut self, ctx: &mut AppContext, out: Output) {
         for l in out.lines {
             if !self.link.send(l) {
@@ -93,6 +111,7 @@ impl MoosApp for IIver2 {
             iface: Interface::new(cfg),
             link,
             reported_drops: 0,
+            wake_at: None,
         };
         let mut out = Output::default();
         me.iface.poll(ctx.moos_time(), &mut out);
@@ -103,6 +122,12 @@ impl MoosApp for IIver2 {
     fn iterate_on_mail(&self) -> bool {
         // a new DESIRED_* goes to the line at once, not at the next AppTick
         true
+    }
+
+    fn default_max_app_tick(&self) -> f64 {
+        // mail and lines from the front seat are each answered at once, 1 ms apart at most;
+        // what is sent is bounded by the line's own rates (request_rate, command_rate)
+        1000.0
     }
 
     fn on_connect(&mut self, ctx: &mut AppContext) {
@@ -181,6 +206,7 @@ impl MoosApp for IIver2 {
         }
         self.iface.poll(now, &mut out);
         self.apply(ctx, out);
+        self.schedule_wake(ctx, now);
         let drops = self.link.dropped_events.load(Ordering::Relaxed);
         if drops > self.reported_drops {
             self.reported_drops = drops;

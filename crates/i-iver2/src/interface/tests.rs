@@ -211,32 +211,61 @@ fn requests_go_out_at_their_rate_and_commands_only_when_accepted_and_fresh() {
     assert_eq!(oms.len(), 1);
     // 359.96 rounds to 360.0 and wraps to 0.0; 1.5433 m/s is 3.0 kn; depth 0 ft
     assert!(oms[0].starts_with("$OMS,0.0,0.0,45.0,3.0,5*"), "{}", oms[0]);
-    // a new value inside the period waits for it
+    // a new value inside the period goes out at once while the bucket holds a send
     i.set_desired("DESIRED_HEADING", 90.0, 0.2, &mut out);
     let mut out = Output::default();
     i.poll(0.2, &mut out);
-    assert!(oms_lines(&out).is_empty(), "rate-limited");
-    let mut out = Output::default();
-    i.poll(0.35, &mut out);
     assert!(
         oms_lines(&out)[0].starts_with("$OMS,90.0,"),
         "{:?}",
         out.lines
     );
-    // depth in feet
-    i.set_desired("DESIRED_DEPTH", 3.048, 0.5, &mut out);
+    // ... and waits once it is empty: two sends back to back at most, 5 a second on average
+    i.set_desired("DESIRED_HEADING", 180.0, 0.25, &mut out);
     let mut out = Output::default();
-    i.on_line(osi("N", 43.8253, -70.3304, 90.0).as_bytes(), 0.55, &mut out);
-    i.poll(0.55, &mut out);
+    i.poll(0.25, &mut out);
+    assert!(oms_lines(&out).is_empty(), "rate-limited");
+    let due = i.next_due().expect("a wake is asked for");
+    assert!((due - 0.35).abs() < 1e-9, "{due}");
+    let mut out = Output::default();
+    i.poll(due, &mut out);
     assert!(
-        oms_lines(&out)[0].starts_with("$OMS,90.0,10.0,"),
+        oms_lines(&out)[0].starts_with("$OMS,180.0,"),
         "{:?}",
+        out.lines
+    );
+    // with nothing new, the same command again once the bucket is full (a refresh never
+    // takes the send a new value needs)
+    let mut out = Output::default();
+    i.poll(0.55, &mut out);
+    assert!(oms_lines(&out).is_empty());
+    i.poll(0.751, &mut out);
+    assert_eq!(oms_lines(&out).len(), 1);
+    // over a second of new values at 50 Hz, about command_rate (+ the burst) go out
+    let mut sent = 0;
+    for k in 0..50 {
+        let t = 0.76 + k as f64 * 0.02;
+        let mut out = Output::default();
+        i.set_desired("DESIRED_HEADING", 100.0 + k as f64, t, &mut out);
+        i.on_line(osi("N", 43.8253, -70.3304, 90.0).as_bytes(), t, &mut out);
+        i.poll(t, &mut out);
+        sent += oms_lines(&out).len();
+    }
+    assert!((4..=7).contains(&sent), "{sent}");
+    // depth in feet
+    i.set_desired("DESIRED_DEPTH", 3.048, 1.8, &mut out);
+    let mut out = Output::default();
+    i.on_line(osi("N", 43.8253, -70.3304, 90.0).as_bytes(), 2.2, &mut out);
+    i.poll(2.2, &mut out);
+    assert!(
+        oms_lines(&out)[0].contains(",10.0,45.0,"),
+        "10 ft: {:?}",
         out.lines
     );
     // stale commands: nothing at all, and no repeat
     let mut out = Output::default();
-    i.on_line(osi("N", 43.8253, -70.3304, 90.0).as_bytes(), 1.6, &mut out);
-    i.poll(1.6, &mut out);
+    i.on_line(osi("N", 43.8253, -70.3304, 90.0).as_bytes(), 2.9, &mut out);
+    i.poll(2.9, &mut out);
     assert!(
         oms_lines(&out).is_empty(),
         "the newest DESIRED_* is 1.1 s old"

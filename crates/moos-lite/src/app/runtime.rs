@@ -100,6 +100,12 @@ pub trait MoosApp: Sized {
         false
     }
 
+    /// `MaxAppTick` when the block gives none: the most iterates per MOOS second that mail
+    /// and wakes may drive (40, as CMOOSApp).
+    fn default_max_app_tick(&self) -> f64 {
+        40.0
+    }
+
     /// Adjusts the connection's settings before it is made (called once, after `on_startup`):
     /// a logger, say, reads in bigger gulps (`read_pause`) and keeps a bigger inbox.
     fn client_config(&self, cfg: ClientConfig) -> ClientConfig {
@@ -309,7 +315,8 @@ struct Prepared {
     tick: f64,
     /// `IterateMode` from the block (0 regular, 1 comms-driven), when given.
     iterate_mode: Option<u8>,
-    /// `MaxAppTick`: most iterates per MOOS second driven by mail or wakes (0: no bound).
+    /// `MaxAppTick`: most iterates per MOOS second driven by mail or wakes (0: no bound;
+    /// negative: not given, the app's default).
     max_tick: f64,
     /// Unknown keys as warnings (empty under `StrictConfig`, where they are errors).
     warnings: Vec<String>,
@@ -350,7 +357,7 @@ fn prepare(
         },
     };
     let max_tick = match block.get("MaxAppTick") {
-        None => 40.0,
+        None => -1.0,
         Some(e) => {
             let v = e.as_f64()?;
             if v < 0.0 {
@@ -472,6 +479,11 @@ async fn run_app<A: MoosApp>(
     let mut held = HeldPosts::default();
     let mut pending_dropped: u64 = 0;
     let comms_driven = iterate_mode.map_or_else(|| app.iterate_on_mail(), |m| m == 1);
+    let max_tick = if max_tick < 0.0 {
+        app.default_max_app_tick()
+    } else {
+        max_tick
+    };
     let wake = ctx.wake_handle();
     // iterates driven by mail or wakes come at most this often (wall time)
     let min_gap = if max_tick > 0.0 {
