@@ -436,6 +436,7 @@ impl FrontSeat {
         let (g, b) = (self.cfg.garble_fraction, self.cfg.bad_checksum_fraction);
         for line in &mut lines {
             if g + b > 0.0 {
+                let what = talker_of(line);
                 let u = self.rng.unit();
                 let damage = if u < g {
                     faults::garble(line, &mut self.rng)
@@ -447,8 +448,6 @@ impl FrontSeat {
                 match damage {
                     Some(Damage::Garbled { index, from, to }) => {
                         self.counters.garbled += 1;
-                        let what = line.get(..line.find([',', '*']).unwrap_or(0)).unwrap_or("");
-                        let what = what.to_string();
                         self.log(
                             now,
                             format!(
@@ -460,7 +459,10 @@ impl FrontSeat {
                     }
                     Some(Damage::BadChecksum { from, to }) => {
                         self.counters.bad_checksums += 1;
-                        self.log(now, format!("bad checksum: {to:02X} sent for {from:02X}"));
+                        self.log(
+                            now,
+                            format!("bad checksum on {what}: {to:02X} sent for {from:02X}"),
+                        );
                     }
                     None => {}
                 }
@@ -603,6 +605,16 @@ impl FrontSeat {
             clearance: clearance(&self.geometry, x),
         });
     }
+}
+
+/// `$OSI`, `$GPRMC`, `$C` (the compass line has no comma after its talker): for the log.
+fn talker_of(line: &str) -> String {
+    let body = line.strip_prefix('$').unwrap_or(line);
+    if body.starts_with('C') && body[1..].starts_with(|c: char| c.is_ascii_digit() || c == '-') {
+        return "$C".into();
+    }
+    let end = body.find([',', '*']).unwrap_or(body.len());
+    format!("${}", &body[..end])
 }
 
 /// The UTC date of a Unix time \[s\] (proleptic Gregorian, as `date -u`).

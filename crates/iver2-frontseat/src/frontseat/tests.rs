@@ -384,4 +384,17 @@ fn the_garble_fraction_is_kept_with_a_fixed_seed() {
     assert_eq!((c.bad_checksums, c.garbled), (failed as u64, 0));
     // none without the keys
     assert_eq!(count("").0, 0);
+    // each damage is logged, naming the sentence
+    let mut fs = seat("garble_fraction = 0.5\nbad_checksum_fraction = 0.5");
+    for i in 0..10 {
+        fs.on_line(&osd(), T0 + f64::from(i));
+    }
+    let log = fs.take_log();
+    assert_eq!(log.len(), 30, "{log:?}");
+    for talker in ["$OSI", "$C", "$GPRMC"] {
+        assert!(
+            log.iter().any(|l| l.contains(&format!(" {talker}:"))),
+            "{talker}: {log:?}"
+        );
+    }
 }
