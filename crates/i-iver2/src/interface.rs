@@ -58,11 +58,11 @@ impl IverState {
     /// What a mode means for the backseat (see the module's table).
     pub fn of_mode(mode: Mode) -> IverState {
         match mode {
-            Mode::Normal | Mode::Servo | Mode::Mission => IverState::AcceptingCommands,
+            m if m.follows_remote_helm() => IverState::AcceptingCommands,
             Mode::Parking | Mode::ManualOverride | Mode::ManualParking => {
                 IverState::FrontSeatInControl
             }
-            Mode::Stopped | Mode::Unknown(_) => IverState::Idle,
+            _ => IverState::Idle,
         }
     }
 }

@@ -474,7 +474,7 @@ impl FrontSeat {
 
     fn on_oms(&mut self, oms: &Oms, now: f64) {
         let mode = Mode::from_field(&self.mode);
-        if !mode.backseat_may_command() {
+        if !mode.follows_remote_helm() {
             self.counters.oms_ignored += 1;
             let n = self.counters.oms_ignored;
             if n == 1 || n.rem_euclid(100) == 0 {
@@ -516,7 +516,7 @@ impl FrontSeat {
             self.log(now, format!("mode {} -> {letters} ({why})", self.mode));
         }
         self.mode = letters.to_string();
-        if !Mode::from_field(letters).backseat_may_command() {
+        if !Mode::from_field(letters).follows_remote_helm() {
             self.helm = None;
             self.deadline = None;
         }

@@ -104,6 +104,15 @@ impl Mode {
         }
     }
 
+    /// Does the vehicle follow the backseat's `$OMS` in this mode, by this stack's rule? Normal,
+    /// servo and mission mode do. Manual override (`M`, `mP`) does not: a person has the
+    /// vehicle, so iIver2 sends nothing and the simulated front seat drops the backseat's
+    /// helm. goby counts those two as accepting ([`Mode::backseat_may_command`]); a backseat
+    /// fighting the person at the controls is the failure this rule rules out.
+    pub fn follows_remote_helm(self) -> bool {
+        matches!(self, Mode::Normal | Mode::Servo | Mode::Mission)
+    }
+
     /// May the backseat command the vehicle with `$OMS` in this mode (the table's last column;
     /// unknown modes are idle)?
     pub fn backseat_may_command(self) -> bool {

@@ -271,8 +271,8 @@ fn omstart_and_omstop_set_the_mode() {
 }
 
 #[test]
-fn stopped_and_parking_modes_ignore_oms() {
-    for mode in ["S", "P"] {
+fn stopped_parking_and_manual_override_modes_ignore_oms() {
+    for mode in ["S", "P", "M", "mP"] {
         let mut fs = seat(&format!("mode = {mode}"));
         let cmd = oms(0.0, 0.0, 3.0, 5);
         run(&mut fs, T0, 5.0, Some(&cmd));
@@ -287,10 +287,12 @@ fn stopped_and_parking_modes_ignore_oms() {
             2
         );
     }
-    // manual override takes them (goby counts it as accepting)
-    let mut fs = seat("mode = M");
-    fs.on_line(&oms(0.0, 0.0, 1.5, 5), T0);
-    assert!(fs.helm().is_some());
+    // servo and mission mode take them
+    for mode in ["A", "W", "N"] {
+        let mut fs = seat(&format!("mode = {mode}"));
+        fs.on_line(&oms(0.0, 0.0, 1.5, 5), T0);
+        assert!(fs.helm().is_some(), "{mode}");
+    }
 }
 
 #[test]
