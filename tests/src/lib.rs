@@ -25,6 +25,8 @@ const PACKAGES: &[&str] = &[
     "p-guide-dcf",
     "mission-report",
     "moos-mcap",
+    "i-iver2",
+    "iver2-frontseat",
 ];
 
 /// The folder holding the workspace's executables (debug profile, same target folder as the
@@ -60,6 +62,8 @@ pub fn bin_dir() -> &'static Path {
             "mission-report",
             "pLogMCAP",
             "moos-mcap",
+            "iIver2",
+            "iver2-frontseat",
         ] {
             assert!(
                 dir.join(exe).is_file(),

@@ -1,0 +1,386 @@
+//! The hardware-in-the-loop bench end to end (`mission/hil.moos`): iIver2 on a real serial line
+//! (a pseudo-terminal) to the simulated Iver 2 front seat, pGuideDCF commanding by heading,
+//! uSimAUV as the sonar alone, all through moos-launch; then the front seat's faults: garbled
+//! sentences, silence, a dropped link, a manual-override mode change, and a helm that dies.
+//!
+//! The serial session is on the bus (iIver2's raw_traffic: IVER_RAW_OUT is each line it wrote,
+//! stamped when it wrote it), so the tests read the commands from there.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Duration;
+
+use e2e_tests::recorder::{Rec, Recorder};
+use e2e_tests::{
+    Proc, bin_dir, free_port, replace_key, report, temp_dir, wait_for_port, workspace,
+};
+
+/// One bench at a time: each runs six processes at warp 10 on a 2-core machine.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+const WARP: f64 = 10.0;
+
+/// mission/hil.moos for a test: its own port, pty, folder and absolute includes, and `extra`
+/// lines added to the front seat's block.
+fn hil_mission(dir: &Path, port: u16, extra: &str) -> PathBuf {
+    let ws = workspace();
+    let text = std::fs::read_to_string(ws.join("mission/hil.moos")).unwrap();
+    let text = replace_key(&text, "ServerPort", &port.to_string());
+    let text = text
+        .replace(
+            "define: IVER_PORT           = /tmp/iver2-hil/ttyIver2",
+            &format!("define: IVER_PORT = {}", dir.join("ttyIver2").display()),
+        )
+        .replace(
+            "define: LOG_DIR             = ../out/hil",
+            &format!("define: LOG_DIR = {}", dir.display()),
+        )
+        .replace(
+            "#include \"../config/iver2/",
+            &format!("#include \"{}/config/iver2/", ws.display()),
+        );
+    let text = replace_key(
+        &text,
+        "obstacle_file",
+        &ws.join("mission/bench_obstacles.txt").display().to_string(),
+    );
+    let text = replace_key(
+        &text,
+        "trajectory_file",
+        &dir.join("trajectory.csv").display().to_string(),
+    );
+    let text = text.replacen(
+        "  on_oms_timeout  = stop",
+        &format!("  on_oms_timeout  = stop\n{extra}"),
+        1,
+    );
+    assert!(
+        text.contains(&dir.display().to_string()),
+        "the mission was rewritten"
+    );
+    let path = dir.join("hil.moos");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn launch(mission: &Path, dir: &Path, timeout: &str) -> Proc {
+    let m = mission.display().to_string();
+    let b = bin_dir().display().to_string();
+    Proc::start(
+        "moos-launch",
+        &[
+            &m,
+            "--bin-dir",
+            &b,
+            "--until",
+            "DCF_COMPLETE=true",
+            "--timeout",
+            timeout,
+        ],
+        dir,
+    )
+}
+
+const WATCHED: &[&str] = &[
+    "IVER_RAW_OUT",
+    "IVER_RAW_IN",
+    "IVER_STATE",
+    "IVER_MODE",
+    "NAV_SPEED",
+    "DESIRED_SPEED",
+];
+
+/// The `$OMS` lines iIver2 wrote, with its MOOS time and the speed field (knots).
+fn commands(recs: &[Rec]) -> Vec<(f64, f64)> {
+    recs.iter()
+        .filter(|r| r.key == "IVER_RAW_OUT" && r.s.starts_with("$OMS,"))
+        .map(|r| (r.t, r.s.split(',').nth(4).unwrap().parse().unwrap()))
+        .collect()
+}
+
+/// IVER_STATE changes in order, with their times.
+fn states(recs: &[Rec]) -> Vec<(f64, String)> {
+    recs.iter()
+        .filter(|r| r.key == "IVER_STATE")
+        .map(|r| (r.t, r.s.clone()))
+        .collect()
+}
+
+fn assert_arrived(mission: &Path, dir: &Path) -> serde_json::Value {
+    let (status, summary, text) = report(mission, dir);
+    assert!(status.success(), "mission-report: {text}");
+    assert_eq!(summary["reached"], true, "{summary}");
+    assert_eq!(summary["collided"], false, "{summary}");
+    assert!(
+        summary["min_clearance"].as_f64().unwrap() > 0.0,
+        "{summary}"
+    );
+    summary
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("hil");
+    let port = free_port();
+    let mission = hil_mission(&dir, port, "");
+    let mut l = launch(&mission, &dir, "600");
+    wait_for_port(port, Duration::from_secs(10));
+    let rec = Recorder::start(port, WARP, WATCHED).await;
+    let status = tokio::task::spawn_blocking(move || {
+        let s = l.wait_for(Duration::from_secs(120));
+        (s, l.output())
+    })
+    .await
+    .unwrap();
+    let (status, out) = status;
+    assert!(status.success(), "launcher failed:\n{out}");
+    assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
+    for bad in ["lost the MOOSDB", "ignored SIGTERM"] {
+        assert!(!out.contains(bad), "`{bad}`:\n{out}");
+    }
+    let s = assert_arrived(&mission, &dir);
+    assert_eq!(s["waypoints_reached"], 2, "{s}");
+    eprintln!(
+        "figures: arrival {} s, clearance {} m, {} $OMS",
+        s["t_reach"],
+        s["min_clearance"],
+        commands(&rec.records()).len()
+    );
+    let recs = rec.records();
+    let st = states(&recs);
+    assert!(st.iter().any(|(_, s)| s == "accepting_commands"), "{st:?}");
+    // the vehicle was driven through the line: many commands, and the answers came back
+    assert!(commands(&recs).len() > 200, "{}", commands(&recs).len());
+    assert!(
+        recs.iter()
+            .filter(|r| r.key == "IVER_RAW_IN" && r.s.starts_with("$OSI,"))
+            .count()
+            > 200
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn garbled_sentences_silence_and_a_dropped_link_and_still_it_arrives() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("hil-faults");
+    let port = free_port();
+    let mission = hil_mission(
+        &dir,
+        port,
+        "  garble_fraction = 0.05\n  silence = at=25, for=5\n  drop_link = at=50, for=2\n",
+    );
+    let mut l = launch(&mission, &dir, "600");
+    wait_for_port(port, Duration::from_secs(10));
+    let rec = Recorder::start(port, WARP, WATCHED).await;
+    let (status, out) = tokio::task::spawn_blocking(move || {
+        let s = l.wait_for(Duration::from_secs(120));
+        (s, l.output())
+    })
+    .await
+    .unwrap();
+    assert!(status.success(), "launcher failed:\n{out}");
+    assert_arrived(&mission, &dir);
+    let recs = rec.records();
+
+    // 5 % garbled: the front seat damaged some, iIver2 saw them fail and published none of them
+    let summary = out
+        .lines()
+        .find(|l| l.contains("[iver2-frontseat]") && l.contains("sentences sent"))
+        .unwrap_or_else(|| panic!("no front seat summary:\n{out}"));
+    let garbled: u64 = summary
+        .split(" garbled")
+        .next()
+        .and_then(|s| s.rsplit(['(', ' ']).next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{summary}"));
+    assert!(garbled > 20, "{summary}");
+    let bad_in = recs
+        .iter()
+        .filter(|r| r.key == "IVER_RAW_IN" && !checksum_ok(&r.s))
+        .count();
+    assert!(bad_in > 20, "damaged lines reached iIver2: {bad_in}");
+
+    // the silence: the data went stale, pGuideDCF's stop reached the front seat as $OMS with
+    // speed 0, and the data came back
+    let st = states(&recs);
+    let stale = st
+        .iter()
+        .position(|(_, s)| s == "not_providing_data")
+        .filter(|&i| i > 0)
+        .unwrap_or_else(|| panic!("{st:?}"));
+    let (t_stale, _) = st[stale];
+    let (t_back, _) = st[stale + 1..]
+        .iter()
+        .find(|(_, s)| s == "accepting_commands")
+        .unwrap_or_else(|| panic!("never back: {st:?}"));
+    let stops: Vec<_> = commands(&recs)
+        .into_iter()
+        .filter(|(t, kn)| *t > t_stale && t < t_back && *kn == 0.0)
+        .collect();
+    assert!(
+        !stops.is_empty(),
+        "no $OMS with speed 0 while the data was stale"
+    );
+    assert!(t_back - t_stale > 2.0, "{t_stale} .. {t_back}");
+    eprintln!(
+        "figures: {garbled} garbled sent, {bad_in} failed their checksum at iIver2; stale for {:.2} s with {} $OMS at speed 0 (first {:.2} s after the data went stale)",
+        t_back - t_stale,
+        stops.len(),
+        stops[0].0 - t_stale
+    );
+    // the dropped link: closed, then open and commanding again
+    let dropped = st
+        .iter()
+        .position(|(t, s)| s == "not_connected" && *t > *t_back)
+        .unwrap_or_else(|| panic!("the drop is not seen: {st:?}"));
+    let (t_up, _) = st[dropped + 1..]
+        .iter()
+        .find(|(_, s)| s == "accepting_commands")
+        .unwrap_or_else(|| panic!("not reopened: {st:?}"));
+    eprintln!(
+        "figures: the line was down {:.2} s of MOOS time (the drop lasts 2 s)",
+        t_up - st[dropped].0
+    );
+    assert!(out.contains("[iIver2]"), "{out}");
+}
+
+/// The line's checksum, as FRONTSEAT.md defines it.
+fn checksum_ok(line: &str) -> bool {
+    let Some(l) = line.strip_prefix('$') else {
+        return false;
+    };
+    let Some((body, hh)) = l.rsplit_once('*') else {
+        return false;
+    };
+    u8::from_str_radix(hh, 16).is_ok_and(|h| h == body.bytes().fold(0, |a, b| a ^ b))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_manual_override_mode_stops_the_commands_and_the_vehicle_obeys_the_front_seat() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("hil-manual");
+    let port = free_port();
+    let mission = hil_mission(&dir, port, "  mode_change = at=30, mode=M\n");
+    let mut l = launch(&mission, &dir, "45");
+    wait_for_port(port, Duration::from_secs(10));
+    let rec = Recorder::start(port, WARP, WATCHED).await;
+    let (status, out) = tokio::task::spawn_blocking(move || {
+        let s = l.wait_for(Duration::from_secs(60));
+        (s, l.output())
+    })
+    .await
+    .unwrap();
+    assert_eq!(status.code(), Some(1), "the mission cannot finish:\n{out}");
+    let recs = rec.records();
+    let t_m = recs
+        .iter()
+        .find(|r| r.key == "IVER_MODE" && r.s.starts_with("M,"))
+        .map(|r| r.t)
+        .unwrap_or_else(|| panic!("IVER_MODE never M:\n{out}"));
+    let cmds = commands(&recs);
+    let last = cmds
+        .iter()
+        .map(|(t, _)| *t)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(cmds.len() > 50, "it was commanding before: {}", cmds.len());
+    // not one $OMS once the mode is known; the one before came within a period of it
+    assert!(last <= t_m, "an $OMS {:.3} s after the mode M", last - t_m);
+    assert!(
+        t_m - last <= 0.2 + 0.1,
+        "commands had stopped {:.3} s early",
+        t_m - last
+    );
+    assert!(
+        states(&recs)
+            .iter()
+            .any(|(t, s)| *t >= t_m && s == "front_seat_in_control")
+    );
+    // the vehicle follows the front seat (which dropped the backseat's helm): it stops
+    let after: Vec<f64> = recs
+        .iter()
+        .filter(|r| r.key == "NAV_SPEED" && r.t > t_m + 5.0)
+        .map(|r| r.d)
+        .collect();
+    assert!(
+        !after.is_empty() && after.iter().all(|v| *v < 0.05),
+        "{after:?}"
+    );
+    eprintln!(
+        "figures: last $OMS {:.3} s before the mode M was reported, none after; speed 5 s later at most {:.3} m/s",
+        t_m - last,
+        after.iter().cloned().fold(0.0, f64::max)
+    );
+    assert!(out.contains("mode N -> M (fault: mode_change)"), "{out}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn killing_the_helm_lets_the_front_seats_timeout_take_over() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("hil-kill");
+    let port = free_port();
+    let mission = hil_mission(&dir, port, "");
+    let mut l = launch(&mission, &dir, "60");
+    wait_for_port(port, Duration::from_secs(10));
+    let rec = Recorder::start(port, WARP, WATCHED).await;
+    // let it command for a while, then kill pGuideDCF as a crash would
+    rec.wait(
+        "IVER_STATE",
+        0.0,
+        |r| r.s == "accepting_commands",
+        Duration::from_secs(20),
+    )
+    .await
+    .expect("accepting commands");
+    tokio::time::sleep(Duration::from_secs_f64(20.0 / WARP)).await;
+    let pid: i32 = l
+        .output()
+        .lines()
+        .find_map(|l| l.strip_prefix("moos-launch: started pGuideDCF (pid "))
+        .and_then(|r| r.trim_end_matches(')').parse().ok())
+        .expect("pGuideDCF's pid");
+    let t_kill = rec.now();
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .unwrap();
+    let (status, out) = tokio::task::spawn_blocking(move || {
+        let s = l.wait_for(Duration::from_secs(60));
+        (s, l.output())
+    })
+    .await
+    .unwrap();
+    assert_eq!(status.code(), Some(1), "no helm, no arrival:\n{out}");
+    let recs = rec.records();
+    let cmds = commands(&recs);
+    assert!(cmds.iter().any(|(t, _)| *t < t_kill), "it commanded before");
+    let last = cmds
+        .iter()
+        .map(|(t, _)| *t)
+        .fold(f64::NEG_INFINITY, f64::max);
+    // command_timeout = 1 s: nothing after the last DESIRED_* is 1 s old (one period of slack)
+    assert!(
+        last <= t_kill + 1.0 + 0.2,
+        "an $OMS {:.2} s after the kill",
+        last - t_kill
+    );
+    // the front seat's own timeout (5 s) took over and stopped the vehicle
+    assert!(
+        out.contains("$OMS timeout (5 s) ran out without a new $OMS: stop"),
+        "{out}"
+    );
+    let after: Vec<f64> = recs
+        .iter()
+        .filter(|r| r.key == "NAV_SPEED" && r.t > last + 5.0 + 3.0)
+        .map(|r| r.d)
+        .collect();
+    assert!(
+        !after.is_empty() && after.iter().all(|v| *v < 0.05),
+        "{after:?}"
+    );
+    eprintln!(
+        "figures: last $OMS {:.2} s after the kill (command_timeout 1 s); the front seat's 5 s timeout stopped the vehicle",
+        last - t_kill
+    );
+}
