@@ -1,0 +1,20 @@
+//! Sharing MOOS variables between communities over UDP, as MOOS's `pShare` does
+//! (`shared/pshare/PSHARE.md`).
+//!
+//! - [`datagram`]: one datagram = one MOOS message in the wire layout, bounded and checked;
+//! - [`route`]: the route, output and input directives (long-hand, `-o=`/`-i=` shorthand,
+//!   `PSHARE_CMD`), parsed into values with typed errors;
+//! - [`router`]: which (destination name, address) pairs a message goes to now, honouring each
+//!   route's frequency, and the `PSHARE_OUTPUT_SUMMARY` / `PSHARE_INPUT_SUMMARY` strings;
+//! - [`config`]: the `ProcessConfig` block, errors at file:line:key.
+//!
+//! Everything here is pure: no sockets, no clock (time is a number passed in).
+
+pub mod config;
+pub mod datagram;
+pub mod route;
+pub mod router;
+
+pub use datagram::{DatagramError, MAX_DATAGRAM_IN, MAX_DATAGRAM_OUT, ShareError};
+pub use route::{Command, Endpoint, InputSpec, Multicast, OutputSpec, RouteError, Source, Target};
+pub use router::{Delivery, Registration, RouteId, Router};
