@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# Runs each fuzz target (crates/moos-lite/fuzz and crates/iver2/fuzz, cargo-fuzz's layout) for a
-# few seconds (FUZZ_SECONDS, default 10), one process and one thread each, starting from the
-# committed seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py), iver2's
-# are sentences written by hand. .ci/run runs it with FUZZ_SECONDS=5 after the suite.
+# Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz and crates/moos-share/fuzz,
+# cargo-fuzz's layout) for a few seconds (FUZZ_SECONDS, default 10), one process and one thread
+# each, starting from the committed seeds: moos-lite's are built from the wire vectors
+# (scripts/fuzz-corpus.py), iver2's are sentences written by hand, moos-share's are the C++
+# pShare's datagrams and damaged copies. .ci/run runs it with FUZZ_SECONDS=5 after the suite.
 #
 #   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
 #   FUZZ_SECONDS=180 FUZZ_RELEASE=1 bash scripts/fuzz-smoke.sh decode_packet
 #   bash scripts/fuzz-smoke.sh parse_sentence                   # only iver2's target
+#   bash scripts/fuzz-smoke.sh decode_datagram                  # only moos-share's target
 #
 # It needs only the stable toolchain and no cargo-fuzz install: it builds the targets with
 # cargo and the instrumentation cargo-fuzz 0.13 passes for `cargo fuzz build -s none`
@@ -14,19 +16,20 @@
 # code), then runs the libFuzzer executables. Only the fuzz crates of the targets asked for are
 # built. By default the build is a quick one (opt-level 1, debug assertions on); FUZZ_RELEASE=1
 # builds as `cargo fuzz build -O` does (release, one codegen unit: slower to build, faster to
-# run) for long runs. `RUSTC_BOOTSTRAP=1 cargo fuzz run <target>` from crates/moos-lite or
-# crates/iver2 works too, where cargo-fuzz is installed.
+# run) for long runs. `RUSTC_BOOTSTRAP=1 cargo fuzz run <target>` from crates/moos-lite,
+# crates/iver2 or crates/moos-share works too, where cargo-fuzz is installed.
 #
 # A crash leaves its input in crates/<crate>/fuzz/artifacts/<target>/ and fails the script.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${FUZZ_SECONDS:-10}"
-all_targets=(decode_packet server_connection db_rules parse_sentence)
+all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram)
 # the crate whose fuzz/ directory holds a target
 crate_of() {
     case "$1" in
         decode_packet | server_connection | db_rules) echo moos-lite ;;
         parse_sentence) echo iver2 ;;
+        decode_datagram) echo moos-share ;;
         *) return 1 ;;
     esac
 }
