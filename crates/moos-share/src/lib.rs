@@ -6,7 +6,9 @@
 //!   `PSHARE_CMD`), parsed into values with typed errors;
 //! - [`router`]: which (destination name, address) pairs a message goes to now, honouring each
 //!   route's frequency, and the `PSHARE_OUTPUT_SUMMARY` / `PSHARE_INPUT_SUMMARY` strings;
-//! - [`config`]: the `ProcessConfig` block, errors at file:line:key.
+//! - [`config`]: the `ProcessConfig` block, errors at file:line:key;
+//! - [`share`]: the app's logic without sockets: mail to queued datagrams, datagrams to posts,
+//!   run-time commands, summaries and the AppCast.
 //!
 //! Everything here is pure: no sockets, no clock (time is a number passed in).
 
@@ -14,6 +16,7 @@ pub mod config;
 pub mod datagram;
 pub mod route;
 pub mod router;
+pub mod share;
 
 pub use datagram::{DatagramError, MAX_DATAGRAM_IN, MAX_DATAGRAM_OUT, ShareError};
 pub use route::{Command, Endpoint, InputSpec, Multicast, OutputSpec, RouteError, Source, Target};
