@@ -114,6 +114,24 @@ pub fn bench_mission(dir: &Path, port: u16, edit: impl Fn(String) -> String) -> 
     path
 }
 
+/// moos-launch on a mission, from the workspace's executables, until `DCF_COMPLETE=true` or
+/// `timeout` seconds of MOOS time, with `extra` arguments; its output goes to a file in `dir`.
+pub fn launch_mission(mission: &Path, dir: &Path, timeout: &str, extra: &[&str]) -> Proc {
+    let m = mission.display().to_string();
+    let b = bin_dir().display().to_string();
+    let mut args = vec![
+        m.as_str(),
+        "--bin-dir",
+        b.as_str(),
+        "--until",
+        "DCF_COMPLETE=true",
+        "--timeout",
+        timeout,
+    ];
+    args.extend_from_slice(extra);
+    Proc::start("moos-launch", &args, dir)
+}
+
 /// Replaces the value of every `key = value` line with this key (comments dropped).
 pub fn replace_key(text: &str, key: &str, value: &str) -> String {
     text.lines()

@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use e2e_tests::recorder::{Rec, Recorder};
 use e2e_tests::{
-    Proc, bin_dir, free_port, replace_key, report, temp_dir, wait_for_port, workspace,
+    Proc, free_port, launch_mission, replace_key, report, temp_dir, wait_for_port, workspace,
 };
 
 /// One bench at a time: each runs six processes at warp 10 on a 2-core machine.
@@ -63,22 +63,46 @@ fn hil_mission(dir: &Path, port: u16, extra: &str) -> PathBuf {
     path
 }
 
-fn launch(mission: &Path, dir: &Path, timeout: &str) -> Proc {
-    let m = mission.display().to_string();
-    let b = bin_dir().display().to_string();
-    Proc::start(
-        "moos-launch",
-        &[
-            &m,
-            "--bin-dir",
-            &b,
-            "--until",
-            "DCF_COMPLETE=true",
-            "--timeout",
-            timeout,
-        ],
+/// A bench started: the launcher, and a recorder of [`WATCHED`] on its bus.
+struct Bench {
+    launcher: Proc,
+    rec: Recorder,
+    mission: PathBuf,
+    dir: PathBuf,
+}
+
+/// Starts the bench in a fresh folder, with `extra` lines in the front seat's block, ending at
+/// DCF_COMPLETE=true or `timeout` s of MOOS time.
+async fn start(name: &str, extra: &str, timeout: &str) -> Bench {
+    let dir = temp_dir(name);
+    let port = free_port();
+    let mission = hil_mission(&dir, port, extra);
+    let launcher = launch_mission(&mission, &dir, timeout, &[]);
+    wait_for_port(port, Duration::from_secs(10));
+    let rec = Recorder::start(port, WARP, WATCHED).await;
+    Bench {
+        launcher,
+        rec,
+        mission,
         dir,
-    )
+    }
+}
+
+impl Bench {
+    /// Waits for the launcher (at most `limit` wall): its exit status and its output.
+    async fn finish(
+        self,
+        limit: Duration,
+    ) -> (std::process::ExitStatus, String, Vec<Rec>, PathBuf, PathBuf) {
+        let mut l = self.launcher;
+        let (status, out) = tokio::task::spawn_blocking(move || {
+            let s = l.wait_for(limit);
+            (s, l.output())
+        })
+        .await
+        .unwrap();
+        (status, out, self.rec.records(), self.mission, self.dir)
+    }
 }
 
 const WATCHED: &[&str] = &[
@@ -121,19 +145,10 @@ fn assert_arrived(mission: &Path, dir: &Path) -> serde_json::Value {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("hil");
-    let port = free_port();
-    let mission = hil_mission(&dir, port, "");
-    let mut l = launch(&mission, &dir, "600");
-    wait_for_port(port, Duration::from_secs(10));
-    let rec = Recorder::start(port, WARP, WATCHED).await;
-    let status = tokio::task::spawn_blocking(move || {
-        let s = l.wait_for(Duration::from_secs(120));
-        (s, l.output())
-    })
-    .await
-    .unwrap();
-    let (status, out) = status;
+    let (status, out, recs, mission, dir) = start("hil", "", "600")
+        .await
+        .finish(Duration::from_secs(120))
+        .await;
     assert!(status.success(), "launcher failed:\n{out}");
     assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
     for bad in ["lost the MOOSDB", "ignored SIGTERM"] {
@@ -145,9 +160,8 @@ async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
         "figures: arrival {} s, clearance {} m, {} $OMS",
         s["t_reach"],
         s["min_clearance"],
-        commands(&rec.records()).len()
+        commands(&recs).len()
     );
-    let recs = rec.records();
     let st = states(&recs);
     assert!(st.iter().any(|(_, s)| s == "accepting_commands"), "{st:?}");
     // the vehicle was driven through the line: many commands, and the answers came back
@@ -163,25 +177,16 @@ async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn garbled_sentences_silence_and_a_dropped_link_and_still_it_arrives() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("hil-faults");
-    let port = free_port();
-    let mission = hil_mission(
-        &dir,
-        port,
+    let (status, out, recs, mission, dir) = start(
+        "hil-faults",
         "  garble_fraction = 0.05\n  silence = at=25, for=5\n  drop_link = at=50, for=2\n",
-    );
-    let mut l = launch(&mission, &dir, "600");
-    wait_for_port(port, Duration::from_secs(10));
-    let rec = Recorder::start(port, WARP, WATCHED).await;
-    let (status, out) = tokio::task::spawn_blocking(move || {
-        let s = l.wait_for(Duration::from_secs(120));
-        (s, l.output())
-    })
+        "600",
+    )
     .await
-    .unwrap();
+    .finish(Duration::from_secs(120))
+    .await;
     assert!(status.success(), "launcher failed:\n{out}");
     assert_arrived(&mission, &dir);
-    let recs = rec.records();
 
     // 5 % garbled: the front seat damaged some, iIver2 saw them fail and published none of them
     let summary = out
@@ -259,20 +264,11 @@ fn checksum_ok(line: &str) -> bool {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_manual_override_mode_stops_the_commands_and_the_vehicle_obeys_the_front_seat() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("hil-manual");
-    let port = free_port();
-    let mission = hil_mission(&dir, port, "  mode_change = at=30, mode=M\n");
-    let mut l = launch(&mission, &dir, "45");
-    wait_for_port(port, Duration::from_secs(10));
-    let rec = Recorder::start(port, WARP, WATCHED).await;
-    let (status, out) = tokio::task::spawn_blocking(move || {
-        let s = l.wait_for(Duration::from_secs(60));
-        (s, l.output())
-    })
-    .await
-    .unwrap();
+    let (status, out, recs, _, _) = start("hil-manual", "  mode_change = at=30, mode=M\n", "45")
+        .await
+        .finish(Duration::from_secs(60))
+        .await;
     assert_eq!(status.code(), Some(1), "the mission cannot finish:\n{out}");
-    let recs = rec.records();
     let t_m = recs
         .iter()
         .find(|r| r.key == "IVER_MODE" && r.s.starts_with("M,"))
@@ -317,42 +313,34 @@ async fn a_manual_override_mode_stops_the_commands_and_the_vehicle_obeys_the_fro
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn killing_the_helm_lets_the_front_seats_timeout_take_over() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("hil-kill");
-    let port = free_port();
-    let mission = hil_mission(&dir, port, "");
-    let mut l = launch(&mission, &dir, "60");
-    wait_for_port(port, Duration::from_secs(10));
-    let rec = Recorder::start(port, WARP, WATCHED).await;
+    let bench = start("hil-kill", "", "60").await;
     // let it command for a while, then kill pGuideDCF as a crash would
-    rec.wait(
-        "IVER_STATE",
-        0.0,
-        |r| r.s == "accepting_commands",
-        Duration::from_secs(20),
-    )
-    .await
-    .expect("accepting commands");
+    bench
+        .rec
+        .wait(
+            "IVER_STATE",
+            0.0,
+            |r| r.s == "accepting_commands",
+            Duration::from_secs(20),
+        )
+        .await
+        .expect("accepting commands");
     tokio::time::sleep(Duration::from_secs_f64(20.0 / WARP)).await;
-    let pid: i32 = l
+    let pid: i32 = bench
+        .launcher
         .output()
         .lines()
         .find_map(|l| l.strip_prefix("moos-launch: started pGuideDCF (pid "))
         .and_then(|r| r.trim_end_matches(')').parse().ok())
         .expect("pGuideDCF's pid");
-    let t_kill = rec.now();
+    let t_kill = bench.rec.now();
     nix::sys::signal::kill(
         nix::unistd::Pid::from_raw(pid),
         nix::sys::signal::Signal::SIGKILL,
     )
     .unwrap();
-    let (status, out) = tokio::task::spawn_blocking(move || {
-        let s = l.wait_for(Duration::from_secs(60));
-        (s, l.output())
-    })
-    .await
-    .unwrap();
+    let (status, out, recs, _, _) = bench.finish(Duration::from_secs(60)).await;
     assert_eq!(status.code(), Some(1), "no helm, no arrival:\n{out}");
-    let recs = rec.records();
     let cmds = commands(&recs);
     assert!(cmds.iter().any(|(t, _)| *t < t_kill), "it commanded before");
     let last = cmds

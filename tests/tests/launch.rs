@@ -6,7 +6,7 @@ use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::time::Duration;
 
-use e2e_tests::{Proc, bench_mission, bin_dir, free_port, temp_dir};
+use e2e_tests::{bench_mission, bin_dir, free_port, launch_mission, temp_dir};
 use moos_mcap::reader::LogFile;
 
 /// A stand-in for a C++ MOOS app: it writes the arguments it was started with, one a line, to
@@ -59,20 +59,7 @@ fn a_mission_written_for_pantler_runs_unchanged_and_ends_cleanly() {
         format!("{}{antler}{}", &t[..start], &t[end..])
     });
     let m = mission.display().to_string();
-    let b = bin_dir().display().to_string();
-    let mut l = Proc::start(
-        "moos-launch",
-        &[
-            &m,
-            "--bin-dir",
-            &b,
-            "--until",
-            "DCF_COMPLETE=true",
-            "--timeout",
-            "900",
-        ],
-        &dir,
-    );
+    let mut l = launch_mission(&mission, &dir, "900", &[]);
     let status = l.wait_for(Duration::from_secs(120));
     let out = l.output();
     assert!(status.success(), "launcher failed:\n{out}");

@@ -7,7 +7,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use e2e_tests::{Proc, bench_mission, bin_dir, free_port, temp_dir, wait_for_port};
+use e2e_tests::{Proc, bench_mission, bin_dir, free_port, launch_mission, temp_dir, wait_for_port};
 use moos_lite::client::{Client, ClientConfig, Event};
 use moos_lite::wire::Message;
 use moos_mcap::reader::LogFile;
@@ -33,21 +33,7 @@ fn bench_log() -> &'static (PathBuf, PathBuf) {
     LOG.get_or_init(|| {
         let dir = temp_dir("mcap-bench");
         let mission = bench_mission(&dir, free_port(), |t| t);
-        let m = mission.display().to_string();
-        let b = bin_dir().display().to_string();
-        let mut l = Proc::start(
-            "moos-launch",
-            &[
-                &m,
-                "--bin-dir",
-                &b,
-                "--until",
-                "DCF_COMPLETE=true",
-                "--timeout",
-                "900",
-            ],
-            &dir,
-        );
+        let mut l = launch_mission(&mission, &dir, "900", &[]);
         let status = l.wait_for(Duration::from_secs(120));
         assert!(status.success(), "launcher failed:\n{}", l.output());
         let logs = mcap_files(&dir);

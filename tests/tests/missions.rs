@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 
 use bytes::Bytes;
 use e2e_tests::{
-    Proc, bench_mission, bin_dir, free_port, replace_key, report, temp_dir, wait_for_port,
-    wait_mail,
+    Proc, bench_mission, bin_dir, free_port, launch_mission, replace_key, report, temp_dir,
+    wait_for_port, wait_mail,
 };
 use moos_lite::client::{Client, ClientConfig};
 use moos_lite::wire::{Message, MsgType, Packet, banner_bytes};
@@ -17,19 +17,7 @@ use moos_lite::wire::{Message, MsgType, Packet, banner_bytes};
 const MISSION_LIMIT: Duration = Duration::from_secs(120);
 
 fn launch(mission: &std::path::Path, dir: &std::path::Path, extra: &[&str]) -> Proc {
-    let m = mission.display().to_string();
-    let b = bin_dir().display().to_string();
-    let mut args = vec![
-        m.as_str(),
-        "--bin-dir",
-        b.as_str(),
-        "--until",
-        "DCF_COMPLETE=true",
-        "--timeout",
-        "900",
-    ];
-    args.extend_from_slice(extra);
-    Proc::start("moos-launch", &args, dir)
+    launch_mission(mission, dir, "900", extra)
 }
 
 fn assert_reached(mission: &std::path::Path, dir: &std::path::Path) -> serde_json::Value {

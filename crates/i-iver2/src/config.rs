@@ -123,17 +123,13 @@ fn num(
     ok: impl Fn(f64) -> bool,
     expected: &str,
 ) -> Result<f64, MissionError> {
-    match block.get(key) {
-        None => Ok(default),
-        Some(e) => {
-            let v = e.as_f64()?;
-            if ok(v) {
-                Ok(v)
-            } else {
-                Err(e.bad_value(expected, &format!("see `iIver2 -e` for {key}")))
-            }
-        }
-    }
+    block.number(
+        key,
+        default,
+        ok,
+        expected,
+        &format!("see `iIver2 -e` for {key}"),
+    )
 }
 
 fn origin(mission: &Mission, key: &str) -> Result<f64, MissionError> {

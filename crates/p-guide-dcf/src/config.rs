@@ -158,17 +158,13 @@ fn num(
     ok: impl Fn(f64) -> bool,
     expected: &str,
 ) -> Result<f64, MissionError> {
-    match block.get(key) {
-        None => Ok(default),
-        Some(e) => {
-            let v = e.as_f64()?;
-            if ok(v) {
-                Ok(v)
-            } else {
-                Err(e.bad_value(expected, "see pGuideDCF -e for the usual values"))
-            }
-        }
-    }
+    block.number(
+        key,
+        default,
+        ok,
+        expected,
+        "see pGuideDCF -e for the usual values",
+    )
 }
 
 fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {

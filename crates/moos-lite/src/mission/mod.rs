@@ -114,6 +114,29 @@ impl Block {
         self.get(key).map(Entry::as_f64).transpose()
     }
 
+    /// A number under `key` that must pass `ok`, or `default` when the key is absent; a value
+    /// that fails is an error naming the line, what was `expected` and a `hint`.
+    pub fn number(
+        &self,
+        key: &str,
+        default: f64,
+        ok: impl Fn(f64) -> bool,
+        expected: &str,
+        hint: &str,
+    ) -> Result<f64, MissionError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(e) => {
+                let v = e.as_f64()?;
+                if ok(v) {
+                    Ok(v)
+                } else {
+                    Err(e.bad_value(expected, hint))
+                }
+            }
+        }
+    }
+
     pub fn get_bool(&self, key: &str) -> Result<Option<bool>, MissionError> {
         self.get(key).map(Entry::as_bool).transpose()
     }
