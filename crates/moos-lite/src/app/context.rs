@@ -2,7 +2,7 @@
 
 use std::collections::{BTreeSet, VecDeque};
 
-use crate::wire::Value;
+use crate::wire::{Message, Value};
 
 /// Something an app asked to send; the runtime passes it to the client after the callback.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,7 +24,14 @@ pub enum Outgoing {
         app_pattern: String,
         interval: f64,
     },
+    /// A message posted as it is, keeping its source (libMOOS `Post(msg, true)`); see
+    /// [`AppContext::post_keep_source`].
+    KeepSource(Message),
 }
+
+/// The run warning raised when [`AppContext::post_keep_source`] drops a message.
+pub const KEEP_SOURCE_DROPPED: &str =
+    "messages to post under their own source came while disconnected from the MOOSDB: dropped";
 
 /// Most recent events kept for the AppCast.
 const MAX_EVENTS: usize = 20;
@@ -71,6 +78,7 @@ pub struct AppContext {
     pub(crate) run_warnings: Vec<(u64, String)>,
     pub(crate) events: VecDeque<String>,
     pub(crate) mail_dropped: u64,
+    pub(crate) keep_source_dropped: u64,
     /// Asks the runtime for an iterate now (see [`AppContext::wake_handle`]).
     wake: std::sync::Arc<tokio::sync::Notify>,
 }
@@ -94,6 +102,7 @@ impl AppContext {
             run_warnings: Vec::new(),
             events: VecDeque::new(),
             mail_dropped: 0,
+            keep_source_dropped: 0,
             wake: Default::default(),
         }
     }
@@ -161,6 +170,35 @@ impl AppContext {
             value: value.into(),
             src_aux: Some(src_aux.to_string()),
         });
+    }
+
+    /// Posts `msg` as it is (type, key, value, time, community) keeping its source name, as
+    /// libMOOS's `Post(msg, true)` does: what a bridge (a share app, a log player) uses to
+    /// republish another process's message under that process's name. An empty source gets
+    /// this app's name.
+    ///
+    /// While disconnected from the MOOSDB the message is **dropped**, not held: it came from
+    /// outside (another community, a log) and its sender sends newer ones, so an old copy must
+    /// not reach the bus at the reconnection as if it were news. Each drop is counted
+    /// ([`AppContext::keep_source_dropped`]) under the run warning [`KEEP_SOURCE_DROPPED`].
+    /// The key is not added to the publications of `<RUNNAME>_STATUS`: names that come from
+    /// outside must not grow it.
+    pub fn post_keep_source(&mut self, msg: Message) {
+        if self.connected {
+            self.outbox.push(Outgoing::KeepSource(msg));
+        } else {
+            self.drop_keep_source();
+        }
+    }
+
+    pub(crate) fn drop_keep_source(&mut self) {
+        self.keep_source_dropped += 1;
+        self.run_warning(KEEP_SOURCE_DROPPED);
+    }
+
+    /// Messages [`AppContext::post_keep_source`] dropped while disconnected.
+    pub fn keep_source_dropped(&self) -> u64 {
+        self.keep_source_dropped
     }
 
     /// Subscribes to `var`; `interval` 0 means every write.
@@ -308,6 +346,22 @@ mod tests {
         assert!(c.take_outbox().is_empty());
         assert!(c.published.contains("DCF_STATUS"));
         assert!(c.subscribed.contains("NAV_X"));
+    }
+
+    #[test]
+    fn keep_source_posts_while_connected_and_drops_while_not() {
+        let mut c = AppContext::new("pShareLite", "pShare", 100.0);
+        let mut m = Message::notify("NAV_X_A", 1.5, 99.0);
+        m.src = bytes::Bytes::from_static(b"uSimAUV");
+        c.post_keep_source(m.clone());
+        assert!(c.take_outbox().is_empty());
+        assert_eq!(c.keep_source_dropped(), 1);
+        assert_eq!(c.run_warnings(), &[(1, KEEP_SOURCE_DROPPED.to_string())]);
+        c.set_connected(true, Some("alpha"));
+        c.post_keep_source(m.clone());
+        assert_eq!(c.take_outbox(), vec![Outgoing::KeepSource(m)]);
+        assert_eq!(c.keep_source_dropped(), 1);
+        assert!(!c.published.contains("NAV_X_A"));
     }
 
     #[test]

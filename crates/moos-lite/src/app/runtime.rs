@@ -122,24 +122,37 @@ pub trait MoosApp: Sized {
 /// Runs the app with the process's command line; returns its exit code (2 for bad
 /// configuration or arguments, as MOOS users expect from a refused start).
 pub fn run<A: MoosApp>() -> ExitCode {
-    let info = A::info();
-    let m = match command(info.name, info.about, info.version).try_get_matches() {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::SUCCESS
-            };
-        }
-    };
-    match AppArgs::from_matches(&m) {
+    match AppArgs::from_command_line(&A::info(), std::env::args_os()) {
         Ok(args) => run_with_args::<A>(args),
-        Err(e) => {
+        Err(code) => code,
+    }
+}
+
+impl AppArgs {
+    /// Parses an app's command line (the first item is the program name) as [`run`] does:
+    /// `-h` and `-v` print and give `Err(0)`, a bad command line is printed and gives
+    /// `Err(2)`. An app with options of its own takes them out first, then passes the rest
+    /// here and the result to [`run_with_args`].
+    pub fn from_command_line<I, T>(info: &AppInfo, args: I) -> Result<AppArgs, ExitCode>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        let m = match command(info.name, info.about, info.version).try_get_matches_from(args) {
+            Ok(m) => m,
+            Err(e) => {
+                let _ = e.print();
+                return Err(if e.use_stderr() {
+                    ExitCode::from(2)
+                } else {
+                    ExitCode::SUCCESS
+                });
+            }
+        };
+        AppArgs::from_matches(&m).map_err(|e| {
             eprintln!("{}: {e}", info.name);
             ExitCode::from(2)
-        }
+        })
     }
 }
 
@@ -244,12 +257,15 @@ fn app_tick(block: &Block, default: f64) -> Result<f64, MissionError> {
 }
 
 /// Passes the app's posts to the client. While the DB is unreachable, notifies are held
-/// instead (the newest per variable, see [`HeldPosts`]); subscriptions go to the client,
-/// which sends them again at every connection.
-async fn send(client: &Client, out: Vec<Outgoing>, held: &mut HeldPosts, ctx: &AppContext) {
+/// instead (the newest per variable, see [`HeldPosts`]), keep-source posts are dropped and
+/// counted (see [`AppContext::post_keep_source`]); subscriptions go to the client, which
+/// sends them again at every connection.
+async fn send(client: &Client, out: Vec<Outgoing>, held: &mut HeldPosts, ctx: &mut AppContext) {
     for o in out {
         if ctx.is_connected() {
             post(client, o, None).await;
+        } else if matches!(o, Outgoing::KeepSource(_)) {
+            ctx.drop_keep_source();
         } else if let Some(o) = held.hold(ctx.moos_time(), o) {
             post(client, o, None).await;
         }
@@ -297,6 +313,7 @@ async fn post(client: &Client, o: Outgoing, time: Option<f64>) {
                     .register_wildcard(&var_pattern, &app_pattern, interval)
                     .await
             }
+            Outgoing::KeepSource(m) => client.post_keep_source(m).await,
         };
         if let Err(e) = r {
             tracing::warn!("cannot post: {e}");
@@ -553,7 +570,7 @@ async fn run_app<A: MoosApp>(
                 if comms_driven && !pending.is_empty() {
                     driven_due = true;
                 }
-                send(&client, ctx.take_outbox(), &mut held, &ctx).await;
+                send(&client, ctx.take_outbox(), &mut held, &mut ctx).await;
             }
             _ = ticker.tick() => {
                 let now = client.moos_time();
@@ -590,7 +607,7 @@ async fn run_app<A: MoosApp>(
                     };
                     ctx.notify("APPCAST", cast.spec());
                 }
-                send(&client, ctx.take_outbox(), &mut held, &ctx).await;
+                send(&client, ctx.take_outbox(), &mut held, &mut ctx).await;
             }
         }
         // An iterate asked for by mail (IterateMode 1) or by the app's wake handle, within
@@ -605,7 +622,7 @@ async fn run_app<A: MoosApp>(
             }
             app.iterate(&mut ctx);
             ctx.bump_iteration();
-            send(&client, ctx.take_outbox(), &mut held, &ctx).await;
+            send(&client, ctx.take_outbox(), &mut held, &mut ctx).await;
         }
     }
     // The mail that came before the stop still reaches the app (a logger must not lose the
@@ -631,7 +648,7 @@ async fn run_app<A: MoosApp>(
         app.take_new_mail(&mut ctx, batch);
     }
     app.on_shutdown(&mut ctx);
-    send(&client, ctx.take_outbox(), &mut held, &ctx).await;
+    send(&client, ctx.take_outbox(), &mut held, &mut ctx).await;
     let _ = tokio::time::timeout(Duration::from_secs(1), client.close()).await;
     tracing::info!("{run_name} stopped");
     Ok(())
