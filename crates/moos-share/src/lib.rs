@@ -10,13 +10,19 @@
 //! - [`share`]: the app's logic without sockets: mail to queued datagrams, datagrams to posts,
 //!   run-time commands, summaries and the AppCast.
 //!
-//! Everything here is pure: no sockets, no clock (time is a number passed in).
+//! Those are pure: no sockets, no clock (time is a number passed in). Around them, the
+//! `pShareLite` app:
+//!
+//! - [`sockets`]: the UDP sockets (one to send, one per input) and their tasks;
+//! - [`app`]: [`share::Share`] wired to the app runtime and the sockets.
 
+pub mod app;
 pub mod config;
 pub mod datagram;
 pub mod route;
 pub mod router;
 pub mod share;
+pub mod sockets;
 
 pub use datagram::{DatagramError, MAX_DATAGRAM_IN, MAX_DATAGRAM_OUT, ShareError};
 pub use route::{Command, Endpoint, InputSpec, Multicast, OutputSpec, RouteError, Source, Target};
