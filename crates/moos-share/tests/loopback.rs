@@ -1,0 +1,394 @@
+//! Two communities on loopback, each with its own embedded MOOSDB and a real `pShareLite`
+//! process started as pAntler starts it (`pShareLite mission.moos pShare`): a share crosses
+//! keeping its source and community, hostile datagrams are counted and dropped, a dead route
+//! beside a good one does not stop it, and the summaries read as the reference writes them.
+//! Only 127.0.0.1 is used; every wait is bounded.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use moos_lite::client::{Client, ClientConfig, Event, MailReceiver};
+use moos_lite::server::{Server, ServerConfig, ServerHandle};
+use moos_lite::wire::{Message, Value};
+use tokio::time::Instant;
+
+const BIN: &str = env!("CARGO_BIN_EXE_pShareLite");
+
+/// A pShareLite process, killed when the test ends (passing or not).
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_udp_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pshare-lite-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+async fn community(name: &str) -> (ServerHandle, u16) {
+    let server = Server::bind(ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        community: name.into(),
+        ..Default::default()
+    })
+    .await
+    .unwrap();
+    let port = server.local_addr().port();
+    (server.spawn(), port)
+}
+
+fn start_share(dir: &Path, community: &str, db_port: u16, block: &str) -> Proc {
+    let mission = dir.join(format!("{community}.moos"));
+    std::fs::write(
+        &mission,
+        format!(
+            "ServerHost = localhost\nServerPort = {db_port}\nCommunity = {community}\n\n\
+             ProcessConfig = pShare\n{{\n  AppTick = 20\n{block}\n}}\n"
+        ),
+    )
+    .unwrap();
+    let child = Command::new(BIN)
+        .arg(&mission)
+        .arg("pShare")
+        .env("RUST_LOG", "warn")
+        .stdin(Stdio::null())
+        .spawn()
+        .unwrap();
+    Proc(child)
+}
+
+async fn client(name: &str, port: u16) -> (Client, MailReceiver) {
+    Client::start(ClientConfig::new(name).server("127.0.0.1", port)).unwrap()
+}
+
+/// The first mail within `within` that `f` accepts.
+async fn until(
+    mail: &mut MailReceiver,
+    within: Duration,
+    what: &str,
+    mut f: impl FnMut(&Message) -> bool,
+) -> Message {
+    let deadline = Instant::now() + within;
+    loop {
+        match tokio::time::timeout_at(deadline, mail.recv()).await {
+            Ok(Some(Event::Mail(m))) if f(&m) => return m,
+            Ok(Some(_)) => {}
+            Ok(None) => panic!("mail closed while waiting for {what}"),
+            Err(_) => panic!("no {what} within {within:?}"),
+        }
+    }
+}
+
+/// Posts `key = value` every 100 ms until `f` accepts a mail, within `within`: the routes
+/// and the sockets of both sides come up in their own time.
+async fn post_until(
+    poster: &Client,
+    key: &str,
+    value: impl Into<Value> + Clone,
+    mail: &mut MailReceiver,
+    within: Duration,
+    what: &str,
+    mut f: impl FnMut(&Message) -> bool,
+) -> Message {
+    let deadline = Instant::now() + within;
+    let mut tick = tokio::time::interval(Duration::from_millis(100));
+    loop {
+        tokio::select! {
+            _ = tick.tick() => poster.notify(key, value.clone()).await.unwrap(),
+            ev = tokio::time::timeout_at(deadline, mail.recv()) => match ev {
+                Ok(Some(Event::Mail(m))) if f(&m) => return m,
+                Ok(Some(_)) => {}
+                Ok(None) => panic!("mail closed while waiting for {what}"),
+                Err(_) => panic!("no {what} within {within:?}"),
+            },
+        }
+    }
+}
+
+fn is(m: &Message, key: &str) -> bool {
+    m.key.as_ref() == key.as_bytes()
+}
+
+fn double(m: &Message) -> f64 {
+    match m.value() {
+        Some(Value::Double(d)) => d,
+        other => panic!("{} is not a number: {other:?}", m.key_str()),
+    }
+}
+
+/// The AppCast of `app` on the DB `watch` is connected to, once `f` accepts its text.
+async fn appcast_until(
+    watch: &Client,
+    mail: &mut MailReceiver,
+    app: &str,
+    what: &str,
+    mut f: impl FnMut(&str) -> bool,
+) -> String {
+    watch
+        .notify(
+            "APPCAST_REQ",
+            format!("node=all,app={app},duration=10,key=test"),
+        )
+        .await
+        .unwrap();
+    let m = until(mail, Duration::from_secs(10), what, |m| {
+        is(m, "APPCAST") && m.sval_str().contains(&format!("proc={app}")) && f(&m.sval_str())
+    })
+    .await;
+    m.sval_str().into_owned()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shares_cross_communities_keeping_their_source_past_bad_datagrams_and_dead_routes() {
+    let d = dir("cross");
+    let (_db_a, port_a) = community("alpha").await;
+    let (_db_b, port_b) = community("bravo").await;
+    let share_port = free_udp_port();
+    // The dead route comes first: every share is sent to it before the good one.
+    let _a = start_share(
+        &d,
+        "alpha",
+        port_a,
+        &format!(
+            "  output = src_name = NAV_X, dest_name = NAV_X_A, route = 127.0.0.1:1 & 127.0.0.1:{share_port}"
+        ),
+    );
+    let _b = start_share(
+        &d,
+        "bravo",
+        port_b,
+        &format!("  input = route = 127.0.0.1:{share_port}\n  bind_loopback = true"),
+    );
+
+    let (sim, _sim_mail) = client("uSimAUV", port_a).await;
+    let (watch_a, mut mail_a) = client("watch_a", port_a).await;
+    let (watch_b, mut mail_b) = client("watch_b", port_b).await;
+    for k in ["PSHARE_OUTPUT_SUMMARY", "APPCAST"] {
+        watch_a.register(k, 0.0).await.unwrap();
+    }
+    for k in ["NAV_X_A", "PSHARE_INPUT_SUMMARY", "APPCAST"] {
+        watch_b.register(k, 0.0).await.unwrap();
+    }
+
+    // A NAV_X written by uSimAUV in alpha arrives in bravo as NAV_X_A, under uSimAUV's name
+    // and alpha's community.
+    let m = post_until(
+        &sim,
+        "NAV_X",
+        12.5,
+        &mut mail_b,
+        Duration::from_secs(15),
+        "NAV_X_A in bravo",
+        |m| is(m, "NAV_X_A"),
+    )
+    .await;
+    assert_eq!(double(&m), 12.5);
+    assert_eq!(m.src_str(), "uSimAUV");
+    assert_eq!(m.community.as_ref(), b"alpha");
+
+    // The summaries, as the reference writes them.
+    let s = until(
+        &mut mail_b,
+        Duration::from_secs(5),
+        "PSHARE_INPUT_SUMMARY",
+        |m| is(m, "PSHARE_INPUT_SUMMARY"),
+    )
+    .await;
+    assert_eq!(s.sval_str(), format!("127.0.0.1:{share_port}"));
+    let s = until(
+        &mut mail_a,
+        Duration::from_secs(5),
+        "PSHARE_OUTPUT_SUMMARY",
+        |m| is(m, "PSHARE_OUTPUT_SUMMARY"),
+    )
+    .await;
+    assert_eq!(
+        s.sval_str(),
+        format!("NAV_X->NAV_X_A:127.0.0.1:1 & NAV_X_A:127.0.0.1:{share_port}")
+    );
+
+    // Datagrams that are not one MOOS message are counted and dropped; the next good share
+    // still arrives.
+    let hostile = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let good = {
+        let mut m = Message::notify("NAV_X_A", 1.0, 1.0);
+        m.src = bytes::Bytes::from_static(b"intruder");
+        let mut v = Vec::new();
+        m.encode(&mut v);
+        v
+    };
+    for d in [
+        b"not a MOOS message".to_vec(),
+        good[..good.len() - 3].to_vec(),
+        [&good[..], b"xx"].concat(),
+    ] {
+        hostile.send_to(&d, ("127.0.0.1", share_port)).unwrap();
+    }
+    let m = post_until(
+        &sim,
+        "NAV_X",
+        7.25,
+        &mut mail_b,
+        Duration::from_secs(10),
+        "NAV_X_A = 7.25 in bravo",
+        |m| is(m, "NAV_X_A") && m.value() == Some(Value::Double(7.25)),
+    )
+    .await;
+    assert_eq!(m.src_str(), "uSimAUV");
+    let cast = appcast_until(&watch_b, &mut mail_b, "pShare", "bravo's AppCast", |c| {
+        c.contains("3 malformed")
+    })
+    .await;
+    assert!(cast.contains("0 not allowed"), "{cast}");
+    assert!(
+        cast.contains(&format!("127.0.0.1:{share_port} on 127.0.0.1:{share_port}")),
+        "{cast}"
+    );
+
+    // The dead route was sent to as often as the good one, and the good one kept working.
+    let cast = appcast_until(&watch_a, &mut mail_a, "pShare", "alpha's AppCast", |c| {
+        c.contains(&format!("127.0.0.1:{share_port}: "))
+    })
+    .await;
+    // AppCast lines are joined by `!@`; an address's line is `  host:port: N sent, ...`.
+    let sent = |addr: &str| -> u64 {
+        let line = cast
+            .split("!@")
+            .find_map(|l| l.trim_start().strip_prefix(&format!("{addr}: ")))
+            .unwrap_or_else(|| panic!("no line for {addr} in {cast}"));
+        line.split(' ').next().unwrap().parse().unwrap()
+    };
+    let good_sent = sent(&format!("127.0.0.1:{share_port}"));
+    assert!(good_sent >= 2, "{cast}");
+    assert!(sent("127.0.0.1:1") + 1 >= good_sent, "{cast}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn routes_added_at_run_time_by_pshare_cmd() {
+    let d = dir("cmd");
+    let (_db_a, port_a) = community("alpha").await;
+    let (_db_b, port_b) = community("bravo").await;
+    let port = free_udp_port();
+    let _a = start_share(&d, "alpha", port_a, "  bind_loopback = true");
+    let _b = start_share(&d, "bravo", port_b, "  bind_loopback = true");
+    let (broker, mut mail_a) = client("uFldNodeBroker", port_a).await;
+    let (shore, mut mail_b) = client("uFldShoreBroker", port_b).await;
+    broker.register("PSHARE_OUTPUT_SUMMARY", 0.0).await.unwrap();
+    shore.register("PSHARE_INPUT_SUMMARY", 0.0).await.unwrap();
+    shore.register("DEPLOY_B", 0.0).await.unwrap();
+    let within = Duration::from_secs(10);
+
+    // A summary means the app is up and subscribed to PSHARE_CMD: bravo is told to listen.
+    let s = until(&mut mail_b, within, "bravo's first summary", |m| {
+        is(m, "PSHARE_INPUT_SUMMARY")
+    })
+    .await;
+    assert_eq!(s.sval_str(), "");
+    shore
+        .notify("PSHARE_CMD", format!("cmd=input,route=127.0.0.1:{port}"))
+        .await
+        .unwrap();
+    until(&mut mail_b, within, "bravo's new input", |m| {
+        is(m, "PSHARE_INPUT_SUMMARY") && m.sval_str() == format!("127.0.0.1:{port}")
+    })
+    .await;
+
+    // alpha is told to send.
+    until(&mut mail_a, within, "alpha's first summary", |m| {
+        is(m, "PSHARE_OUTPUT_SUMMARY")
+    })
+    .await;
+    broker
+        .notify(
+            "PSHARE_CMD",
+            format!("cmd=output,src_name=DEPLOY,dest_name=DEPLOY_B,route=127.0.0.1:{port}"),
+        )
+        .await
+        .unwrap();
+    until(&mut mail_a, within, "alpha's new output", |m| {
+        is(m, "PSHARE_OUTPUT_SUMMARY")
+            && m.sval_str() == format!("DEPLOY->DEPLOY_B:127.0.0.1:{port}")
+    })
+    .await;
+
+    let m = post_until(
+        &broker,
+        "DEPLOY",
+        "true",
+        &mut mail_b,
+        within,
+        "DEPLOY_B in bravo",
+        |m| is(m, "DEPLOY_B"),
+    )
+    .await;
+    assert_eq!(m.sval_str(), "true");
+    assert_eq!(m.src_str(), "uFldNodeBroker");
+    assert_eq!(m.community.as_ref(), b"alpha");
+}
+
+#[test]
+fn example_interface_and_check() {
+    let out = Command::new(BIN).arg("-e").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("ProcessConfig = pShare") && text.contains("output ="),
+        "{text}"
+    );
+    let out = Command::new(BIN).arg("-i").output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("PSHARE_INPUT_SUMMARY"));
+
+    let d = dir("check");
+    let m = d.join("check.moos");
+    let write = |block: &str| {
+        std::fs::write(
+            &m,
+            format!("ServerPort = 9000\nProcessConfig = pShare\n{{\n{block}\n}}\n"),
+        )
+        .unwrap()
+    };
+    write("  output = src_name = X, route = localhost:9301");
+    let out = Command::new(BIN)
+        .args([m.to_str().unwrap(), "pShare", "--check"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    write("  output = src_name = X, route = localhost:93x1");
+    let out = Command::new(BIN)
+        .args([m.to_str().unwrap(), "pShare", "--check"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("check.moos:4") && err.contains("93x1"),
+        "{err}"
+    );
+    // The shorthand on the command line is read, and checked, too.
+    write("");
+    let out = Command::new(BIN)
+        .args([m.to_str().unwrap(), "pShare", "--check", "-o=X->h:nine"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("h:nine"));
+}
