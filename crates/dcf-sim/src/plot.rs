@@ -6,6 +6,13 @@ use crate::scenario::Scenario;
 use crate::svg::{Canvas, Svg, categorical, ramp};
 use dcf::{Obstacle, Vec2};
 
+/// A tick's label: the value rounded to a millionth (no `0.30000000000000004` from summed
+/// steps) and never `-0` (a tick at zero from a negative start is `-0.0` in floating point).
+pub fn tick_label(t: f64) -> String {
+    let r = (t * 1e6).round() / 1e6;
+    format!("{}", if r == 0.0 { 0.0 } else { r })
+}
+
 /// Nice tick step for a span.
 fn tick_step(span: f64) -> f64 {
     let raw = span / 8.0;
@@ -127,7 +134,7 @@ fn draw(
         let (x, _) = tx(Vec2::new(t, lo.y));
         svg.line(x, mt + ph, x, mt + ph + 5.0, "stroke:#333");
         svg.line(x, mt, x, mt + ph, "stroke:#ddd;stroke-width:0.5");
-        svg.text(x, mt + ph + 18.0, 11.0, "middle", &format!("{t}"));
+        svg.text(x, mt + ph + 18.0, 11.0, "middle", &tick_label(t));
         t += step;
     }
     let mut t = (lo.y / step).ceil() * step;
@@ -135,7 +142,7 @@ fn draw(
         let (_, y) = tx(Vec2::new(lo.x, t));
         svg.line(ml - 5.0, y, ml, y, "stroke:#333");
         svg.line(ml, y, ml + pw, y, "stroke:#ddd;stroke-width:0.5");
-        svg.text(ml - 8.0, y + 4.0, 11.0, "end", &format!("{t}"));
+        svg.text(ml - 8.0, y + 4.0, 11.0, "end", &tick_label(t));
         t += step;
     }
     svg.text(ml + pw / 2.0, height - 12.0, 12.0, "middle", "x (east) [m]");
@@ -323,7 +330,7 @@ pub fn line_plot_svg(
         let step = tick_step((hi - lo) * 8.0 / 6.0);
         let mut t = (lo / step).ceil() * step;
         while t <= hi + 1e-12 {
-            let label = format!("{}", (t * 1e6).round() / 1e6);
+            let label = tick_label(t);
             if horizontal {
                 let (x, _) = tx(t, y0);
                 svg.line(x, mt, x, mt + ph, "stroke:#ddd;stroke-width:0.5");
@@ -356,4 +363,19 @@ pub fn line_plot_svg(
         svg.text(ml + pw + 40.0, ly, 11.0, "start", label);
     }
     svg.finish()
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::tick_label;
+
+    #[test]
+    fn a_tick_label_never_reads_minus_zero() {
+        assert_eq!(tick_label(-0.0), "0");
+        assert_eq!(tick_label(-20.0 + 20.0), "0");
+        assert_eq!(tick_label(-1e-9), "0");
+        assert_eq!(tick_label(0.1 + 0.2), "0.3");
+        assert_eq!(tick_label(-20.0), "-20");
+        assert_eq!(tick_label(2.5), "2.5");
+    }
 }

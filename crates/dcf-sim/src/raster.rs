@@ -1,8 +1,10 @@
-//! PNG output of the plot primitives through plotters' bitmap backend. Text is
-//! left out: a fresh machine has no font for it (the SVG carries the labels).
+//! PNG output of the plot primitives through plotters' bitmap backend. The text (titles, axis
+//! labels, ticks, legends) is drawn with DejaVu Sans, embedded in the binary (the `dejavu`
+//! crate, through plotters' `ab_glyph`), so a PNG reads the same on a machine with no fonts.
 
 use crate::svg::Canvas;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -53,6 +55,23 @@ enum Shape {
     Rect(f64, f64, f64, f64, Style),
     Circle(f64, f64, f64, Style),
     Poly(Vec<(i32, i32)>, bool, Style),
+    /// x, y (the baseline, as in SVG), size (px), anchor (`start`, `middle`, `end`), the text,
+    /// and whether it reads bottom to top (the SVG's `rotate(-90)`).
+    Text(f64, f64, f64, HPos, String, bool),
+}
+
+/// The font family every raster's text uses: DejaVu Sans, embedded.
+const FONT: &str = "dejavu-sans";
+
+/// Registers the embedded font with plotters, once per process.
+fn font() -> anyhow::Result<()> {
+    static DONE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    DONE.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
+            .map_err(|_| "the embedded DejaVu Sans font did not load".to_string())
+    })
+    .clone()
+    .map_err(|e| anyhow::anyhow!(e))
 }
 
 /// A raster canvas, saved as PNG.
@@ -75,6 +94,7 @@ impl Raster {
         let root = BitMapBackend::new(path, (self.w, self.h)).into_drawing_area();
         let e = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("drawing {}: {e:?}", path.display());
         root.fill(&WHITE).map_err(e)?;
+        font()?;
         for s in &self.shapes {
             match s {
                 Shape::Rect(x, y, w, h, st) => {
@@ -111,6 +131,18 @@ impl Raster {
                             .map_err(e)?;
                     }
                 }
+                Shape::Text(x, y, size, anchor, text, rotated) => {
+                    let mut style = (FONT, *size).into_font().color(&BLACK);
+                    style = if *rotated {
+                        style
+                            .transform(FontTransform::Rotate270)
+                            .pos(Pos::new(HPos::Center, VPos::Bottom))
+                    } else {
+                        style.pos(Pos::new(*anchor, VPos::Bottom))
+                    };
+                    root.draw(&Text::new(text.clone(), (*x as i32, *y as i32), style))
+                        .map_err(e)?;
+                }
             }
         }
         root.present().map_err(e)?;
@@ -135,6 +167,73 @@ impl Canvas for Raster {
             .collect();
         self.shapes.push(Shape::Poly(pts, closed, parse(style)));
     }
-    fn text(&mut self, _x: f64, _y: f64, _size: f64, _anchor: &str, _text: &str) {}
-    fn text_rotated(&mut self, _x: f64, _y: f64, _size: f64, _text: &str) {}
+    fn text(&mut self, x: f64, y: f64, size: f64, anchor: &str, text: &str) {
+        let anchor = match anchor {
+            "middle" => HPos::Center,
+            "end" => HPos::Right,
+            _ => HPos::Left,
+        };
+        self.shapes
+            .push(Shape::Text(x, y, size, anchor, text.to_string(), false));
+    }
+    fn text_rotated(&mut self, x: f64, y: f64, size: f64, text: &str) {
+        self.shapes.push(Shape::Text(
+            x,
+            y,
+            size,
+            HPos::Center,
+            text.to_string(),
+            true,
+        ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dark pixels inside a box of a saved PNG (the text is black on white).
+    fn ink(path: &Path, x0: u32, y0: u32, x1: u32, y1: u32) -> usize {
+        let file = std::fs::File::open(path).unwrap();
+        let decoder = png_decoder(file);
+        let (w, pixels) = decoder;
+        let mut n = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = ((y * w + x) * 3) as usize;
+                if pixels[i] < 128 && pixels[i + 1] < 128 && pixels[i + 2] < 128 {
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    fn png_decoder(file: std::fs::File) -> (u32, Vec<u8>) {
+        let img = image::load(std::io::BufReader::new(file), image::ImageFormat::Png)
+            .unwrap()
+            .to_rgb8();
+        (img.width(), img.into_raw())
+    }
+
+    #[test]
+    fn the_png_carries_its_text_with_no_system_font() {
+        let dir = std::env::temp_dir().join(format!("raster-text-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.png");
+        let mut r = Raster::new(300, 120);
+        r.text(150.0, 40.0, 20.0, "middle", "x (east) [m]");
+        r.text_rotated(30.0, 100.0, 14.0, "y");
+        r.save(&path).unwrap();
+        // the words are drawn where the SVG puts them: centred on x = 150, baseline y = 40
+        let words = ink(&path, 60, 15, 240, 45);
+        assert!(words > 100, "{words} dark pixels where the title is");
+        assert_eq!(
+            ink(&path, 0, 60, 300, 70).min(ink(&path, 100, 60, 300, 120)),
+            0,
+            "nothing elsewhere"
+        );
+        assert!(ink(&path, 10, 80, 32, 110) > 5, "the rotated label");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
