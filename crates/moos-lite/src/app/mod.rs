@@ -21,3 +21,9 @@ pub use cli::AppArgs;
 pub use context::{AppContext, Outgoing};
 pub use runtime::{AppInfo, MoosApp, STANDARD_KEYS, run, run_with_args};
 pub use status::ProcessStats;
+
+/// Whether log lines on stderr may carry ANSI colour: only on a terminal, and never with
+/// `NO_COLOR` set (no-color.org). A launcher's or a script's output is plain text.
+pub fn stderr_colour() -> bool {
+    std::env::var_os("NO_COLOR").is_none() && std::io::IsTerminal::is_terminal(&std::io::stderr())
+}

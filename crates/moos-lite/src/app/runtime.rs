@@ -162,7 +162,7 @@ fn init_logging() {
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_target(false)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .with_ansi(crate::app::stderr_colour())
         .with_writer(std::io::stderr)
         .try_init();
 }

@@ -396,9 +396,7 @@ async fn shutdown_signal() {
 
 /// Colour only on a terminal, and never with --moos_no_colour or NO_COLOR set.
 fn use_colour(args: &Args) -> bool {
-    !args.no_colour
-        && std::env::var_os("NO_COLOR").is_none()
-        && std::io::IsTerminal::is_terminal(&std::io::stderr())
+    !args.no_colour && moos_lite::app::stderr_colour()
 }
 
 #[tokio::main]

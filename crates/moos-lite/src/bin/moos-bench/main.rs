@@ -156,6 +156,7 @@ async fn main() -> Result<()> {
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
         )
+        .with_ansi(moos_lite::app::stderr_colour())
         .with_writer(std::io::stderr)
         .init();
     let args = Args::parse();
