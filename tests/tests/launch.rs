@@ -80,17 +80,27 @@ fn a_mission_written_for_pantler_runs_unchanged_and_ends_cleanly() {
     assert!(out.contains("[pHelmIvP] stopped by SIGTERM"), "{out}");
 
     // A clean end: no app saw the DB vanish, and every process was stopped by the launcher.
-    for bad in ["lost the MOOSDB", "reconnecting", "ignored SIGTERM"] {
+    for bad in [
+        "lost the MOOSDB",
+        "reconnecting",
+        "ignored SIGTERM",
+        "server shutting down",
+        "\u{1b}[",
+    ] {
         assert!(!out.contains(bad), "`{bad}` in a passed mission:\n{out}");
     }
     assert!(
         out.contains("every process stopped (the apps first, then the MOOSDB)"),
         "{out}"
     );
-    // the apps left the DB, closing their connections themselves, before it shut down
-    let db_down = out
-        .find("MOOSDB shutting down")
-        .expect("the DB's last line");
+    // the apps left the DB, closing their connections themselves, before it shut down: a
+    // session the DB ends says "server shutting down"; one the app ended, "closed by the
+    // client". (The order of the two log lines is not the order of the events: the DB may log
+    // its own shutdown before it reads the EOF of an app that exited just before.)
+    assert!(
+        out.contains("MOOSDB shutting down"),
+        "the DB's last line:\n{out}"
+    );
     for app in ["pLogMCAP", "pGuideDCF", "uSimAUV"] {
         let left = out
             .lines()
@@ -98,10 +108,6 @@ fn a_mission_written_for_pantler_runs_unchanged_and_ends_cleanly() {
             .find(|l| l.contains(&format!("client={app} ")))
             .unwrap_or_else(|| panic!("{app} never left the DB:\n{out}"));
         assert!(left.contains("closed by the client"), "{left}");
-        assert!(
-            out.find(left).unwrap() < db_down,
-            "{app} left after the DB stopped:\n{out}"
-        );
     }
 
     // The logger recorded the mail that ended the mission.
