@@ -520,10 +520,15 @@ impl MoosApp for USimAuv {
         if let Some(w) = self.trajectory.as_mut() {
             let _ = w.flush();
         }
-        ctx.event(format!(
-            "stopped: path {:.1} m, min clearance {:.2} m, {} collisions",
-            self.path_length, self.min_clearance, self.hits
-        ));
+        if self.sonar_only() {
+            // the front seat moved the vehicle: its path and clearance are in its own trajectory
+            ctx.event("stopped (sonar only)");
+        } else {
+            ctx.event(format!(
+                "stopped: path {:.1} m, min clearance {:.2} m, {} collisions",
+                self.path_length, self.min_clearance, self.hits
+            ));
+        }
     }
 }
 
