@@ -27,6 +27,7 @@ const PACKAGES: &[&str] = &[
     "moos-mcap",
     "i-iver2",
     "iver2-frontseat",
+    "moos-share",
 ];
 
 /// The folder holding the workspace's executables (debug profile, same target folder as the
@@ -64,6 +65,7 @@ pub fn bin_dir() -> &'static Path {
             "moos-mcap",
             "iIver2",
             "iver2-frontseat",
+            "pShareLite",
         ] {
             assert!(
                 dir.join(exe).is_file(),

@@ -4,6 +4,10 @@
 //!
 //! `--until VAR=VALUE` and `--timeout SECONDS` (MOOS time) end the mission when a condition
 //! holds on the bus, as pMissionEval and uMayFinish do; the exit code says whether it passed.
+//!
+//! Several mission files start several communities at once, as MOOS-IvP's launch.sh does: each
+//! file's processes as for one file, output prefixed `[community:RunName]`, `--until` held on
+//! every community's bus, and a clean end that stops every community's apps before any DB.
 
 use std::path::{Path, PathBuf};
 use std::process::{ExitCode, Stdio};
@@ -36,12 +40,21 @@ Before anything starts, every app whose --help offers --check is asked to check 
 (`App --check mission.moos [Alias]`); a refusal stops the launch with nothing started. An app that \
 was not asked and exits with 2 within 10 s of its start stops the whole mission the same way.\n\n\
 Every child's exit is reported. A MOOSDB that dies is started again (--db-restarts times at most): \
-the apps reconnect and re-register by themselves. Apps are not restarted."
+the apps reconnect and re-register by themselves. Apps are not restarted.\n\n\
+Several mission files (`moos-launch a.moos b.moos ...`) start one community per file, as \
+MOOS-IvP's launch.sh does: each file's ANTLER block and MOOSDB on its own ServerPort, every \
+file checked before anything starts, output prefixed `[community:RunName]` (the file's \
+Community, else its name), --until watched on every community's bus (one watcher client each) \
+and passed only once it has held on all of them, --timeout ending all (MOOS time at the \
+smallest MOOSTimeWarp), and a clean end that stops every community's apps first, then every \
+MOOSDB."
 )]
 struct Args {
-    /// The mission file.
-    mission: PathBuf,
-    /// End the mission with success once VAR equals VALUE on the bus (number or text).
+    /// The mission file, or several: one community each.
+    #[arg(required = true, num_args = 1.., value_name = "MISSION")]
+    missions: Vec<PathBuf>,
+    /// End the mission with success once VAR equals VALUE on the bus (number or text); with
+    /// several mission files, once it has held on every community's bus.
     #[arg(long, value_name = "VAR=VALUE")]
     until: Option<String>,
     /// Give up after this many seconds of MOOS time (wall time is this divided by MOOSTimeWarp).
@@ -74,6 +87,8 @@ const CONFIG_REFUSAL_WINDOW: Duration = Duration::from_secs(10);
 
 struct Running {
     name: String,
+    /// Index of its community (mission file).
+    comm: usize,
     child: Child,
     started: Instant,
     /// Index in the launch plan, to start it again.
@@ -146,6 +161,7 @@ fn spawn(spec_name: &str, exe: &Path, args: &[String]) -> Result<Running> {
     }
     Ok(Running {
         name: spec_name.to_string(),
+        comm: 0,
         child,
         started: Instant::now(),
         plan: 0,
@@ -229,12 +245,13 @@ async fn preflight(name: &str, exe: &Path, args: &[String]) -> Result<()> {
 /// Stops the children in two rounds: every app (last started first), then the MOOSDB, so no app
 /// loses its DB while it runs. Each round sends SIGTERM to all of its processes, then waits for
 /// each at most `grace` before killing it.
-async fn stop_all(
-    children: &mut Vec<Running>,
-    plan: &[(RunSpec, PathBuf, Vec<String>)],
-    grace: Duration,
-) {
-    let is_db = |r: &Running| plan.get(r.plan).is_some_and(|(s, _, _)| s.is_moosdb());
+async fn stop_all(children: &mut Vec<Running>, comms: &[Community], grace: Duration) {
+    let is_db = |r: &Running| {
+        comms[r.comm]
+            .plan
+            .get(r.plan)
+            .is_some_and(|(s, _, _)| s.is_moosdb())
+    };
     for db_round in [false, true] {
         let round: Vec<usize> = (0..children.len())
             .rev()
@@ -293,12 +310,29 @@ fn describe(status: std::process::ExitStatus) -> String {
     }
 }
 
+/// One community: a mission file, its bus and its launch plan.
+struct Community {
+    /// The label of its output lines: empty for a single mission file (lines as `[RunName]`).
+    label: String,
+    file: PathBuf,
+    host: String,
+    port: u16,
+    warp: f64,
+    between_launches: Duration,
+    plan: Vec<(RunSpec, PathBuf, Vec<String>)>,
+}
+
+impl Community {
+    fn prefix(&self, run_name: &str) -> String {
+        if self.label.is_empty() {
+            run_name.to_string()
+        } else {
+            format!("{}:{run_name}", self.label)
+        }
+    }
+}
+
 async fn run(args: Args) -> Result<Outcome> {
-    let mission = Mission::load(&args.mission)?;
-    let antler = Antler::from_mission(&mission)?;
-    let port = mission.server_port()?;
-    let host = mission.server_host().to_string();
-    let warp = mission.time_warp()?;
     let until = match &args.until {
         Some(u) => {
             let (k, v) = u
@@ -326,109 +360,200 @@ async fn run(args: Args) -> Result<Outcome> {
         }
     }
     let grace = Duration::from_secs_f64(args.stop_grace);
-    let mission_arg = args.mission.to_string_lossy().into_owned();
+    let several = args.missions.len() > 1;
 
-    // Resolve every executable before starting anything: no partial start.
-    let mut plan: Vec<(RunSpec, PathBuf, Vec<String>)> = Vec::new();
-    for spec in &antler.runs {
-        if spec.is_moosdb() && args.external_db {
-            continue;
-        }
-        let exe_name = if spec.is_moosdb() {
-            "moosdb-lite"
+    // Read every file and resolve every executable before starting anything: no partial start.
+    let mut comms: Vec<Community> = Vec::new();
+    for file in &args.missions {
+        let mission = Mission::load(file)?;
+        let antler = Antler::from_mission(&mission)?;
+        let port = mission.server_port()?;
+        let host = mission.server_host().to_string();
+        let warp = mission.time_warp()?;
+        let mission_arg = file.to_string_lossy().into_owned();
+        let label = if several {
+            let c = mission.community().trim();
+            if c.is_empty() {
+                file.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            } else {
+                c.to_string()
+            }
         } else {
-            spec.app.as_str()
+            String::new()
         };
-        let exe = find_exe(exe_name, args.bin_dir.as_deref()).with_context(|| {
-            format!(
-                "{}:{}: no executable `{exe_name}` in --bin-dir, beside moos-launch or on PATH (build it with `cargo build --release --workspace`)",
-                args.mission.display(),
-                spec.line
-            )
-        })?;
-        plan.push((spec.clone(), exe, spec.launch_args(&mission_arg)));
+        if let Some(other) = comms.iter().find(|c| c.port == port && c.host == host) {
+            bail!(
+                "{} and {} both use ServerPort {port}: each community needs its own",
+                other.file.display(),
+                file.display()
+            );
+        }
+        let mut plan: Vec<(RunSpec, PathBuf, Vec<String>)> = Vec::new();
+        for spec in &antler.runs {
+            if spec.is_moosdb() && args.external_db {
+                continue;
+            }
+            let exe_name = if spec.is_moosdb() {
+                "moosdb-lite"
+            } else {
+                spec.app.as_str()
+            };
+            let exe = find_exe(exe_name, args.bin_dir.as_deref()).with_context(|| {
+                format!(
+                    "{}:{}: no executable `{exe_name}` in --bin-dir, beside moos-launch or on PATH (build it with `cargo build --release --workspace`)",
+                    file.display(),
+                    spec.line
+                )
+            })?;
+            plan.push((spec.clone(), exe, spec.launch_args(&mission_arg)));
+        }
+        comms.push(Community {
+            label,
+            file: file.clone(),
+            host,
+            port,
+            warp,
+            between_launches: antler.between_launches,
+            plan,
+        });
     }
 
     // Every app that can check its block does so before anything starts.
-    for (spec, exe, a) in plan.iter().filter(|(spec, _, _)| !spec.is_moosdb()) {
-        preflight(spec.run_name(), exe, a).await?;
+    for c in &comms {
+        for (spec, exe, a) in c.plan.iter().filter(|(spec, _, _)| !spec.is_moosdb()) {
+            preflight(&c.prefix(spec.run_name()), exe, a).await?;
+        }
     }
 
     let mut children: Vec<Running> = Vec::new();
     let started = Instant::now();
-    for (i, (spec, exe, a)) in plan.iter().enumerate() {
-        if i > 0 {
-            tokio::time::sleep(antler.between_launches).await;
-        }
-        match spawn(spec.run_name(), exe, a) {
-            Ok(mut r) => {
-                eprintln!(
-                    "moos-launch: started {} (pid {})",
-                    spec.run_name(),
-                    r.child.id().unwrap_or(0)
+    for (ci, c) in comms.iter().enumerate() {
+        let first = children.len();
+        for (i, (spec, exe, a)) in c.plan.iter().enumerate() {
+            if i > 0 {
+                tokio::time::sleep(c.between_launches).await;
+            }
+            let name = c.prefix(spec.run_name());
+            match spawn(&name, exe, a) {
+                Ok(mut r) => {
+                    eprintln!(
+                        "moos-launch: started {name} (pid {})",
+                        r.child.id().unwrap_or(0)
+                    );
+                    r.plan = i;
+                    r.comm = ci;
+                    children.push(r)
+                }
+                Err(e) => {
+                    stop_all(&mut children, &comms, grace).await;
+                    return Err(e);
+                }
+            }
+            if spec.is_moosdb() && !wait_for_port(&c.host, c.port, Duration::from_secs(10)).await {
+                stop_all(&mut children, &comms, grace).await;
+                bail!(
+                    "the MOOSDB did not listen on {}:{} within 10 s",
+                    c.host,
+                    c.port
                 );
-                r.plan = i;
-                children.push(r)
-            }
-            Err(e) => {
-                stop_all(&mut children, &plan, grace).await;
-                return Err(e);
             }
         }
-        if spec.is_moosdb() && !wait_for_port(&host, port, Duration::from_secs(10)).await {
-            stop_all(&mut children, &plan, grace).await;
-            bail!("the MOOSDB did not listen on {host}:{port} within 10 s");
-        }
+        eprintln!(
+            "moos-launch: started {} processes from {}",
+            children.len() - first,
+            c.file.display()
+        );
     }
-    eprintln!(
-        "moos-launch: started {} processes from {}",
-        children.len(),
-        args.mission.display()
-    );
+    if several {
+        eprintln!(
+            "moos-launch: started {} communities ({} processes)",
+            comms.len(),
+            children.len()
+        );
+    }
 
-    // Watch the bus for --until and --watch.
-    let (tx, mut rx) = tokio::sync::mpsc::channel::<()>(1);
+    // Watch every bus for --until and --watch: one client per community.
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<usize>(comms.len().max(1));
     let mut watch_vars = args.watch.clone();
     if let Some((k, _)) = &until {
         watch_vars.push(k.clone());
     }
-    let watcher = if !watch_vars.is_empty() {
-        let cfg = ClientConfig::new(format!("moos-launch_{}", std::process::id()))
-            .server(host.clone(), port)
-            .time_warp(warp);
-        let until = until.clone();
-        let watch = args.watch.clone();
-        Some(tokio::spawn(async move {
-            let Ok((client, mut events)) = Client::start(cfg) else {
-                return;
+    let mut watchers = Vec::new();
+    if !watch_vars.is_empty() {
+        for (ci, c) in comms.iter().enumerate() {
+            let client_name = if several {
+                format!("moos-launch_{}_{ci}", std::process::id())
+            } else {
+                format!("moos-launch_{}", std::process::id())
             };
-            for v in &watch_vars {
-                let _ = client.register(v, 0.0).await;
-            }
-            let mut last: std::collections::HashMap<String, String> = Default::default();
-            while let Some(ev) = events.recv().await {
-                let Event::Mail(m) = ev else { continue };
-                let key = m.key_str().into_owned();
-                let Some(v) = m.value() else { continue };
-                if watch.iter().any(|w| *w == key) {
-                    let s = show(&v);
-                    if last.get(&key) != Some(&s) {
-                        eprintln!("moos-launch: {key} = {s}");
-                        last.insert(key.clone(), s);
+            let cfg = ClientConfig::new(client_name)
+                .server(c.host.clone(), c.port)
+                .time_warp(c.warp);
+            let until = until.clone();
+            let watch = args.watch.clone();
+            let watch_vars = watch_vars.clone();
+            let tx = tx.clone();
+            let label = if several {
+                format!("{}: ", c.label)
+            } else {
+                String::new()
+            };
+            watchers.push(tokio::spawn(async move {
+                let Ok((client, mut events)) = Client::start(cfg) else {
+                    return;
+                };
+                for v in &watch_vars {
+                    let _ = client.register(v, 0.0).await;
+                }
+                let mut last: std::collections::HashMap<String, String> = Default::default();
+                while let Some(ev) = events.recv().await {
+                    let Event::Mail(m) = ev else { continue };
+                    let key = m.key_str().into_owned();
+                    let Some(v) = m.value() else { continue };
+                    if watch.iter().any(|w| *w == key) {
+                        let s = show(&v);
+                        if last.get(&key) != Some(&s) {
+                            eprintln!("moos-launch: {label}{key} = {s}");
+                            last.insert(key.clone(), s);
+                        }
+                    }
+                    if let Some((k, want)) = &until {
+                        if *k == key && value_matches(&v, want) {
+                            let _ = tx.send(ci).await;
+                            // one file: done, as before; several: go on printing --watch
+                            if !several || watch.is_empty() {
+                                return;
+                            }
+                        }
                     }
                 }
-                if let Some((k, want)) = &until {
-                    if *k == key && value_matches(&v, want) {
-                        let _ = tx.send(()).await;
-                        return;
-                    }
-                }
+            }));
+        }
+    }
+    drop(tx);
+    let n_comms = comms.len();
+    let mut held = vec![false; n_comms];
+    let all_held = async {
+        while let Some(ci) = rx.recv().await {
+            if several && !held[ci] {
+                eprintln!(
+                    "moos-launch: {} held on {}",
+                    args.until.as_deref().unwrap_or(""),
+                    comms[ci].label
+                );
             }
-        }))
-    } else {
-        None
+            held[ci] = true;
+            if held.iter().all(|h| *h) {
+                return;
+            }
+        }
+        std::future::pending::<()>().await
     };
 
+    // MOOS time: the smallest warp gives the longest wall time.
+    let warp = comms.iter().map(|c| c.warp).fold(f64::INFINITY, f64::min);
     let deadline = args.timeout.map(|t| Duration::from_secs_f64(t / warp));
     let timeout = async {
         match deadline {
@@ -437,28 +562,46 @@ async fn run(args: Args) -> Result<Outcome> {
         }
     };
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
-    let supervisor = supervise(&mut children, &plan, &host, port, args.db_restarts);
+    let supervisor = supervise(&mut children, &comms, args.db_restarts);
     let outcome = tokio::select! {
         _ = tokio::signal::ctrl_c() => Outcome::Interrupted,
         _ = term.recv() => Outcome::Interrupted,
-        Some(()) = rx.recv() => Outcome::Passed,
+        () = all_held => Outcome::Passed,
         _ = timeout => Outcome::TimedOut,
         o = supervisor => o,
     };
-    if let Some(w) = watcher {
+    for w in watchers {
         w.abort();
     }
     let wall = started.elapsed().as_secs_f64();
     match (&outcome, &until) {
         (Outcome::Passed, Some((k, v))) => eprintln!(
-            "moos-launch: PASSED: {k}={v} after {wall:.1} s wall ({:.0} s MOOS time at warp {warp})",
+            "moos-launch: PASSED: {k}={v}{} after {wall:.1} s wall ({:.0} s MOOS time at warp {warp})",
+            if several {
+                format!(" on all {n_comms} communities")
+            } else {
+                String::new()
+            },
             wall * warp
         ),
-        (Outcome::TimedOut, _) => eprintln!(
-            "moos-launch: FAILED: {} not reached within {} s of MOOS time",
-            args.until.as_deref().unwrap_or("the mission"),
-            args.timeout.unwrap_or_default()
-        ),
+        (Outcome::TimedOut, _) => {
+            let missing: Vec<&str> = comms
+                .iter()
+                .zip(&held)
+                .filter(|(_, h)| !**h)
+                .map(|(c, _)| c.label.as_str())
+                .collect();
+            eprintln!(
+                "moos-launch: FAILED: {} not reached within {} s of MOOS time{}",
+                args.until.as_deref().unwrap_or("the mission"),
+                args.timeout.unwrap_or_default(),
+                if several && until.is_some() {
+                    format!(" on {}", missing.join(", "))
+                } else {
+                    String::new()
+                }
+            )
+        }
         (Outcome::ConfigRefused, _) => {
             eprintln!("moos-launch: stopping the mission: an app refused its configuration")
         }
@@ -468,21 +611,16 @@ async fn run(args: Args) -> Result<Outcome> {
         // the apps are still running: let each take the mail that made --until hold
         tokio::time::sleep(Duration::from_secs_f64(args.drain)).await;
     }
-    stop_all(&mut children, &plan, grace).await;
+    stop_all(&mut children, &comms, grace).await;
     eprintln!("moos-launch: every process stopped (the apps first, then the MOOSDB)");
     Ok(outcome)
 }
 
 /// Watches the children: reports every exit, restarts the MOOSDB (at most `db_restarts`
 /// times), and ends the mission when an app refuses its configuration. Returns only for that.
-async fn supervise(
-    children: &mut [Running],
-    plan: &[(RunSpec, PathBuf, Vec<String>)],
-    host: &str,
-    port: u16,
-    db_restarts: u32,
-) -> Outcome {
-    let mut restarts = 0u32;
+async fn supervise(children: &mut [Running], comms: &[Community], db_restarts: u32) -> Outcome {
+    // per community
+    let mut restart_counts = vec![0u32; comms.len()];
     let mut poll = tokio::time::interval(Duration::from_millis(50));
     loop {
         poll.tick().await;
@@ -491,7 +629,9 @@ async fn supervise(
                 continue;
             };
             r.exited = true;
-            let (spec, exe, a) = &plan[r.plan];
+            let c = &comms[r.comm];
+            let (spec, exe, a) = &c.plan[r.plan];
+            let restarts = &mut restart_counts[r.comm];
             eprintln!(
                 "moos-launch: {} exited ({}) after {:.1} s",
                 r.name,
@@ -504,18 +644,20 @@ async fn supervise(
             if !spec.is_moosdb() {
                 continue;
             }
-            if restarts >= db_restarts {
+            if *restarts >= db_restarts {
                 eprintln!(
                     "moos-launch: the MOOSDB is not restarted again ({db_restarts} restarts allowed, --db-restarts)"
                 );
                 continue;
             }
-            restarts += 1;
+            *restarts += 1;
+            let restarts = *restarts;
             let t0 = Instant::now();
-            match spawn(spec.run_name(), exe, a) {
+            match spawn(&r.name, exe, a) {
                 Ok(mut new) => {
                     new.plan = r.plan;
-                    let listening = wait_for_port(host, port, Duration::from_secs(10)).await;
+                    new.comm = r.comm;
+                    let listening = wait_for_port(&c.host, c.port, Duration::from_secs(10)).await;
                     eprintln!(
                         "moos-launch: restarted {} (pid {}, restart {restarts} of {db_restarts}){}",
                         new.name,
