@@ -55,20 +55,20 @@ else
     flags+=" -Cdebug-assertions"
     dir=debug
 fi
-# a target directory of its own per fuzz crate: other RUSTFLAGS, so nothing is shared with the
-# normal build
+# one target directory for every fuzz crate, apart from the normal build's (other RUSTFLAGS):
+# the crates they share (moos-lite is in two of them) are built once
+target_dir="$root/target/fuzz-smoke"
 for c in "${crates[@]}"; do
     fuzz="$root/crates/$c/fuzz"
     echo "building the $c fuzz targets ($dir, $triple)"
     start=$(date +%s)
     RUSTFLAGS="$flags" cargo build --locked --manifest-path "$fuzz/Cargo.toml" --target "$triple" \
-        --target-dir "$fuzz/target/smoke" "${profile[@]}" --bins -q
+        --target-dir "$target_dir" "${profile[@]}" --bins -q
     echo "built in $(( $(date +%s) - start )) s"
 done
 for t in "${targets[@]}"; do
     c="$(crate_of "$t")"
     fuzz="$root/crates/$c/fuzz"
-    target_dir="$fuzz/target/smoke"
     cd "$fuzz"
     mkdir -p "corpus/$t" "artifacts/$t"
     echo "== $t: ${seconds}s"
