@@ -75,6 +75,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pShare      // Run = pShareLite @ N
   max_datagram  = 131072    // bytes; a longer datagram is dropped and counted
   queue_length  = 256       // datagrams waiting per address; past it new ones are dropped and counted
   verbose       = false     // log each share received and each send error
+  simulated_loss = 0        // bench only: drop this fraction of outgoing datagrams (0.2: one in five)
+  loss_seed      = 1        // the seed of those drops
 }
 
 // Command line (as pShare): -o='VAR1->Var2:host:port@4.0, VAR3->multicast_8'

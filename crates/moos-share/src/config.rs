@@ -26,6 +26,8 @@ pub const KEYS: &[&str] = &[
     "allow",
     "max_datagram",
     "queue_length",
+    "simulated_loss",
+    "loss_seed",
 ];
 
 /// Datagrams waiting per output address before new ones are dropped (and counted).
@@ -84,6 +86,11 @@ pub struct ShareConfig {
     pub max_datagram: usize,
     /// Datagrams queued per output address.
     pub queue_length: usize,
+    /// A bench option: the fraction of outgoing datagrams dropped on purpose (0: none), to
+    /// see a fleet through a lossy link. Counted as `lost` per address.
+    pub simulated_loss: f64,
+    /// The seed of those drops, so that a lossy run can be repeated.
+    pub loss_seed: u64,
 }
 
 /// An entry for a command-line option, so its errors read like the block's.
@@ -213,6 +220,20 @@ impl ShareConfig {
             Some(e) => positive(e, "a queue length", 1 << 20)?,
             None => DEFAULT_QUEUE_LENGTH,
         };
+        let simulated_loss = block.number(
+            "simulated_loss",
+            0.0,
+            |v| (0.0..1.0).contains(&v),
+            "a fraction from 0 to below 1",
+            "write simulated_loss = 0.2 to drop one outgoing datagram in five",
+        )?;
+        let loss_seed = block.number(
+            "loss_seed",
+            1.0,
+            |v| v >= 0.0 && v.fract() == 0.0 && v < 9.0e15,
+            "a whole number >= 0",
+            "write loss_seed = 7",
+        )? as u64;
         Ok(ShareConfig {
             router,
             verbose,
@@ -220,6 +241,8 @@ impl ShareConfig {
             allow,
             max_datagram,
             queue_length,
+            simulated_loss,
+            loss_seed,
         })
     }
 }

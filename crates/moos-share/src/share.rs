@@ -20,6 +20,8 @@ pub struct OutQueue {
     pub sent: u64,
     /// Datagrams dropped because the queue was full.
     pub dropped: u64,
+    /// Datagrams dropped on purpose (`simulated_loss`).
+    pub lost: u64,
     /// Sends that failed (the address stays; later sends are tried).
     pub failed: u64,
     pub last_error: Option<String>,
@@ -74,6 +76,18 @@ pub struct Share {
     last_error: Option<String>,
     input: InputStats,
     last_summary: Option<f64>,
+    /// The state of the `simulated_loss` draws (splitmix64).
+    loss_state: u64,
+}
+
+/// A uniform draw in [0, 1) (splitmix64), for `simulated_loss`.
+fn unit_draw(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
 impl Share {
@@ -89,7 +103,9 @@ impl Share {
             last_error: None,
             input: InputStats::default(),
             last_summary: None,
+            loss_state: 0,
         };
+        s.loss_state = s.cfg.loss_seed;
         s.open_queues();
         s
     }
@@ -130,8 +146,12 @@ impl Share {
             match datagram::encode(&datagram::renamed(msg, &d.dest_name)) {
                 Ok(bytes) => {
                     *self.route_sent.entry(d.route).or_default() += 1;
+                    let lose = self.cfg.simulated_loss > 0.0
+                        && unit_draw(&mut self.loss_state) < self.cfg.simulated_loss;
                     let q = self.queues.entry(d.endpoint).or_default();
-                    if q.waiting.len() >= self.cfg.queue_length {
+                    if lose {
+                        q.lost += 1;
+                    } else if q.waiting.len() >= self.cfg.queue_length {
                         q.dropped += 1;
                     } else {
                         q.waiting.push_back(bytes);
@@ -282,12 +302,17 @@ impl Share {
         lines.push("Addresses (sent, dropped, failed, waiting):".into());
         for (e, q) in &self.queues {
             lines.push(format!(
-                "  {}: {} sent, {} dropped, {} failed, {} waiting{}",
+                "  {}: {} sent, {} dropped, {} failed, {} waiting{}{}",
                 e.summary(),
                 q.sent,
                 q.dropped,
                 q.failed,
                 q.waiting.len(),
+                if self.cfg.simulated_loss > 0.0 {
+                    format!(", {} lost on purpose (simulated_loss)", q.lost)
+                } else {
+                    String::new()
+                },
                 q.last_error
                     .as_ref()
                     .map(|x| format!(" (last error: {x})"))
@@ -393,6 +418,33 @@ mod tests {
             "{:?}",
             s.report()
         );
+    }
+
+    #[test]
+    fn simulated_loss_drops_that_fraction_repeatably() {
+        let run = |seed: u64| {
+            let mut s = share(&format!(
+                "simulated_loss = 0.2\nloss_seed = {seed}\nqueue_length = 100000\n\
+                 output = src_name = X, route = 127.0.0.1:9301"
+            ));
+            for i in 0..10_000 {
+                s.on_mail(&mail("X", i as f64, "a", 101.0), 101.0);
+            }
+            let e = s.router().output_endpoints().into_iter().next().unwrap();
+            let sent: Vec<f64> = s.take_datagrams()[0]
+                .1
+                .iter()
+                .map(|d| datagram::decode(d).unwrap().dval)
+                .collect();
+            let lost = s.queue(&e).unwrap().lost;
+            assert_eq!(lost + sent.len() as u64, 10_000);
+            assert!(s.report().iter().any(|l| l.contains(&format!("{lost} lost"))));
+            (lost, sent)
+        };
+        let (lost, sent) = run(1);
+        assert!((1800..2200).contains(&lost), "{lost} of 10 000 lost");
+        assert_eq!(run(1), (lost, sent.clone()), "the same seed, the same drops");
+        assert_ne!(run(2).1, sent, "another seed, other drops");
     }
 
     #[test]

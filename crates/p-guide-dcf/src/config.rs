@@ -14,6 +14,8 @@ pub const KEYS: &[&str] = &[
     "stale_nav_timeout",
     "contact_timeout",
     "node_report_timeout",
+    "comms_timeout",
+    "peer_max_speed",
     "tick_marks",
     "a_s",
     "a_r",
@@ -61,7 +63,10 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
 
   stale_nav_timeout   = 2.0       // s of MOOS time without NAV_X/NAV_Y/NAV_HEADING -> speed 0
   contact_timeout     = 5.0       // s a SONAR_CONTACT without expires= is kept
-  node_report_timeout = 5.0       // s a NODE_REPORT is kept
+  node_report_timeout = 5.0       // s a NODE_REPORT is kept (comms_timeout = 0)
+  comms_timeout  = 0              // s: > 0 in a fleet: hearing no other vehicle this long -> speed 0,
+                                  //    and an unheard vehicle's region is kept, not forgotten
+  peer_max_speed = 3.0            // kt another vehicle can go: its last report grows by this x its age
   tick_marks = true               // post DCF_TICK (what each tick used) before its commands, and DCF_SUBSCRIBED
 
   // The control functions (eqs 6-16)
@@ -115,7 +120,8 @@ Subscribes:
   NAV_YAW_RATE       double  deg/s   clockwise positive (estimated from NAV_HEADING when absent)
   SONAR_CONTACT      string          x=,y=,radius=,label=[,expires=]  or  pts={x,y:..},label=[,expires=]
   GIVEN_OBSTACLE     string          an XYPolygon (or circle) known in advance, kept until replaced
-  NODE_REPORT        string          NAME=,X=,Y=,... another vehicle (a circle of agent_radius)
+  NODE_REPORT        string          NAME=,X=,Y=,... another vehicle: a circle of agent_radius that
+                                     grows by peer_max_speed x the report's age (docs/fleet.md)
   DCF_WAYPOINTS      string          pts={x,y:x,y:...}: replaces the way-point list
   DEPLOY, DCF_ACTIVE string/double   true/false: start or stop guiding
   DCF_WPT_INDEX      double          read once at start to resume (resume = true)
@@ -147,6 +153,13 @@ pub struct GuideConfig {
     pub stale_nav_timeout: f64,
     pub contact_timeout: f64,
     pub node_report_timeout: f64,
+    /// Seconds without a NODE_REPORT from any other vehicle after which the vehicle stops (0:
+    /// off). In a fleet every vehicle runs the same rule, which bounds how far one that has
+    /// gone silent can have moved (docs/fleet.md, "When reports stop").
+    pub comms_timeout: f64,
+    /// How fast another vehicle can move \[m/s\]: a report of age `a` is a circle of
+    /// `agent_radius + peer_max_speed * a`.
+    pub peer_max_speed: f64,
     /// Post a `DCF_TICK` marker every tick (what the tick used), for an exact replay.
     pub tick_marks: bool,
 }
@@ -318,6 +331,8 @@ impl GuideConfig {
             stale_nav_timeout: positive(block, "stale_nav_timeout", 2.0)?,
             contact_timeout: positive(block, "contact_timeout", 5.0)?,
             node_report_timeout: positive(block, "node_report_timeout", 5.0)?,
+            comms_timeout: nonneg(block, "comms_timeout", 0.0)?,
+            peer_max_speed: nonneg(block, "peer_max_speed", p.limits.v_max / KNOT)? * KNOT,
             tick_marks: block.get_bool("tick_marks")?.unwrap_or(true),
         })
     }

@@ -33,6 +33,7 @@ pub const SUBSCRIPTIONS: &[&str] = &[
     "DEPLOY",
     "DCF_ACTIVE",
 ];
+const NO_COMMS_WARNING: &str = "no other vehicle heard: commanding speed 0";
 /// How long to wait at start for the bus's DCF_WPT_INDEX before starting from 0.
 const RESUME_WAIT: f64 = 1.0;
 /// The variable of the tick marker (`tick_marks = true`), posted before the tick's commands.
@@ -147,6 +148,8 @@ pub enum GuideState {
     NoWaypoints,
     NoNav,
     StaleNav,
+    /// `comms_timeout` set and no other vehicle heard for that long (or yet): speed 0.
+    NoComms,
     Running,
     Complete,
 }
@@ -159,6 +162,7 @@ impl GuideState {
             GuideState::NoWaypoints => "no_waypoints",
             GuideState::NoNav => "no_nav",
             GuideState::StaleNav => "stale_nav",
+            GuideState::NoComms => "no_comms",
             GuideState::Running => "running",
             GuideState::Complete => "complete",
         }
@@ -181,7 +185,12 @@ pub struct GuideCore {
     accel: f64,
     contacts: BTreeMap<String, (Obstacle, f64)>,
     given: BTreeMap<String, Obstacle>,
+    /// Other vehicles: last reported position and the MOOS time the report arrived.
     others: BTreeMap<String, (Vec2, f64)>,
+    /// When the last NODE_REPORT of another vehicle arrived.
+    heard_at: Option<f64>,
+    /// The other vehicles as the regions they can be in (built each tick).
+    regions: Vec<Obstacle>,
     anon: u64,
     sensor: Sensor,
     scratch: Vec<Obstacle>,
@@ -229,6 +238,8 @@ impl GuideCore {
             contacts: BTreeMap::new(),
             given: BTreeMap::new(),
             others: BTreeMap::new(),
+            heard_at: None,
+            regions: Vec::new(),
             anon: 0,
             scratch: Vec::new(),
             sensed: Vec::new(),
@@ -433,6 +444,7 @@ impl GuideCore {
                 }
                 Ok(r) if r.x.abs() <= MAX_ABS_POSITION && r.y.abs() <= MAX_ABS_POSITION => {
                     self.others.insert(r.name, (Vec2::new(r.x, r.y), now));
+                    self.heard_at = Some(now);
                 }
                 Ok(r) => ctx.run_warning(format!(
                     "NODE_REPORT of {} rejected: position out of range",
@@ -525,6 +537,7 @@ impl GuideCore {
                 GuideState::NoNav => {
                     ctx.retract_run_warning("no navigation yet: commanding speed 0")
                 }
+                GuideState::NoComms => ctx.retract_run_warning(NO_COMMS_WARNING),
                 _ => {}
             }
             self.state = s;
@@ -622,6 +635,34 @@ impl GuideCore {
         );
     }
 
+    /// How far (m) another vehicle can have gone `age` seconds after its last report:
+    /// `peer_max_speed * age`, no further than the fleet rule allows. With the rule
+    /// (`comms_timeout` > 0) a vehicle that hears no one stops: it goes on for at most
+    /// `comms_timeout` after the last report it sent got through (both directions of a link
+    /// fail together when a share app, a link or a vehicle dies), plus a second for the report
+    /// period and the tick, then brakes (`v²/2a`). Without the rule there is no bound.
+    fn peer_reach(&self, age: f64) -> f64 {
+        let v = self.cfg.peer_max_speed;
+        let reach = v * age.max(0.0);
+        if self.cfg.comms_timeout > 0.0 {
+            let a = self.cfg.params.limits.a_max;
+            reach.min(v * (self.cfg.comms_timeout + 1.0) + v * v / (2.0 * a))
+        } else {
+            reach
+        }
+    }
+
+    /// Other vehicles: (name, last position, age of the report, radius of its region).
+    pub fn peer_regions(&self, now: f64) -> Vec<(String, Vec2, f64, f64)> {
+        self.others
+            .iter()
+            .map(|(n, (p, t))| {
+                let age = (now - t).max(0.0);
+                (n.clone(), *p, age, self.cfg.params.agent_radius + self.peer_reach(age))
+            })
+            .collect()
+    }
+
     /// One guidance sample.
     pub fn tick(&mut self, ctx: &mut AppContext) {
         let now = ctx.moos_time();
@@ -637,8 +678,12 @@ impl GuideCore {
             ctx.notify(TICK_VAR, mark.to_string());
         }
         self.contacts.retain(|_, (_, exp)| *exp >= now);
-        let keep = self.cfg.node_report_timeout;
-        self.others.retain(|_, (_, t)| now - *t <= keep);
+        // Without the fleet rule (comms_timeout = 0) an unheard vehicle is forgotten after
+        // node_report_timeout; with it, its region is kept until it is heard again.
+        if self.cfg.comms_timeout == 0.0 {
+            let keep = self.cfg.node_report_timeout;
+            self.others.retain(|_, (_, t)| now - *t <= keep);
+        }
 
         if let Some(deadline) = self.resume_deadline {
             if now < deadline {
@@ -659,7 +704,10 @@ impl GuideCore {
             return;
         }
         if !self.active {
-            if self.state == GuideState::Running || self.state == GuideState::StaleNav {
+            if matches!(
+                self.state,
+                GuideState::Running | GuideState::StaleNav | GuideState::NoComms
+            ) {
                 self.publish_stop(ctx, false);
             }
             self.set_state(ctx, GuideState::Idle);
@@ -687,6 +735,23 @@ impl GuideCore {
             }
             Some(_) => {}
         }
+        if self.cfg.comms_timeout > 0.0 {
+            let silent = self.heard_at.map(|t| now - t);
+            if silent.is_none_or(|s| s > self.cfg.comms_timeout) {
+                if self.state != GuideState::NoComms {
+                    ctx.event(match silent {
+                        Some(s) => format!("no other vehicle heard for {s:.1} s: commanding speed 0"),
+                        None => "no other vehicle heard yet: commanding speed 0".to_string(),
+                    });
+                }
+                self.set_state(ctx, GuideState::NoComms);
+                ctx.run_warning(NO_COMMS_WARNING);
+                self.publish_stop(ctx, true);
+                self.prev_tick = None;
+                self.publish_status(ctx, None);
+                return;
+            }
+        }
         let Some(state) = self.measured(now) else {
             return;
         };
@@ -702,6 +767,15 @@ impl GuideCore {
                     self.publish_stop(ctx, true);
                     return;
                 }
+            }
+        }
+        self.regions.clear();
+        let mut points = Vec::new();
+        for (p, t) in self.others.values() {
+            let r = self.cfg.params.agent_radius + self.peer_reach(now - t);
+            match dcf::Circle::new(*p, r) {
+                Ok(c) => self.regions.push(Obstacle::Circle(c)),
+                Err(_) => points.push(*p), // radius 0: a point, as agent_radius = 0 asks
             }
         }
         let g = self.guidance.as_mut().expect("built above");
@@ -724,9 +798,10 @@ impl GuideCore {
             .extend(self.contacts.values().map(|(o, _)| o.clone()));
         self.sensor
             .sense(state.position, &self.scratch, &mut self.sensed);
+        // Other vehicles are not sensed: each is where its last report put it, give or take
+        // how far it can have gone since (docs/fleet.md, "When reports stop").
         let sensed = self.sensed.iter().map(|&i| &self.scratch[i]);
-        let others: Vec<Vec2> = self.others.values().map(|(p, _)| *p).collect();
-        let cmd = g.step(&state, sensed, others);
+        let cmd = g.step(&state, sensed.chain(self.regions.iter()), points);
         let dist = g.active_waypoint().map(|w| (w - state.position).norm());
         if !(cmd.speed.is_finite() && cmd.yaw_rate.is_finite() && cmd.heading.is_finite()) {
             ctx.run_warning("guidance gave a non-finite command: commanding speed 0");

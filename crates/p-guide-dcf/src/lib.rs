@@ -83,13 +83,19 @@ impl MoosApp for GuideDcf {
         self.core.tick(ctx);
     }
 
-    fn build_report(&self, _ctx: &AppContext) -> Vec<String> {
+    fn build_report(&self, ctx: &AppContext) -> Vec<String> {
         let c = &self.core;
         let mut v = vec![
             format!("state: {}", c.state().as_str()),
             format!("way-point {} of {}", c.active_index(), c.waypoints().len()),
             format!("obstacles known: {}", c.contact_count()),
         ];
+        for (name, p, age, r) in c.peer_regions(ctx.moos_time()) {
+            v.push(format!(
+                "vehicle {name}: ({:.1}, {:.1}), report {age:.1} s old: a circle of {r:.1} m",
+                p.x, p.y
+            ));
+        }
         if let Some(cmd) = c.last_command() {
             v.push(format!(
                 "command: speed {:.2} m/s, yaw rate {:.1} deg/s, heading {:.1} deg{}",

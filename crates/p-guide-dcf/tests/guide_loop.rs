@@ -422,3 +422,128 @@ fn tick_marks_false_posts_no_marker() {
     assert!(l.published.iter().all(|(k, _)| k != "DCF_TICK"));
     assert!(l.published.iter().any(|(k, _)| k == "DESIRED_SPEED"));
 }
+
+/// `comms_timeout`: a fleet vehicle that hears no other vehicle does not move, stops when the
+/// reports stop, and goes on when they come back.
+#[test]
+fn a_fleet_vehicle_that_hears_no_one_stops() {
+    let mut l = Loop::new(
+        "waypoints = pts={100,0}\nactive_at_start = true\nresume = false\ncomms_timeout = 2",
+        Vec2::new(0.0, 0.0),
+        0.0,
+    );
+    let far = msg("NODE_REPORT", "NAME=b,X=-50,Y=-50,HDG=0,SPD=0");
+    for _ in 0..20 {
+        l.tick(true, &[]);
+    }
+    assert_eq!(l.core.state(), GuideState::NoComms);
+    assert_eq!(l.speed_cmd, 0.0);
+    assert!((l.state.position - Vec2::new(0.0, 0.0)).norm() < 1e-9);
+    assert!(
+        l.ctx
+            .run_warnings()
+            .iter()
+            .any(|(_, w)| w.contains("no other vehicle heard"))
+    );
+    for _ in 0..50 {
+        l.tick(true, std::slice::from_ref(&far));
+    }
+    assert_eq!(l.core.state(), GuideState::Running);
+    assert!(l.speed_cmd > 0.5, "{}", l.speed_cmd);
+    assert!(
+        !l.ctx
+            .run_warnings()
+            .iter()
+            .any(|(_, w)| w.contains("no other vehicle heard"))
+    );
+    // silence: still running for comms_timeout, then speed 0
+    for _ in 0..19 {
+        l.tick(true, &[]);
+    }
+    assert_eq!(l.core.state(), GuideState::Running);
+    for _ in 0..3 {
+        l.tick(true, &[]);
+    }
+    assert_eq!(l.core.state(), GuideState::NoComms);
+    assert_eq!(l.speed_cmd, 0.0);
+    for _ in 0..5 {
+        l.tick(true, std::slice::from_ref(&far));
+    }
+    assert_eq!(l.core.state(), GuideState::Running);
+    assert!(l.speed_cmd > 0.0);
+}
+
+/// A report that is not renewed is a circle growing by peer_max_speed x its age: without the
+/// fleet rule until node_report_timeout forgets it, with it up to (comms_timeout + 1 s) x top
+/// speed + the braking distance, and then kept.
+#[test]
+fn a_stale_report_grows_by_top_speed_times_its_age() {
+    let v = 3.0 * dcf::frames::KNOT;
+    let a = 1.5 * dcf::frames::KNOT;
+    for (body, forgotten) in [
+        ("agent_radius = 2\nnode_report_timeout = 5", true),
+        ("agent_radius = 2\nnode_report_timeout = 5\ncomms_timeout = 2", false),
+    ] {
+        let mut l = Loop::new(
+            &format!("waypoints = pts={{100,0}}\nactive_at_start = true\nresume = false\n{body}"),
+            Vec2::new(0.0, 0.0),
+            0.0,
+        );
+        let b = msg("NODE_REPORT", "NAME=b,X=60,Y=40");
+        let c = msg("NODE_REPORT", "NAME=c,X=-60,Y=-40");
+        l.tick(true, &[b, c.clone()]);
+        let t0 = l.t - 0.1;
+        for _ in 0..25 {
+            l.tick(true, std::slice::from_ref(&c));
+        }
+        let regions = l.core.peer_regions(l.t);
+        let (_, p, age, r) = regions.iter().find(|r| r.0 == "b").unwrap();
+        assert_eq!(*p, Vec2::new(60.0, 40.0));
+        assert!((age - (l.t - t0)).abs() < 1e-9);
+        assert!((r - (2.0 + v * age)).abs() < 1e-9, "{r} at {age}");
+        for _ in 0..75 {
+            l.tick(true, std::slice::from_ref(&c));
+        }
+        let b = l.core.peer_regions(l.t).into_iter().find(|r| r.0 == "b");
+        if forgotten {
+            assert!(b.is_none(), "{b:?}");
+        } else {
+            let (_, _, age, r) = b.unwrap();
+            assert!(age > 9.9);
+            let cap = 2.0 + v * (2.0 + 1.0) + v * v / (2.0 * a);
+            assert!((r - cap).abs() < 1e-9, "{r} vs {cap}");
+        }
+    }
+}
+
+/// The grown region is an obstacle like any other: the vehicle keeps its margin from it.
+#[test]
+fn the_vehicle_keeps_clear_of_a_silent_vehicle_region() {
+    let mut l = Loop::new(
+        "waypoints = pts={50,0}\nactive_at_start = true\nresume = false\nagent_radius = 2\n\
+         comms_timeout = 2\nsensor_range = 10",
+        Vec2::new(0.0, 0.0),
+        0.0,
+    );
+    let b = msg("NODE_REPORT", "NAME=b,X=25,Y=0.5");
+    let c = msg("NODE_REPORT", "NAME=c,X=-60,Y=-40");
+    l.tick(true, &[b, c.clone()]);
+    let v = 3.0 * dcf::frames::KNOT;
+    let a = 1.5 * dcf::frames::KNOT;
+    let cap = 2.0 + v * (2.0 + 1.0) + v * v / (2.0 * a);
+    let mut min_clear = f64::INFINITY;
+    for _ in 0..3000 {
+        l.tick(true, std::slice::from_ref(&c));
+        min_clear = min_clear.min((l.state.position - Vec2::new(25.0, 0.5)).norm() - cap);
+        if l.core.state() == GuideState::Complete {
+            break;
+        }
+    }
+    assert_eq!(
+        l.core.state(),
+        GuideState::Complete,
+        "at {:?}",
+        l.state.position
+    );
+    assert!(min_clear > 0.9, "{min_clear} m from the grown region");
+}
