@@ -1,15 +1,25 @@
 //! The paper's four-vehicle study as a fleet: `mission/fleet/` (four vehicle communities and a
 //! shoreside, each its own MOOSDB, sharing NODE_REPORTs through pShareLite over UDP) started by
-//! one moos-launch with five mission files, until DCF_COMPLETE=true on every bus. Every vehicle
-//! must reach its way-point without touching an obstacle, no two may come closer than 2 m, and
-//! the shoreside's log must hold every vehicle's NODE_REPORT.
+//! one moos-launch with five mission files, until DCF_COMPLETE=true on every bus.
+//! - With one datagram in five lost on every vehicle's routes, every vehicle must reach its
+//!   way-point without touching an obstacle, no two may come closer than 2 m, and the
+//!   shoreside's log must hold every vehicle's NODE_REPORT, with the gaps the loss makes.
+//! - With one vehicle's share app killed on the way, that vehicle must stop (it hears no one),
+//!   and the other three must reach their way-points keeping clear of it.
+//!
+//! The fleets run one at a time: each is 19 processes on a machine of 2 cores.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Duration;
 
-use e2e_tests::{Proc, bin_dir, free_port, report, temp_dir, workspace};
+use e2e_tests::{Proc, bin_dir, free_port, report, temp_dir, wait_for_port, wait_mail, workspace};
+use moos_lite::client::{Client, ClientConfig};
 use moos_mcap::reader::LogFile;
+
+/// One fleet at a time.
+static FLEET: Mutex<()> = Mutex::new(());
 
 const VEHICLES: [&str; 4] = ["alpha", "bravo", "charlie", "delta"];
 
@@ -43,8 +53,9 @@ fn replace_number(text: &str, from: &str, to: &str) -> String {
 }
 
 /// The fleet's files copied under `dir` (mission/fleet/ and config/fleet/, so that the
-/// includes and the relative paths hold), every port of theirs replaced by a free one.
-fn fleet_missions(dir: &Path) -> Vec<PathBuf> {
+/// includes and the relative paths hold), every port of theirs replaced by a free one, and
+/// each file's text passed through `edit` (with the file's name).
+fn fleet_missions(dir: &Path, edit: impl Fn(&str, String) -> String) -> Vec<PathBuf> {
     // the DBs' ServerPorts (shoreside, then the vehicles) and the pShareLite input ports
     let mut ports: Vec<(String, String)> = Vec::new();
     for p in 9100..=9104 {
@@ -67,7 +78,9 @@ fn fleet_missions(dir: &Path) -> Vec<PathBuf> {
             for (old, new) in &ports {
                 text = replace_number(&text, old, new);
             }
-            let path = to.join(from.file_name().unwrap());
+            let name = from.file_name().unwrap().to_str().unwrap();
+            let text = edit(name, text);
+            let path = to.join(name);
             std::fs::write(&path, text).unwrap();
             if sub == "mission/fleet" && path.extension().is_some_and(|e| e == "moos") {
                 missions.push(path);
@@ -104,11 +117,8 @@ fn min_distance(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> f64 {
     min
 }
 
-#[test]
-fn the_four_vehicle_study_runs_as_a_fleet_of_communities() {
-    let dir = temp_dir("fleet");
-    let missions = fleet_missions(&dir);
-    assert_eq!(missions.len(), 5, "{missions:?}");
+/// The launcher's arguments for the fleet's five files.
+fn launch_args(missions: &[PathBuf], timeout: &str) -> Vec<String> {
     let b = bin_dir().display().to_string();
     let mut args: Vec<String> = missions.iter().map(|m| m.display().to_string()).collect();
     args.extend(
@@ -118,10 +128,74 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities() {
             "--until",
             "DCF_COMPLETE=true",
             "--timeout",
-            "900",
+            timeout,
         ]
         .map(String::from),
     );
+    args
+}
+
+/// The ServerPort of a mission file.
+fn server_port(mission: &Path) -> u16 {
+    std::fs::read_to_string(mission)
+        .unwrap()
+        .lines()
+        .find_map(|l| {
+            let (k, v) = l.split_once('=')?;
+            (k.trim() == "ServerPort").then(|| v.trim().parse().unwrap())
+        })
+        .unwrap()
+}
+
+/// Each vehicle's trajectory, checked to be long enough.
+fn tracks(dir: &Path) -> Vec<(&'static str, Vec<(f64, f64, f64)>)> {
+    VEHICLES
+        .iter()
+        .map(|v| {
+            let t = trajectory(&dir.join(format!("out/fleet/{v}_trajectory.csv")));
+            assert!(t.len() > 100, "{v}: {} samples", t.len());
+            (*v, t)
+        })
+        .collect()
+}
+
+/// No two vehicles closer than 2 m.
+fn assert_apart(tracks: &[(&str, Vec<(f64, f64, f64)>)]) {
+    for i in 0..tracks.len() {
+        for j in i + 1..tracks.len() {
+            let ((a, ta), (b, tb)) = (&tracks[i], &tracks[j]);
+            let d = min_distance(ta, tb);
+            eprintln!("{a}-{b}: closest {d:.2} m");
+            assert!(d >= 2.0, "{a} and {b} came within {d:.2} m");
+        }
+    }
+}
+
+/// mission-report on a vehicle: (reached, collided, summary).
+fn vehicle_report(dir: &Path, v: &str) -> (bool, bool, serde_json::Value) {
+    let mission = dir.join(format!("mission/fleet/{v}.moos"));
+    let (_, summary, text) = report(&mission, &dir.join(format!("report-{v}")));
+    let reached = summary["reached"]
+        .as_bool()
+        .unwrap_or_else(|| panic!("{v}: {text}"));
+    let collided = summary["collided"].as_bool().unwrap();
+    (reached, collided, summary)
+}
+
+#[test]
+fn the_four_vehicle_study_runs_as_a_fleet_of_communities_through_a_lossy_link() {
+    let _one = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("fleet");
+    // one outgoing datagram in five lost, each vehicle with its own draws
+    let missions = fleet_missions(&dir, |name, text| match name {
+        "vehicle.moos" => text.replace(
+            "  bind_loopback = true\n",
+            "  bind_loopback = true\n  simulated_loss = 0.2\n  loss_seed = ${SHARE_IN}\n",
+        ),
+        _ => text,
+    });
+    assert_eq!(missions.len(), 5, "{missions:?}");
+    let args = launch_args(&missions, "900");
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let mut l = Proc::start("moos-launch", &args, &dir);
     let status = l.wait_for(Duration::from_secs(240));
@@ -167,39 +241,15 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities() {
     }
 
     // Every vehicle reached its way-points without a collision (mission-report on the truth).
-    let mut tracks = Vec::new();
     for v in VEHICLES {
-        let mission = dir.join(format!("mission/fleet/{v}.moos"));
-        let rdir = dir.join(format!("report-{v}"));
-        let (status, summary, text) = report(&mission, &rdir);
-        assert!(status.success(), "{v}: {text}");
-        assert_eq!(summary["reached"], true, "{v}: {summary}");
-        assert_eq!(summary["collided"], false, "{v}: {summary}");
+        let (reached, collided, summary) = vehicle_report(&dir, v);
+        assert!(reached && !collided, "{v}: {summary}");
         assert!(
             summary["min_clearance"].as_f64().unwrap() > 0.0,
             "{v}: {summary}"
         );
-        tracks.push((
-            v,
-            trajectory(&dir.join(format!("out/fleet/{v}_trajectory.csv"))),
-        ));
     }
-
-    // No two vehicles closer than 2 m.
-    for i in 0..tracks.len() {
-        for j in i + 1..tracks.len() {
-            let ((a, ta), (b, tb)) = (&tracks[i], &tracks[j]);
-            assert!(
-                ta.len() > 100 && tb.len() > 100,
-                "{a}: {}, {b}: {}",
-                ta.len(),
-                tb.len()
-            );
-            let d = min_distance(ta, tb);
-            eprintln!("{a}-{b}: closest {d:.2} m");
-            assert!(d >= 2.0, "{a} and {b} came within {d:.2} m");
-        }
-    }
+    assert_apart(&tracks(&dir));
 
     // The shoreside's log holds NODE_REPORTs of all four, received through pShareLite.
     let logs: Vec<PathBuf> = std::fs::read_dir(dir.join("out/fleet"))
@@ -210,16 +260,32 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities() {
     assert_eq!(logs.len(), 1, "{logs:?}");
     let f = LogFile::open(&logs[0]).unwrap();
     assert!(f.complete, "{:?}", f.damage);
-    let names: BTreeSet<String> = f
-        .moos_messages()
-        .map(|(_, m)| m.unwrap())
-        .filter(|m| m.key_str() == "NODE_REPORT")
-        .filter_map(|m| {
-            m.sval_str()
+    // each vehicle's reports, by the MOOS time of their sending
+    let mut sent: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for m in f.moos_messages().map(|(_, m)| m.unwrap()) {
+        if m.key_str() == "NODE_REPORT" {
+            if let Some(name) = m
+                .sval_str()
                 .split(',')
                 .find_map(|kv| kv.trim().strip_prefix("NAME=").map(str::to_string))
-        })
-        .collect();
+            {
+                sent.entry(name).or_default().push(m.time);
+            }
+        }
+    }
+    let names: BTreeSet<String> = sent.keys().cloned().collect();
+    // The route sends one report each 0.2 s (5 Hz): with one in five lost, about one interval
+    // in five is 0.4 s or more.
+    for (name, times) in &sent {
+        let gaps = times.windows(2).filter(|w| w[1] - w[0] > 0.35).count();
+        let share = gaps as f64 / (times.len() - 1) as f64;
+        eprintln!("{name}: {} reports, {:.0} % gaps", times.len(), 100.0 * share);
+        assert!(
+            (0.1..0.35).contains(&share),
+            "{name}: {:.0} % of the intervals are gaps",
+            100.0 * share
+        );
+    }
     assert_eq!(
         names,
         VEHICLES
@@ -228,4 +294,111 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities() {
             .collect::<BTreeSet<_>>(),
         "NODE_REPORT names in the shoreside's log"
     );
+}
+
+/// The pShareLite process of a vehicle (found by its mission file on its command line).
+fn share_pid(mission: &Path) -> i32 {
+    let want = mission.display().to_string();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else {
+            continue;
+        };
+        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = cmd
+            .split(|b| *b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        if args.first().is_some_and(|a| a.ends_with("pShareLite")) && args.contains(&want) {
+            return pid;
+        }
+    }
+    panic!("no pShareLite running {want}");
+}
+
+/// A vehicle cut off from the fleet on its way (its share app killed: it neither sends nor
+/// hears a report) stops, because it hears no one; the other three reach their way-points
+/// keeping clear of the region it can be in.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_vehicle_cut_off_from_the_fleet_stops_and_the_others_keep_clear_of_it() {
+    let _one = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("fleet-cut");
+    let missions = fleet_missions(&dir, |_, text| text);
+    let alpha = dir.join("mission/fleet/alpha.moos");
+    let port = server_port(&alpha);
+    let args = launch_args(&missions, "250");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let mut l = Proc::start("moos-launch", &args, &dir);
+    wait_for_port(port, Duration::from_secs(30));
+    let (client, mut mail) =
+        Client::start(ClientConfig::new("cut-off-test").server("127.0.0.1", port)).unwrap();
+    for v in ["NAV_X", "DCF_STATUS"] {
+        client.register(v, 0.0).await.unwrap();
+    }
+    // alpha goes east from x = 2: cut it off at x = 14, well before the middle
+    let at = wait_mail(&mut mail, "NAV_X", |m| m.dval > 14.0, Duration::from_secs(60))
+        .await
+        .expect("alpha on its way");
+    let pid = share_pid(&alpha);
+    let killed = std::process::Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let stopped = wait_mail(
+        &mut mail,
+        "DCF_STATUS",
+        |m| m.sval_str().starts_with("state=no_comms"),
+        Duration::from_secs(30),
+    )
+    .await
+    .expect("alpha stops: it hears no one");
+    eprintln!(
+        "alpha cut off at x = {:.2} (MOOS {:.1}), stopped at MOOS {:.1}",
+        at.dval, at.time, stopped.time
+    );
+    client.close().await;
+
+    let status = tokio::task::spawn_blocking(move || {
+        let s = l.wait_for(Duration::from_secs(240));
+        (s, l.output())
+    })
+    .await
+    .unwrap();
+    let (status, out) = status;
+    assert!(!status.success(), "alpha cannot arrive:\n{out}");
+    assert!(
+        out.contains("not reached within 250 s of MOOS time on alpha\n"),
+        "the others must arrive:\n{out}"
+    );
+    assert!(
+        out.lines().any(|l| l.starts_with("moos-launch: ")
+            && l.contains("alpha")
+            && l.contains("pShare")
+            && l.contains(" exited (")),
+        "the launcher reports the killed app:\n{out}"
+    );
+
+    for v in ["bravo", "charlie", "delta"] {
+        let (reached, collided, summary) = vehicle_report(&dir, v);
+        assert!(reached && !collided, "{v}: {summary}");
+    }
+    let (reached, collided, summary) = vehicle_report(&dir, "alpha");
+    assert!(!reached && !collided, "alpha: {summary}");
+    let tracks = tracks(&dir);
+    assert_apart(&tracks);
+    // alpha went no further than the fleet rule lets the others assume: (comms_timeout + 1 s)
+    // at top speed and the braking distance, 1.5 x 2.5 + 1.5 m, from where it was last heard
+    let a = &tracks[0].1;
+    let from = a.iter().find(|s| s.0 >= at.time).unwrap();
+    let last = a.last().unwrap();
+    let went = (last.1 - from.1).hypot(last.2 - from.2);
+    eprintln!("alpha went {went:.2} m after it was cut off");
+    assert!(went < 1.55 * 2.5 + 1.6, "alpha went {went:.2} m on, cut off");
+    // and it is at rest: the last second of its track does not move
+    let rest = a.iter().rev().take_while(|s| s.0 >= last.0 - 1.0);
+    for s in rest {
+        assert!((s.1 - last.1).hypot(s.2 - last.2) < 0.01, "{s:?} vs {last:?}");
+    }
 }
