@@ -392,3 +392,111 @@ fn example_interface_and_check() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("h:nine"));
 }
+
+const NETNS_ENV: &str = "PSHARE_LITE_IN_NETNS";
+const NETNS_TEST: &str = "multicast_reaches_every_listener_in_a_network_namespace";
+
+/// Multicast needs a route for 224.0.0.0/4, which a test may only add in a network namespace
+/// of its own: this test runs itself again inside one (`unshare --user --map-root-user --net`,
+/// loopback up, the multicast route on `lo`). There, with the reference's settings (inputs on
+/// every address, groups joined on the default interface), one share sent to `multicast_7`
+/// reaches the two communities that listen on it. Where the machine forbids user namespaces the
+/// test says so and why; the unicast tests cover the rest.
+#[test]
+fn multicast_reaches_every_listener_in_a_network_namespace() {
+    if std::env::var_os(NETNS_ENV).is_some() {
+        tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .unwrap()
+            .block_on(multicast_inside_the_namespace());
+        return;
+    }
+    let exe = std::env::current_exe().unwrap();
+    let script = "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
+    let out = match Command::new("unshare")
+        .args(["--user", "--map-root-user", "--net", "sh", "-c", script])
+        .arg(&exe)
+        .args([NETNS_TEST, "--exact", "--nocapture", "--test-threads=1"])
+        .env(NETNS_ENV, "1")
+        .output()
+    {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("multicast NOT tested: cannot run unshare ({e}); the unicast tests cover the rest");
+            return;
+        }
+    };
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let refused = ["Operation not permitted", "Permission denied", "not supported"];
+    if !out.status.success()
+        && !stdout.contains("running 1 test")
+        && refused.iter().any(|r| stderr.contains(r))
+    {
+        eprintln!(
+            "multicast NOT tested: this machine does not allow a network namespace here ({}); the unicast tests cover the rest",
+            stderr.trim()
+        );
+        return;
+    }
+    assert!(
+        out.status.success() && stdout.contains("1 passed"),
+        "the test in the namespace failed:\n{stdout}\n{stderr}"
+    );
+    eprintln!("{stdout}");
+}
+
+async fn multicast_inside_the_namespace() {
+    let d = dir("multicast");
+    let (_db_a, port_a) = community("alpha").await;
+    let (_db_b, port_b) = community("bravo").await;
+    let (_db_c, port_c) = community("charlie").await;
+    // multicast_7 is this base + 7: a port free here
+    let base = free_udp_port() - 7;
+    let common = format!("  multicast_base_port = {base}\n  multicast_address = 239.1.1.11\n");
+    let _a = start_share(
+        &d,
+        "alpha",
+        port_a,
+        &format!("{common}  output = src_name = NAV_X, dest_name = NAV_X_A, route = multicast_7"),
+    );
+    let _b = start_share(&d, "bravo", port_b, &format!("{common}  input = route = multicast_7"));
+    let _c = start_share(&d, "charlie", port_c, &format!("{common}  input = route = multicast_7"));
+    let (sim, _sim_mail) = client("uSimAUV", port_a).await;
+    let (watch_b, mut mail_b) = client("watch_b", port_b).await;
+    let (watch_c, mut mail_c) = client("watch_c", port_c).await;
+    for w in [&watch_b, &watch_c] {
+        for k in ["NAV_X_A", "PSHARE_INPUT_SUMMARY"] {
+            w.register(k, 0.0).await.unwrap();
+        }
+    }
+    let m = post_until(
+        &sim,
+        "NAV_X",
+        7.25,
+        &mut mail_b,
+        Duration::from_secs(15),
+        "NAV_X_A in bravo",
+        |m| is(m, "NAV_X_A"),
+    )
+    .await;
+    assert_eq!((double(&m), m.src_str().as_ref()), (7.25, "uSimAUV"));
+    assert_eq!(m.community.as_ref(), b"alpha");
+    // the same datagrams reach charlie: both listeners share the group's port
+    let m = until(&mut mail_c, Duration::from_secs(5), "NAV_X_A in charlie", |m| {
+        is(m, "NAV_X_A")
+    })
+    .await;
+    assert_eq!((double(&m), m.community.as_ref()), (7.25, &b"alpha"[..]));
+    let s = until(
+        &mut mail_c,
+        Duration::from_secs(5),
+        "PSHARE_INPUT_SUMMARY",
+        |m| is(m, "PSHARE_INPUT_SUMMARY"),
+    )
+    .await;
+    assert_eq!(s.sval_str(), format!("239.1.1.11:{}:multicast_7", base + 7));
+    println!("multicast: NAV_X shared on 239.1.1.11:{} reached bravo and charlie", base + 7);
+}
