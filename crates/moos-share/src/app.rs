@@ -73,7 +73,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pShare      // Run = pShareLite @ N
   bind_loopback = false     // listen on 127.0.0.1 only (and join groups on it)
   allow         = 10.0.0.0/8, 127.0.0.1   // read datagrams from these senders only (default: all)
   max_datagram  = 131072    // bytes; a longer datagram is dropped and counted
-  queue_length  = 256       // datagrams waiting per address; past it new ones are dropped and counted
+  queue_length  = 4096      // datagrams waiting per address (and 4 MiB at most); past it new ones are dropped and counted
   verbose       = false     // log each share received and each send error
   simulated_loss = 0        // bench only: drop this fraction of outgoing datagrams (0.2: one in five)
   loss_seed      = 1        // the seed of those drops

@@ -8,7 +8,7 @@ use std::net::IpAddr;
 
 use moos_lite::wire::{DataType, Message, MsgType};
 
-use crate::config::ShareConfig;
+use crate::config::{QUEUE_BYTES, ShareConfig};
 use crate::datagram::{self, DatagramError};
 use crate::route::{Command, Endpoint, RouteError, parse_command};
 use crate::router::{Registration, RouteId, Router};
@@ -17,6 +17,8 @@ use crate::router::{Registration, RouteId, Router};
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct OutQueue {
     pub waiting: VecDeque<Vec<u8>>,
+    /// Bytes in `waiting`.
+    pub waiting_bytes: usize,
     pub sent: u64,
     /// Datagrams dropped because the queue was full.
     pub dropped: u64,
@@ -151,9 +153,12 @@ impl Share {
                     let q = self.queues.entry(d.endpoint).or_default();
                     if lose {
                         q.lost += 1;
-                    } else if q.waiting.len() >= self.cfg.queue_length {
+                    } else if q.waiting.len() >= self.cfg.queue_length
+                        || q.waiting_bytes + bytes.len() > QUEUE_BYTES
+                    {
                         q.dropped += 1;
                     } else {
+                        q.waiting_bytes += bytes.len();
                         q.waiting.push_back(bytes);
                     }
                 }
@@ -190,7 +195,10 @@ impl Share {
         self.queues
             .iter_mut()
             .filter(|(_, q)| !q.waiting.is_empty())
-            .map(|(e, q)| (e.clone(), q.waiting.drain(..).collect()))
+            .map(|(e, q)| {
+                q.waiting_bytes = 0;
+                (e.clone(), q.waiting.drain(..).collect())
+            })
             .collect()
     }
 
@@ -418,6 +426,27 @@ mod tests {
             "{:?}",
             s.report()
         );
+    }
+
+    #[test]
+    fn a_queue_holds_at_most_its_bytes() {
+        let mut s = share("output = src_name = X, route = 127.0.0.1:9301");
+        let big = "x".repeat(40_000);
+        for _ in 0..200 {
+            let m = Message::notify(Bytes::from_static(b"X"), big.as_str(), 101.0);
+            s.on_mail(&m, 101.0);
+        }
+        let e = s.router().output_endpoints().into_iter().next().unwrap();
+        let q = s.queue(&e).unwrap();
+        assert!(q.waiting_bytes <= QUEUE_BYTES, "{}", q.waiting_bytes);
+        assert!(q.waiting.len() > 90 && q.waiting.len() < 110, "{}", q.waiting.len());
+        assert_eq!(q.dropped as usize + q.waiting.len(), 200);
+        assert_eq!(s.take_datagrams()[0].1.len() + q_dropped(&s, &e), 200);
+        assert_eq!(s.queue(&e).unwrap().waiting_bytes, 0);
+    }
+
+    fn q_dropped(s: &Share, e: &Endpoint) -> usize {
+        s.queue(e).unwrap().dropped as usize
     }
 
     #[test]
