@@ -49,6 +49,20 @@ pub fn plot_png(
     r.save(path)
 }
 
+/// The map as a PNG with its title and legend (drawn with the embedded font).
+pub fn plot_png_titled(
+    scn: &Scenario,
+    paths: &[Vec<Vec<Vec2>>],
+    title: &str,
+    labels: &[String],
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
+    let (w, h) = layout(scn, paths).size();
+    let mut r = Raster::new(w.round() as u32, h.round() as u32);
+    draw(&mut r, scn, paths, title, labels);
+    r.save(path)
+}
+
 /// The map's data bounds and pixel layout.
 struct Layout {
     lo: Vec2,
@@ -220,7 +234,11 @@ fn draw(
         ly,
         12.0,
         "start",
-        if per_run { "sweep value" } else { "vehicle" },
+        match (per_run, scn.sweep.is_some()) {
+            (true, true) => "sweep value",
+            (true, false) => "run",
+            (false, _) => "vehicle",
+        },
     );
     ly += 16.0;
     let n_items = if per_run {

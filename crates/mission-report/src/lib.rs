@@ -38,6 +38,8 @@ pub struct Summary {
     pub waypoints: usize,
     /// MOOS seconds from the first row to the arrival at the last way-point.
     pub t_reach: Option<f64>,
+    /// MOOS seconds from the first row to the first motion (speed over 1 cm/s).
+    pub t_move: Option<f64>,
     pub duration: f64,
     pub collided: bool,
     pub min_clearance: Option<f64>,
@@ -176,12 +178,14 @@ pub fn summarise(name: &str, setup: &BenchSetup, rows: &[Row]) -> Summary {
         }
     }
     let min_clearance = min_clear.is_finite().then_some(min_clear);
+    let t_move = rows.iter().find(|r| r.speed > 0.01).map(|r| r.t - t0);
     Summary {
         mission: name.to_string(),
         reached: next == setup.waypoints.len(),
         waypoints_reached: next,
         waypoints: setup.waypoints.len(),
         t_reach,
+        t_move,
         duration: rows[rows.len() - 1].t - t0,
         collided: min_clearance.is_some_and(|c| c < 0.0),
         min_clearance,
@@ -233,6 +237,178 @@ pub fn plot_png(setup: &BenchSetup, rows: &[Row], file: &Path) -> Result<()> {
     dcf_sim::plot::plot_png(&scenario(setup, rows, ""), &[vec![path]], file)
 }
 
+/// The closest two vehicles came: each sample of one paired with the other's sample nearest in
+/// time (all on one clock).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Separation {
+    pub distance: f64,
+    pub between: (String, String),
+    /// When, on the first one's clock, from its first row.
+    pub at: f64,
+}
+
+/// The closest approach of every pair of vehicles, the least first.
+pub fn separations(tracks: &[(String, Vec<Row>)]) -> Vec<Separation> {
+    let mut out = Vec::new();
+    for i in 0..tracks.len() {
+        for j in i + 1..tracks.len() {
+            let ((a, ra), (b, rb)) = (&tracks[i], &tracks[j]);
+            let mut k = 0;
+            let mut best = (f64::INFINITY, 0.0);
+            for r in ra {
+                while k + 1 < rb.len() && (rb[k + 1].t - r.t).abs() <= (rb[k].t - r.t).abs() {
+                    k += 1;
+                }
+                let d = (r.p - rb[k].p).norm();
+                if d < best.0 {
+                    best = (d, r.t - ra[0].t);
+                }
+            }
+            out.push(Separation {
+                distance: best.0,
+                between: (a.clone(), b.clone()),
+                at: best.1,
+            });
+        }
+    }
+    out.sort_by(|x, y| x.distance.total_cmp(&y.distance));
+    out
+}
+
+/// A fleet's outcome: each vehicle's summary and how close they came to one another.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FleetSummary {
+    pub source: String,
+    pub all_reached: bool,
+    pub any_collided: bool,
+    /// The last arrival, in MOOS seconds from the first motion of any vehicle.
+    pub t_last_arrival: Option<f64>,
+    pub min_clearance: Option<f64>,
+    pub vehicles: Vec<Summary>,
+    /// Every pair, the closest first.
+    pub separations: Vec<Separation>,
+}
+
+/// Summarises a fleet: one (name, setup, rows) per vehicle.
+pub fn summarise_fleet(source: &str, fleet: &[(String, BenchSetup, Vec<Row>)]) -> FleetSummary {
+    let vehicles: Vec<Summary> = fleet
+        .iter()
+        .map(|(n, setup, rows)| summarise(n, setup, rows))
+        .collect();
+    let first_motion = fleet
+        .iter()
+        .zip(&vehicles)
+        .filter_map(|((_, _, rows), s)| s.t_move.map(|t| rows[0].t + t))
+        .fold(f64::INFINITY, f64::min);
+    let t_last_arrival = fleet
+        .iter()
+        .zip(&vehicles)
+        .map(|((_, _, rows), s)| s.t_reach.map(|t| rows[0].t + t - first_motion))
+        .try_fold(f64::NEG_INFINITY, |m, t| t.map(|t| m.max(t)));
+    let tracks: Vec<(String, Vec<Row>)> = fleet
+        .iter()
+        .map(|(n, _, rows)| (n.clone(), rows.clone()))
+        .collect();
+    FleetSummary {
+        source: source.to_string(),
+        all_reached: vehicles.iter().all(|s| s.reached),
+        any_collided: vehicles.iter().any(|s| s.collided),
+        t_last_arrival,
+        min_clearance: vehicles
+            .iter()
+            .filter_map(|s| s.min_clearance)
+            .reduce(f64::min),
+        vehicles,
+        separations: separations(&tracks),
+    }
+}
+
+/// Reads the trajectory CSV `dcf-sim run` writes (`run,vehicle,t,x,y,heading_deg,speed,...`):
+/// each vehicle's rows of run 0, in the order they first appear.
+pub fn read_sim_trajectory(path: &Path) -> Result<Vec<(String, Vec<Row>)>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
+    if !header.starts_with("run,vehicle,t,x,y,heading_deg,speed") {
+        bail!(
+            "{}: not a dcf-sim trajectory (header `{header}`)",
+            path.display()
+        );
+    }
+    let mut out: Vec<(String, Vec<Row>)> = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok());
+        let (Some(run), Some(t), Some(x), Some(y), Some(h), Some(v)) =
+            (num(0), num(2), num(3), num(4), num(5), num(6))
+        else {
+            bail!("{}:{}: malformed row `{line}`", path.display(), i + 2);
+        };
+        if run != 0.0 {
+            continue;
+        }
+        let row = Row {
+            t,
+            p: Vec2::new(x, y),
+            heading_deg: h,
+            speed: v,
+        };
+        match out.iter_mut().find(|(n, _)| n == f[1]) {
+            Some((_, rows)) => rows.push(row),
+            None => out.push((f[1].to_string(), vec![row])),
+        }
+    }
+    if out.is_empty() {
+        bail!("{}: no rows of run 0", path.display());
+    }
+    Ok(out)
+}
+
+fn fleet_scenario(fleet: &[(String, BenchSetup, Vec<Row>)], title: &str) -> dcf_sim::scenario::Scenario {
+    let mut scn = scenario(&fleet[0].1, &fleet[0].2, title);
+    scn.vehicles = fleet
+        .iter()
+        .map(|(n, setup, rows)| dcf_sim::scenario::VehicleSpec {
+            name: Some(n.clone()),
+            start: rows[0].p,
+            heading_deg: setup.start_heading_deg,
+            waypoints: setup.waypoints.clone(),
+        })
+        .collect();
+    scn
+}
+
+/// The fleet's map, every path, as SVG and PNG: the bus run, and beside it (when given) the
+/// batch simulator's paths of the same scenario.
+pub fn plot_fleet(
+    fleet: &[(String, BenchSetup, Vec<Row>)],
+    sim: Option<&[(String, Vec<Row>)]>,
+    title: &str,
+    svg: &Path,
+    png: &Path,
+) -> Result<()> {
+    let scn = fleet_scenario(fleet, title);
+    let mut paths = vec![
+        fleet
+            .iter()
+            .map(|(_, _, rows)| rows.iter().map(|r| r.p).collect())
+            .collect::<Vec<Vec<Vec2>>>(),
+    ];
+    let mut labels = vec!["on the buses".to_string()];
+    if let Some(sim) = sim {
+        paths.push(
+            sim.iter()
+                .map(|(_, rows)| rows.iter().map(|r| r.p).collect())
+                .collect(),
+        );
+        labels.push("dcf-sim".to_string());
+    }
+    std::fs::write(svg, dcf_sim::plot::plot_svg(&scn, &paths, title, &labels))
+        .with_context(|| format!("cannot write {}", svg.display()))?;
+    dcf_sim::plot::plot_png_titled(&scn, &paths, title, &labels, png)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -274,6 +450,30 @@ mod tests {
         let s = summarise("m", &setup(), &rows(&[0.0, 2.0, 3.0]));
         assert!(!s.reached);
         assert_eq!(s.t_reach, None);
+    }
+
+    #[test]
+    fn separations_pair_samples_by_time() {
+        let a = rows(&[0.0, 1.0, 2.0, 3.0]);
+        // b goes the other way on the same clock: closest at t = 101.5 (between samples)
+        let b: Vec<Row> = rows(&[3.0, 2.0, 1.0, 0.0])
+            .into_iter()
+            .map(|mut r| {
+                r.p.y = 1.0;
+                r
+            })
+            .collect();
+        let s = separations(&[("a".into(), a.clone()), ("b".into(), b.clone())]);
+        assert_eq!(s.len(), 1);
+        assert_eq!(s[0].between, ("a".to_string(), "b".to_string()));
+        assert!((s[0].distance - 2f64.sqrt()).abs() < 1e-12, "{:?}", s[0]);
+        let f = summarise_fleet(
+            "bus",
+            &[("a".into(), setup(), a), ("b".into(), setup(), b)],
+        );
+        assert!(!f.all_reached);
+        assert_eq!(f.t_last_arrival, None);
+        assert_eq!(f.separations.len(), 1);
     }
 
     #[test]

@@ -5,7 +5,10 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use mission_report::{BenchSetup, plot, read_trajectory, summarise};
+use mission_report::{
+    BenchSetup, FleetSummary, plot, plot_fleet, read_sim_trajectory, read_trajectory, summarise,
+    summarise_fleet,
+};
 use moos_lite::mission::Mission;
 
 #[derive(Parser, Debug)]
@@ -16,10 +19,16 @@ use moos_lite::mission::Mission;
     long_about = "Reads the mission file's uSimAUV block (obstacle_file, trajectory_file, start_pos) and \
 pGuideDCF block (waypoints, capture_radius), measures the run recorded in the trajectory file on the \
 simulated truth, prints a summary, and writes the summary as JSON and the map as SVG.\n\n\
+With several mission files (a fleet, one vehicle each), reports the fleet: each vehicle, the closest approach of every pair, one map with every path (fleet_summary.json, fleet.svg, fleet.png). --sim-trajectory adds the same measures of a `dcf-sim run` of the same scenario (its vehicles in the order of the mission files) to the table and its paths to the map.\n\n\
 Exit code 0 when every way-point was reached without a collision, 1 otherwise, 2 on bad input."
 )]
 struct Args {
-    mission: PathBuf,
+    /// The mission file; several for a fleet.
+    #[arg(required = true, num_args = 1..)]
+    missions: Vec<PathBuf>,
+    /// A fleet: the trajectory CSV of `dcf-sim run` of the same scenario, to compare with.
+    #[arg(long, value_name = "CSV")]
+    sim_trajectory: Option<PathBuf>,
     /// Run name of the simulator's block.
     #[arg(long, default_value = "uSimAUV")]
     sim: String,
@@ -31,12 +40,125 @@ struct Args {
     out: Option<PathBuf>,
 }
 
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map(|v| format!("{v:.digits$}"))
+        .unwrap_or_else(|| "-".into())
+}
+
+fn print_fleet(f: &FleetSummary, sim: Option<&FleetSummary>) {
+    println!(
+        "{:<10} {:>8} {:>9} {:>9} {:>10} {:>8}   {}",
+        "vehicle", "reached", "moves at", "time", "clearance", "path", "(MOOS s from its first row; m)"
+    );
+    let row = |src: &str, s: &mission_report::Summary| {
+        println!(
+            "{:<10} {:>8} {:>9} {:>9} {:>10} {:>8}   {src}",
+            s.mission,
+            if s.reached { "yes" } else { "NO" },
+            opt(s.t_move, 1),
+            opt(s.t_reach.zip(s.t_move).map(|(r, m)| r - m), 1),
+            opt(s.min_clearance, 2),
+            format!("{:.1}", s.path_length),
+        )
+    };
+    for (i, s) in f.vehicles.iter().enumerate() {
+        row(&f.source, s);
+        if let Some(b) = sim {
+            if let Some(v) = b.vehicles.get(i) {
+                row(&b.source, v);
+            }
+        }
+    }
+    for x in std::iter::once(f).chain(sim) {
+        let c = &x.separations[0];
+        println!(
+            "{:<10} all reached: {}, last arrival {} s after the first motion, min clearance {} m, closest pair {}-{} {:.2} m",
+            x.source,
+            if x.all_reached { "yes" } else { "NO" },
+            opt(x.t_last_arrival, 1),
+            opt(x.min_clearance, 2),
+            c.between.0,
+            c.between.1,
+            c.distance
+        );
+    }
+    println!("(time: from the vehicle's first motion to its arrival)");
+}
+
+fn run_fleet(args: &Args) -> Result<bool> {
+    let mut fleet = Vec::new();
+    for m in &args.missions {
+        let mission = Mission::load(m)?;
+        let setup = BenchSetup::from_mission(&mission, &args.sim, &args.guide)?;
+        let rows = read_trajectory(&setup.trajectory_file)?;
+        let name = m
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        fleet.push((name, setup, rows));
+    }
+    let f = summarise_fleet("bus", &fleet);
+    let sim = match &args.sim_trajectory {
+        None => None,
+        Some(p) => {
+            let tracks = read_sim_trajectory(p)?;
+            if tracks.len() != fleet.len() {
+                anyhow::bail!(
+                    "{}: {} vehicles, but {} mission files",
+                    p.display(),
+                    tracks.len(),
+                    fleet.len()
+                );
+            }
+            let sim_fleet: Vec<_> = fleet
+                .iter()
+                .zip(&tracks)
+                .map(|((n, setup, _), (sn, rows))| (format!("{n}/{sn}"), setup.clone(), rows.clone()))
+                .collect();
+            let mut s = summarise_fleet("dcf-sim", &sim_fleet);
+            for v in &mut s.vehicles {
+                v.mission = v.mission.split('/').next().unwrap_or_default().to_string();
+            }
+            Some((s, tracks))
+        }
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        fleet[0]
+            .1
+            .trajectory_file
+            .parent()
+            .map(PathBuf::from)
+            .unwrap_or_default()
+    });
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let json = out.join("fleet_summary.json");
+    let doc = serde_json::json!({ "bus": f, "dcf_sim": sim.as_ref().map(|s| &s.0) });
+    std::fs::write(&json, serde_json::to_string_pretty(&doc)? + "\n")?;
+    let closest = &f.separations[0];
+    let title = format!(
+        "fleet of {}: {}, closest pair {:.2} m, min clearance {} m",
+        fleet.len(),
+        if f.all_reached { "all reached" } else { "NOT all reached" },
+        closest.distance,
+        opt(f.min_clearance, 2)
+    );
+    let (svg, png) = (out.join("fleet.svg"), out.join("fleet.png"));
+    plot_fleet(&fleet, sim.as_ref().map(|s| s.1.as_slice()), &title, &svg, &png)?;
+    print_fleet(&f, sim.as_ref().map(|s| &s.0));
+    println!("summary    {}", json.display());
+    println!("plot       {} (and {})", svg.display(), png.display());
+    Ok(f.all_reached && !f.any_collided)
+}
+
 fn run(args: Args) -> Result<bool> {
-    let mission = Mission::load(&args.mission)?;
+    if args.missions.len() > 1 {
+        return run_fleet(&args);
+    }
+    let mission_path = args.missions[0].clone();
+    let mission = Mission::load(&mission_path)?;
     let setup = BenchSetup::from_mission(&mission, &args.sim, &args.guide)?;
     let rows = read_trajectory(&setup.trajectory_file)?;
-    let name = args
-        .mission
+    let name = mission_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
