@@ -250,6 +250,30 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities_through_a_lossy_link() 
         );
     }
     assert_apart(&tracks(&dir));
+    // and the fleet's own report: one table, one summary, one map
+    let fleet: Vec<PathBuf> = VEHICLES
+        .iter()
+        .map(|v| dir.join(format!("mission/fleet/{v}.moos")))
+        .collect();
+    let rep = std::process::Command::new(bin_dir().join("mission-report"))
+        .args(&fleet)
+        .arg("--out")
+        .arg(dir.join("report-fleet"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&rep.stdout).into_owned();
+    assert!(rep.status.success(), "{text}{}", String::from_utf8_lossy(&rep.stderr));
+    assert!(text.contains("bus        all reached: yes"), "{text}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("report-fleet/fleet_summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["bus"]["vehicles"].as_array().unwrap().len(), 4);
+    assert_eq!(summary["bus"]["separations"].as_array().unwrap().len(), 6);
+    assert!(summary["bus"]["separations"][0]["distance"].as_f64().unwrap() >= 2.0);
+    for f in ["fleet.svg", "fleet.png"] {
+        assert!(std::fs::metadata(dir.join("report-fleet").join(f)).unwrap().len() > 1000);
+    }
 
     // The shoreside's log holds NODE_REPORTs of all four, received through pShareLite.
     let logs: Vec<PathBuf> = std::fs::read_dir(dir.join("out/fleet"))

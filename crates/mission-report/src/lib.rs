@@ -477,6 +477,30 @@ mod tests {
     }
 
     #[test]
+    fn reads_dcf_sims_trajectory_by_vehicle() {
+        let dir = std::env::temp_dir().join(format!("mission-report-sim-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("t.csv");
+        std::fs::write(
+            &f,
+            "run,vehicle,t,x,y,heading_deg,speed,yaw_rate_deg_s\n\
+             0,west,0.0,2.0,29.0,90.0,0.0,0.0\n0,east,0.0,58.0,27.0,270.0,0.0,0.0\n\
+             0,west,0.1,2.1,29.0,90.0,1.0,0.0\n1,west,0.0,9.0,9.0,90.0,0.0,0.0\n",
+        )
+        .unwrap();
+        let t = read_sim_trajectory(&f).unwrap();
+        assert_eq!(t.len(), 2);
+        assert_eq!((t[0].0.as_str(), t[0].1.len()), ("west", 2));
+        assert_eq!((t[1].0.as_str(), t[1].1.len()), ("east", 1));
+        assert_eq!(t[0].1[1].p, Vec2::new(2.1, 29.0));
+        std::fs::write(&f, "t,x,y\n").unwrap();
+        assert!(read_sim_trajectory(&f).is_err());
+        std::fs::write(&f, "run,vehicle,t,x,y,heading_deg,speed\n0,west,zero,1,1,0,0\n").unwrap();
+        assert!(read_sim_trajectory(&f).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn way_points_count_in_order() {
         // Passing the second way-point before the first does not count it.
         let s = summarise("m", &setup(), &rows(&[10.0, 7.0, 5.0]));
