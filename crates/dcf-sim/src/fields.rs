@@ -99,6 +99,13 @@ pub fn field(seed: u64, index: usize) -> Scenario {
 /// Whether a path keeping `SOLVABLE_CLEARANCE` from every obstacle joins the
 /// start to the way-point (4-connected 0.5 m grid around the water-space).
 pub fn solvable(scn: &Scenario) -> bool {
+    solvable_at(scn, SOLVABLE_CLEARANCE)
+}
+
+/// Whether a path keeping `clearance` from every obstacle joins the start to the way-point
+/// (4-connected 0.5 m grid around the water-space): a field counts at a guidance `margin` when
+/// it is solvable at `margin + 0.5`.
+pub fn solvable_at(scn: &Scenario, clearance: f64) -> bool {
     let cell = 0.5;
     let (x0, y0) = (-15.0, -15.0);
     let (nx, ny) = (
@@ -111,7 +118,7 @@ pub fn solvable(scn: &Scenario) -> bool {
     for o in &scn.obstacles {
         let (c, r) = (
             o.obstacle.location(),
-            o.obstacle.bounding_radius() + SOLVABLE_CLEARANCE + cell,
+            o.obstacle.bounding_radius() + clearance + cell,
         );
         let i0 = (((c.x - r - x0) / cell).floor().max(0.0)) as usize;
         let i1 = ((((c.x + r - x0) / cell).ceil()) as usize).min(nx - 1);
@@ -119,7 +126,7 @@ pub fn solvable(scn: &Scenario) -> bool {
         let j1 = ((((c.y + r - y0) / cell).ceil()) as usize).min(ny - 1);
         for j in j0..=j1 {
             for i in i0..=i1 {
-                if o.obstacle.signed_distance(centre(i, j)) < SOLVABLE_CLEARANCE {
+                if o.obstacle.signed_distance(centre(i, j)) < clearance {
                     blocked[j * nx + i] = true;
                 }
             }
@@ -186,6 +193,24 @@ pub struct FieldStats {
     pub failures: Vec<usize>,
     /// Mean time to reach over the successes \[s\].
     pub mean_t_reach: f64,
+    /// Mean of `t_reach / t_lower_bound` over the successes (crate::lower_bound).
+    pub mean_lb_ratio: f64,
+    /// The least and the largest of those ratios.
+    pub lb_ratio_range: (f64, f64),
+    /// Mean of `t_reach / t_drive` (the drive alone, without the initial turn: a strict bound,
+    /// as the model lets the vehicle turn while it speeds up).
+    pub mean_drive_ratio: f64,
+    /// Mean total |change of yaw-rate command| per metre travelled over the successes
+    /// \[°/s per m\].
+    pub mean_yaw_change_per_m: f64,
+    /// Mean heading-error sign changes per run over the successes.
+    pub mean_sign_changes: f64,
+    /// The guidance margin of the runs \[m\].
+    pub margin: f64,
+    /// The least clearance of any solvable field's run \[m\].
+    pub min_clearance: f64,
+    /// Solvable fields whose run came closer than `margin` to an obstacle.
+    pub below_margin: Vec<usize>,
 }
 
 impl FieldStats {
@@ -198,7 +223,7 @@ impl fmt::Display for FieldStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "profile {}: {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, chatter {} of {} steps (longest run {}); failed fields {:?}",
+            "profile {}: {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, t_reach / t_lower_bound mean {:.3} (from {:.3} to {:.3}; over the drive alone {:.3}), yaw-command change {:.2} deg/s per m, heading-error sign changes {:.1} per run, chatter {} of {} steps (longest run {}); margin {} m: least clearance {:.2} m, {} fields under the margin; failed fields {:?}",
             self.profile,
             self.fields,
             self.solvable,
@@ -208,9 +233,18 @@ impl fmt::Display for FieldStats {
             self.collided,
             self.not_reached,
             self.mean_t_reach,
+            self.mean_lb_ratio,
+            self.lb_ratio_range.0,
+            self.lb_ratio_range.1,
+            self.mean_drive_ratio,
+            self.mean_yaw_change_per_m,
+            self.mean_sign_changes,
             self.chatter_steps,
             self.steps,
             self.max_chatter_run,
+            self.margin,
+            self.min_clearance,
+            self.below_margin.len(),
             self.failures
         )
     }
@@ -222,6 +256,11 @@ struct FieldOutcome {
     collided: bool,
     missed: bool,
     t_reach: f64,
+    path_length: f64,
+    min_clearance: f64,
+    /// The field's lower bound \[s\] (None: no path keeps the margin), and its drive alone.
+    t_lower_bound: Option<f64>,
+    t_drive: Option<f64>,
     stats: crate::sim::RunStats,
 }
 
@@ -232,25 +271,76 @@ pub fn evaluate(
     profile: Profile,
     progress: impl Fn(usize) + Sync,
 ) -> anyhow::Result<FieldStats> {
+    evaluate_with(count, seed, profile, FieldOptions::default(), progress)
+}
+
+/// What [`evaluate_with`] does beyond [`evaluate`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FieldOptions {
+    /// The guidance margin (default: the profile's, 1 m): a field counts when it is solvable
+    /// at `margin + 0.5`, and the lower bound keeps `margin`.
+    pub margin: Option<f64>,
+    /// Compute each field's lower bound (crate::lower_bound) for `t_reach / t_lower_bound`.
+    pub lower_bound: bool,
+}
+
+/// [`evaluate`] with [`FieldOptions`].
+pub fn evaluate_with(
+    count: usize,
+    seed: u64,
+    profile: Profile,
+    opts_in: FieldOptions,
+    progress: impl Fn(usize) + Sync,
+) -> anyhow::Result<FieldStats> {
+    let margin = opts_in.margin;
     let opts = BatchOptions {
         csv: false,
         csv_t_max: 0.0,
         paths: false,
     };
     let one = |i: usize| -> anyhow::Result<Option<FieldOutcome>> {
-        let scn = field(seed, i);
-        if !solvable(&scn) {
+        let mut scn = field(seed, i);
+        if let Some(m) = margin {
+            scn.settings.push((
+                "guidance.margin".into(),
+                crate::scenario::Setting::Number(m),
+            ));
+        }
+        let at = margin.unwrap_or(SOLVABLE_CLEARANCE - 0.5) + 0.5;
+        if !solvable_at(&scn, at) {
             return Ok(None);
         }
         let res = run_batch(&scn, profile, opts, |_, _| {})?;
         let v = &res.summary.runs[0].vehicles[0];
         let st = res.stats[0];
+        let cfg = scn.run_config(profile, None)?;
+        let g = &cfg.guidance;
+        let spec = &scn.vehicles[0];
+        let lb = opts_in
+            .lower_bound
+            .then(|| {
+                crate::lower_bound::lower_bound(
+                    &scn.obstacle_list(),
+                    spec.start,
+                    spec.heading_deg,
+                    &spec.waypoints,
+                    g.robust.margin,
+                    g.capture_radius,
+                    &g.limits,
+                    0.25,
+                )
+            })
+            .flatten();
         progress(i);
         Ok(Some(FieldOutcome {
             ok: v.reached && !v.collided,
             collided: v.collided,
             missed: !v.reached,
             t_reach: v.t_reach.unwrap_or(0.0),
+            path_length: v.path_length,
+            min_clearance: v.min_clearance.unwrap_or(f64::INFINITY),
+            t_lower_bound: lb.as_ref().map(|b| b.time),
+            t_drive: lb.as_ref().map(|b| b.t_drive),
             stats: st,
         }))
     };
@@ -280,17 +370,35 @@ pub fn evaluate(
         ..Default::default()
     };
     let mut t_sum = 0.0;
+    let (mut ratio_sum, mut ratios, mut drive_sum) = (0.0, 0usize, 0.0);
+    let (mut yaw_sum, mut sign_sum) = (0.0, 0usize);
+    st.lb_ratio_range = (f64::INFINITY, f64::NEG_INFINITY);
+    st.margin = margin.unwrap_or(SOLVABLE_CLEARANCE - 0.5);
+    st.min_clearance = f64::INFINITY;
     for (i, r) in results.into_iter().enumerate() {
         let Some(f) = r? else {
             continue;
         };
         st.solvable += 1;
+        st.min_clearance = st.min_clearance.min(f.min_clearance);
+        if f.min_clearance < st.margin {
+            st.below_margin.push(i);
+        }
         st.chatter_steps += f.stats.chatter_steps;
         st.steps += f.stats.steps;
         st.max_chatter_run = st.max_chatter_run.max(f.stats.max_chatter_run);
         if f.ok {
             st.succeeded += 1;
             t_sum += f.t_reach;
+            if let Some(lb) = f.t_lower_bound.filter(|t| *t > 0.0) {
+                let r = f.t_reach / lb;
+                ratio_sum += r;
+                drive_sum += f.t_reach / f.t_drive.unwrap_or(lb);
+                ratios += 1;
+                st.lb_ratio_range = (st.lb_ratio_range.0.min(r), st.lb_ratio_range.1.max(r));
+            }
+            yaw_sum += f.stats.yaw_cmd_change_deg_s / f.path_length.max(1e-9);
+            sign_sum += f.stats.heading_error_sign_changes;
         } else {
             st.failures.push(i);
         }
@@ -298,6 +406,13 @@ pub fn evaluate(
         st.not_reached += f.missed as usize;
     }
     st.mean_t_reach = t_sum / st.succeeded.max(1) as f64;
+    st.mean_lb_ratio = ratio_sum / ratios.max(1) as f64;
+    st.mean_drive_ratio = drive_sum / ratios.max(1) as f64;
+    if ratios == 0 {
+        st.lb_ratio_range = (f64::NAN, f64::NAN);
+    }
+    st.mean_yaw_change_per_m = yaw_sum / st.succeeded.max(1) as f64;
+    st.mean_sign_changes = sign_sum as f64 / st.succeeded.max(1) as f64;
     Ok(st)
 }
 

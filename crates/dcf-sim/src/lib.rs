@@ -7,6 +7,7 @@
 pub mod batch;
 pub mod fields;
 pub mod guidance_figures;
+pub mod lower_bound;
 pub mod output;
 pub mod plot;
 pub mod raster;

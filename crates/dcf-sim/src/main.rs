@@ -87,6 +87,13 @@ enum Cmd {
         /// Which fields to plot (default: the failed ones).
         #[arg(long, value_delimiter = ',')]
         plot: Vec<usize>,
+        /// The guidance margin [m] (default: the profile's, 1 m); fields count when solvable at
+        /// margin + 0.5 m.
+        #[arg(long)]
+        margin: Option<f64>,
+        /// Skip each field's lower bound (t_reach / t_lower_bound) to save its time.
+        #[arg(long)]
+        no_lower_bound: bool,
     },
 }
 
@@ -195,8 +202,14 @@ fn main() -> Result<()> {
             profile,
             plot_dir,
             plot,
+            margin,
+            no_lower_bound,
         } => {
-            let stats = dcf_sim::fields::evaluate(count, seed, profile.into(), |_| {})?;
+            let opts = dcf_sim::fields::FieldOptions {
+                margin,
+                lower_bound: !no_lower_bound,
+            };
+            let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {})?;
             println!("{stats}");
             if let Some(dir) = plot_dir {
                 let which = if plot.is_empty() {

@@ -101,6 +101,7 @@ const GUIDANCE_NUMBERS: &[&str] = &[
     "d_floor",
     "a_cap",
     "agent_radius",
+    "margin",
 ];
 const DYNAMICS_NUMBERS: &[&str] = &[
     "t_v",
@@ -334,6 +335,7 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.d_floor", Setting::Number(x)) => g.guard.d_floor = positive(*x, key)?,
         ("guidance.a_cap", Setting::Number(x)) => g.guard.a_cap = positive(*x, key)?,
         ("guidance.agent_radius", Setting::Number(x)) => g.agent_radius = *x,
+        ("guidance.margin", Setting::Number(x)) => g.robust.margin = *x,
         ("guidance.occlusion", Setting::Occlusion(o)) => g.occlusion = *o,
         ("guidance.yaw_law", Setting::YawLaw(y)) => g.yaw_law = *y,
         ("guidance.speed_cmd", Setting::SpeedCmd(c)) => g.speed_cmd = *c,

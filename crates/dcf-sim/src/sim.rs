@@ -53,6 +53,12 @@ pub struct RunStats {
     pub max_chatter_run: usize,
     /// Samples spent escaping a local minimum (robust law), over vehicles.
     pub escape_steps: usize,
+    /// Smoothness: the total |change of the yaw-rate command| from one sample to the next
+    /// \[°/s\], summed over vehicles (divide by the path length for a figure per metre).
+    pub yaw_cmd_change_deg_s: f64,
+    /// Smoothness: how often the heading error (commanded heading less the heading) changed
+    /// sign, counting only errors over 1° (a dead band against noise), summed over vehicles.
+    pub heading_error_sign_changes: usize,
 }
 
 /// Runs one configuration; `on_sample` sees every sample (t = 0 and after each
@@ -87,6 +93,7 @@ pub fn run(
     let mut done = vec![false; n];
     let mut w_hist = vec![[0.0f64; 3]; n];
     let mut run_len = vec![0usize; n];
+    let mut err_sign = vec![0.0f64; n];
     let mut stats = RunStats::default();
     for (i, s) in states.iter().enumerate() {
         on_sample(&Sample {
@@ -126,6 +133,17 @@ pub fn run(
             max_w[i] = max_w[i].max(cmd.yaw_rate.abs());
             let h = &mut w_hist[i];
             *h = [h[1], h[2], cmd.yaw_rate];
+            if k >= 1 {
+                stats.yaw_cmd_change_deg_s += rad_to_deg((h[2] - h[1]).abs());
+            }
+            let e = dcf::frames::wrap(cmd.heading - states[i].heading);
+            if e.abs() > dcf::frames::deg_to_rad(1.0) {
+                let sign = e.signum();
+                if err_sign[i] != 0.0 && sign != err_sign[i] {
+                    stats.heading_error_sign_changes += 1;
+                }
+                err_sign[i] = sign;
+            }
             if k >= 2 {
                 let d1 = h[1] - h[0];
                 let d2 = h[2] - h[1];

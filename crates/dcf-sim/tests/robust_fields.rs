@@ -51,3 +51,46 @@ fn fields_are_seeded_and_varied() {
     assert!(!solvable(&wall));
     assert!(solvable(&field(SEED, 0)) || solvable(&field(SEED, 1)));
 }
+
+/// The lower bound and the smoothness figures on a few fields: every success takes at least
+/// the drive the bound says (a strict bound), the ratio to the full bound (turn, then drive)
+/// stays near or above 1, and the smoothness figures are counted.
+#[test]
+fn lower_bound_ratios_and_smoothness_are_measured() {
+    use dcf_sim::fields::{FieldOptions, evaluate_with};
+    let opts = FieldOptions {
+        margin: None,
+        lower_bound: true,
+    };
+    let st = evaluate_with(12, SEED, Profile::Robust, opts, |_| {}).unwrap();
+    eprintln!("{st}");
+    assert_eq!(st.succeeded, st.solvable, "{st}");
+    assert!(st.mean_drive_ratio >= 1.0, "{st}");
+    assert!(
+        st.mean_lb_ratio > 1.0 && st.mean_lb_ratio < st.mean_drive_ratio,
+        "{st}"
+    );
+    assert!(
+        st.lb_ratio_range.0 > 0.9 && st.lb_ratio_range.1 < 4.0,
+        "{st}"
+    );
+    assert!(
+        st.mean_yaw_change_per_m > 0.0 && st.mean_sign_changes > 0.0,
+        "{st}"
+    );
+    assert!(st.min_clearance > 0.0 && st.margin == 1.0, "{st}");
+    // a wider margin is kept (to within the turn's overshoot) and counted
+    let wide = evaluate_with(
+        12,
+        SEED,
+        Profile::Robust,
+        FieldOptions {
+            margin: Some(2.0),
+            lower_bound: false,
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert!(wide.min_clearance > 1.8, "{wide}");
+    assert_eq!(wide.mean_lb_ratio, 0.0, "no bound computed: {wide}");
+}
