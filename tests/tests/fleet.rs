@@ -262,7 +262,11 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities_through_a_lossy_link() 
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&rep.stdout).into_owned();
-    assert!(rep.status.success(), "{text}{}", String::from_utf8_lossy(&rep.stderr));
+    assert!(
+        rep.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&rep.stderr)
+    );
     assert!(text.contains("bus        all reached: yes"), "{text}");
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("report-fleet/fleet_summary.json")).unwrap(),
@@ -270,9 +274,19 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities_through_a_lossy_link() 
     .unwrap();
     assert_eq!(summary["bus"]["vehicles"].as_array().unwrap().len(), 4);
     assert_eq!(summary["bus"]["separations"].as_array().unwrap().len(), 6);
-    assert!(summary["bus"]["separations"][0]["distance"].as_f64().unwrap() >= 2.0);
+    assert!(
+        summary["bus"]["separations"][0]["distance"]
+            .as_f64()
+            .unwrap()
+            >= 2.0
+    );
     for f in ["fleet.svg", "fleet.png"] {
-        assert!(std::fs::metadata(dir.join("report-fleet").join(f)).unwrap().len() > 1000);
+        assert!(
+            std::fs::metadata(dir.join("report-fleet").join(f))
+                .unwrap()
+                .len()
+                > 1000
+        );
     }
 
     // The shoreside's log holds NODE_REPORTs of all four, received through pShareLite.
@@ -303,7 +317,11 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities_through_a_lossy_link() 
     for (name, times) in &sent {
         let gaps = times.windows(2).filter(|w| w[1] - w[0] > 0.35).count();
         let share = gaps as f64 / (times.len() - 1) as f64;
-        eprintln!("{name}: {} reports, {:.0} % gaps", times.len(), 100.0 * share);
+        eprintln!(
+            "{name}: {} reports, {:.0} % gaps",
+            times.len(),
+            100.0 * share
+        );
         assert!(
             (0.1..0.35).contains(&share),
             "{name}: {:.0} % of the intervals are gaps",
@@ -361,9 +379,14 @@ async fn a_vehicle_cut_off_from_the_fleet_stops_and_the_others_keep_clear_of_it(
         client.register(v, 0.0).await.unwrap();
     }
     // alpha goes east from x = 2: cut it off at x = 14, well before the middle
-    let at = wait_mail(&mut mail, "NAV_X", |m| m.dval > 14.0, Duration::from_secs(60))
-        .await
-        .expect("alpha on its way");
+    let at = wait_mail(
+        &mut mail,
+        "NAV_X",
+        |m| m.dval > 14.0,
+        Duration::from_secs(60),
+    )
+    .await
+    .expect("alpha on its way");
     let pid = share_pid(&alpha);
     let killed = std::process::Command::new("kill")
         .args(["-9", &pid.to_string()])
@@ -419,10 +442,16 @@ async fn a_vehicle_cut_off_from_the_fleet_stops_and_the_others_keep_clear_of_it(
     let last = a.last().unwrap();
     let went = (last.1 - from.1).hypot(last.2 - from.2);
     eprintln!("alpha went {went:.2} m after it was cut off");
-    assert!(went < 1.55 * 2.5 + 1.6, "alpha went {went:.2} m on, cut off");
+    assert!(
+        went < 1.55 * 2.5 + 1.6,
+        "alpha went {went:.2} m on, cut off"
+    );
     // and it is at rest: the last second of its track does not move
     let rest = a.iter().rev().take_while(|s| s.0 >= last.0 - 1.0);
     for s in rest {
-        assert!((s.1 - last.1).hypot(s.2 - last.2) < 0.01, "{s:?} vs {last:?}");
+        assert!(
+            (s.1 - last.1).hypot(s.2 - last.2) < 0.01,
+            "{s:?} vs {last:?}"
+        );
     }
 }

@@ -365,7 +365,10 @@ pub fn read_sim_trajectory(path: &Path) -> Result<Vec<(String, Vec<Row>)>> {
     Ok(out)
 }
 
-fn fleet_scenario(fleet: &[(String, BenchSetup, Vec<Row>)], title: &str) -> dcf_sim::scenario::Scenario {
+fn fleet_scenario(
+    fleet: &[(String, BenchSetup, Vec<Row>)],
+    title: &str,
+) -> dcf_sim::scenario::Scenario {
     let mut scn = scenario(&fleet[0].1, &fleet[0].2, title);
     scn.vehicles = fleet
         .iter()
@@ -467,10 +470,7 @@ mod tests {
         assert_eq!(s.len(), 1);
         assert_eq!(s[0].between, ("a".to_string(), "b".to_string()));
         assert!((s[0].distance - 2f64.sqrt()).abs() < 1e-12, "{:?}", s[0]);
-        let f = summarise_fleet(
-            "bus",
-            &[("a".into(), setup(), a), ("b".into(), setup(), b)],
-        );
+        let f = summarise_fleet("bus", &[("a".into(), setup(), a), ("b".into(), setup(), b)]);
         assert!(!f.all_reached);
         assert_eq!(f.t_last_arrival, None);
         assert_eq!(f.separations.len(), 1);
@@ -495,7 +495,11 @@ mod tests {
         assert_eq!(t[0].1[1].p, Vec2::new(2.1, 29.0));
         std::fs::write(&f, "t,x,y\n").unwrap();
         assert!(read_sim_trajectory(&f).is_err());
-        std::fs::write(&f, "run,vehicle,t,x,y,heading_deg,speed\n0,west,zero,1,1,0,0\n").unwrap();
+        std::fs::write(
+            &f,
+            "run,vehicle,t,x,y,heading_deg,speed\n0,west,zero,1,1,0,0\n",
+        )
+        .unwrap();
         assert!(read_sim_trajectory(&f).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }

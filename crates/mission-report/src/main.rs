@@ -48,7 +48,13 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 fn print_fleet(f: &FleetSummary, sim: Option<&FleetSummary>) {
     println!(
         "{:<10} {:>8} {:>9} {:>9} {:>10} {:>8}   {}",
-        "vehicle", "reached", "moves at", "time", "clearance", "path", "(MOOS s from its first row; m)"
+        "vehicle",
+        "reached",
+        "moves at",
+        "time",
+        "clearance",
+        "path",
+        "(MOOS s from its first row; m)"
     );
     let row = |src: &str, s: &mission_report::Summary| {
         println!(
@@ -113,7 +119,9 @@ fn run_fleet(args: &Args) -> Result<bool> {
             let sim_fleet: Vec<_> = fleet
                 .iter()
                 .zip(&tracks)
-                .map(|((n, setup, _), (sn, rows))| (format!("{n}/{sn}"), setup.clone(), rows.clone()))
+                .map(|((n, setup, _), (sn, rows))| {
+                    (format!("{n}/{sn}"), setup.clone(), rows.clone())
+                })
                 .collect();
             let mut s = summarise_fleet("dcf-sim", &sim_fleet);
             for v in &mut s.vehicles {
@@ -138,12 +146,22 @@ fn run_fleet(args: &Args) -> Result<bool> {
     let title = format!(
         "fleet of {}: {}, closest pair {:.2} m, min clearance {} m",
         fleet.len(),
-        if f.all_reached { "all reached" } else { "NOT all reached" },
+        if f.all_reached {
+            "all reached"
+        } else {
+            "NOT all reached"
+        },
         closest.distance,
         opt(f.min_clearance, 2)
     );
     let (svg, png) = (out.join("fleet.svg"), out.join("fleet.png"));
-    plot_fleet(&fleet, sim.as_ref().map(|s| s.1.as_slice()), &title, &svg, &png)?;
+    plot_fleet(
+        &fleet,
+        sim.as_ref().map(|s| s.1.as_slice()),
+        &title,
+        &svg,
+        &png,
+    )?;
     print_fleet(&f, sim.as_ref().map(|s| &s.0));
     println!("summary    {}", json.display());
     println!("plot       {} (and {})", svg.display(), png.display());

@@ -117,7 +117,13 @@ async fn pair(exe: &Path, routes: usize) -> Pair {
         .collect::<Vec<_>>()
         .join(" & ");
     let a = start_share(exe, &dir, "alpha", port_a, &outputs);
-    let b = start_share(exe, &dir, "bravo", port_b, &format!("  input = route = {inputs}"));
+    let b = start_share(
+        exe,
+        &dir,
+        "bravo",
+        port_b,
+        &format!("  input = route = {inputs}"),
+    );
     let (poster, poster_mail) = client("poster", port_a).await;
     let (near_c, near) = client("near", port_a).await;
     near_c.register("X", 0.0).await.unwrap();
@@ -191,7 +197,12 @@ async fn offered(p: &mut Pair, rate: f64, seconds: f64) -> serde_json::Value {
     let routes = p.names.len();
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let count = Arc::new(AtomicUsize::new(0));
-    let rec = record(p.far.take().unwrap(), p.names.clone(), stop_rx, count.clone());
+    let rec = record(
+        p.far.take().unwrap(),
+        p.names.clone(),
+        stop_rx,
+        count.clone(),
+    );
     let batches = (seconds * 100.0).round() as usize;
     let per_batch = rate / 100.0;
     let mut tick = tokio::time::interval(Duration::from_millis(10));
@@ -263,12 +274,20 @@ async fn latency(exe: &Path, count: usize) -> serde_json::Value {
     let mut p = pair(exe, 1).await;
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let n = Arc::new(AtomicUsize::new(0));
-    let far = record(p.far.take().unwrap(), vec!["X_0".into()], stop_rx.clone(), n.clone());
+    let far = record(
+        p.far.take().unwrap(),
+        vec!["X_0".into()],
+        stop_rx.clone(),
+        n.clone(),
+    );
     let near = record(p.near.take().unwrap(), vec!["X".into()], stop_rx, n);
     let mut tick = tokio::time::interval(Duration::from_millis(20));
     for _ in 0..count {
         tick.tick().await;
-        p.poster.notify("X", Value::Double(unix_now())).await.unwrap();
+        p.poster
+            .notify("X", Value::Double(unix_now()))
+            .await
+            .unwrap();
     }
     tokio::time::sleep(Duration::from_millis(500)).await;
     stop_tx.send(true).unwrap();

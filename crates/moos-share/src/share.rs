@@ -439,7 +439,11 @@ mod tests {
         let e = s.router().output_endpoints().into_iter().next().unwrap();
         let q = s.queue(&e).unwrap();
         assert!(q.waiting_bytes <= QUEUE_BYTES, "{}", q.waiting_bytes);
-        assert!(q.waiting.len() > 90 && q.waiting.len() < 110, "{}", q.waiting.len());
+        assert!(
+            q.waiting.len() > 90 && q.waiting.len() < 110,
+            "{}",
+            q.waiting.len()
+        );
         assert_eq!(q.dropped as usize + q.waiting.len(), 200);
         assert_eq!(s.take_datagrams()[0].1.len() + q_dropped(&s, &e), 200);
         assert_eq!(s.queue(&e).unwrap().waiting_bytes, 0);
@@ -467,12 +471,20 @@ mod tests {
                 .collect();
             let lost = s.queue(&e).unwrap().lost;
             assert_eq!(lost + sent.len() as u64, 10_000);
-            assert!(s.report().iter().any(|l| l.contains(&format!("{lost} lost"))));
+            assert!(
+                s.report()
+                    .iter()
+                    .any(|l| l.contains(&format!("{lost} lost")))
+            );
             (lost, sent)
         };
         let (lost, sent) = run(1);
         assert!((1800..2200).contains(&lost), "{lost} of 10 000 lost");
-        assert_eq!(run(1), (lost, sent.clone()), "the same seed, the same drops");
+        assert_eq!(
+            run(1),
+            (lost, sent.clone()),
+            "the same seed, the same drops"
+        );
         assert_ne!(run(2).1, sent, "another seed, other drops");
     }
 

@@ -424,13 +424,19 @@ fn multicast_reaches_every_listener_in_a_network_namespace() {
     {
         Ok(out) => out,
         Err(e) => {
-            eprintln!("multicast NOT tested: cannot run unshare ({e}); the unicast tests cover the rest");
+            eprintln!(
+                "multicast NOT tested: cannot run unshare ({e}); the unicast tests cover the rest"
+            );
             return;
         }
     };
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    let refused = ["Operation not permitted", "Permission denied", "not supported"];
+    let refused = [
+        "Operation not permitted",
+        "Permission denied",
+        "not supported",
+    ];
     if !out.status.success()
         && !stdout.contains("running 1 test")
         && refused.iter().any(|r| stderr.contains(r))
@@ -462,8 +468,18 @@ async fn multicast_inside_the_namespace() {
         port_a,
         &format!("{common}  output = src_name = NAV_X, dest_name = NAV_X_A, route = multicast_7"),
     );
-    let _b = start_share(&d, "bravo", port_b, &format!("{common}  input = route = multicast_7"));
-    let _c = start_share(&d, "charlie", port_c, &format!("{common}  input = route = multicast_7"));
+    let _b = start_share(
+        &d,
+        "bravo",
+        port_b,
+        &format!("{common}  input = route = multicast_7"),
+    );
+    let _c = start_share(
+        &d,
+        "charlie",
+        port_c,
+        &format!("{common}  input = route = multicast_7"),
+    );
     let (sim, _sim_mail) = client("uSimAUV", port_a).await;
     let (watch_b, mut mail_b) = client("watch_b", port_b).await;
     let (watch_c, mut mail_c) = client("watch_c", port_c).await;
@@ -485,9 +501,12 @@ async fn multicast_inside_the_namespace() {
     assert_eq!((double(&m), m.src_str().as_ref()), (7.25, "uSimAUV"));
     assert_eq!(m.community.as_ref(), b"alpha");
     // the same datagrams reach charlie: both listeners share the group's port
-    let m = until(&mut mail_c, Duration::from_secs(5), "NAV_X_A in charlie", |m| {
-        is(m, "NAV_X_A")
-    })
+    let m = until(
+        &mut mail_c,
+        Duration::from_secs(5),
+        "NAV_X_A in charlie",
+        |m| is(m, "NAV_X_A"),
+    )
     .await;
     assert_eq!((double(&m), m.community.as_ref()), (7.25, &b"alpha"[..]));
     let s = until(
@@ -498,5 +517,8 @@ async fn multicast_inside_the_namespace() {
     )
     .await;
     assert_eq!(s.sval_str(), format!("239.1.1.11:{}:multicast_7", base + 7));
-    println!("multicast: NAV_X shared on 239.1.1.11:{} reached bravo and charlie", base + 7);
+    println!(
+        "multicast: NAV_X shared on 239.1.1.11:{} reached bravo and charlie",
+        base + 7
+    );
 }

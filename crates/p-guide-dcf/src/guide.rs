@@ -658,7 +658,12 @@ impl GuideCore {
             .iter()
             .map(|(n, (p, t))| {
                 let age = (now - t).max(0.0);
-                (n.clone(), *p, age, self.cfg.params.agent_radius + self.peer_reach(age))
+                (
+                    n.clone(),
+                    *p,
+                    age,
+                    self.cfg.params.agent_radius + self.peer_reach(age),
+                )
             })
             .collect()
     }
@@ -740,7 +745,9 @@ impl GuideCore {
             if silent.is_none_or(|s| s > self.cfg.comms_timeout) {
                 if self.state != GuideState::NoComms {
                     ctx.event(match silent {
-                        Some(s) => format!("no other vehicle heard for {s:.1} s: commanding speed 0"),
+                        Some(s) => {
+                            format!("no other vehicle heard for {s:.1} s: commanding speed 0")
+                        }
                         None => "no other vehicle heard yet: commanding speed 0".to_string(),
                     });
                 }

@@ -482,7 +482,10 @@ fn a_stale_report_grows_by_top_speed_times_its_age() {
     let a = 1.5 * dcf::frames::KNOT;
     for (body, forgotten) in [
         ("agent_radius = 2\nnode_report_timeout = 5", true),
-        ("agent_radius = 2\nnode_report_timeout = 5\ncomms_timeout = 2", false),
+        (
+            "agent_radius = 2\nnode_report_timeout = 5\ncomms_timeout = 2",
+            false,
+        ),
     ] {
         let mut l = Loop::new(
             &format!("waypoints = pts={{100,0}}\nactive_at_start = true\nresume = false\n{body}"),
