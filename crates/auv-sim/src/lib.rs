@@ -4,12 +4,14 @@
 //! Pure and deterministic: time is the sample index you step.
 #![forbid(unsafe_code)]
 
+pub mod disturbance;
 pub mod error;
 pub mod heading;
 pub mod lag;
 pub mod sonar;
 pub mod vehicle;
 
+pub use disturbance::{Disturbance, DisturbanceParams, Rng};
 pub use error::SimError;
 pub use heading::heading_control;
 pub use lag::{LagState, SecondOrderLag};

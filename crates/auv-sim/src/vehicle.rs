@@ -121,4 +121,19 @@ impl Vehicle {
             yaw,
         }
     }
+
+    /// [`step`](Vehicle::step) in a water current (x east, y north, m/s, held over the
+    /// sample): the motion through the water, plus the current's over the ground.
+    #[inline]
+    pub fn step_in_current(
+        &self,
+        s: &VehicleState,
+        speed_cmd: f64,
+        yaw_rate_cmd: f64,
+        current: Vec2,
+    ) -> VehicleState {
+        let mut next = self.step(s, speed_cmd, yaw_rate_cmd);
+        next.position += current * self.dt;
+        next
+    }
 }

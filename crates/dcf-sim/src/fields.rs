@@ -282,6 +282,9 @@ pub struct FieldOptions {
     pub margin: Option<f64>,
     /// Compute each field's lower bound (crate::lower_bound) for `t_reach / t_lower_bound`.
     pub lower_bound: bool,
+    /// The water's and the navigation's disturbances (default: none); field `i` draws from
+    /// seed `disturbance.seed + i`.
+    pub disturbance: auv_sim::DisturbanceParams,
 }
 
 /// [`evaluate`] with [`FieldOptions`].
@@ -305,6 +308,24 @@ pub fn evaluate_with(
                 "guidance.margin".into(),
                 crate::scenario::Setting::Number(m),
             ));
+        }
+        if opts_in.disturbance.is_active() {
+            let d = &opts_in.disturbance;
+            for (k, v) in [
+                ("current_east", d.current.x),
+                ("current_north", d.current.y),
+                ("current_sigma", d.current_sigma),
+                ("current_tau", d.current_tau),
+                ("position_sigma", d.position_sigma),
+                ("drift_rate", d.drift_rate),
+                ("heading_sigma_deg", d.heading_sigma_deg),
+                ("seed", (d.seed + i as u64) as f64),
+            ] {
+                scn.settings.push((
+                    format!("disturbance.{k}"),
+                    crate::scenario::Setting::Number(v),
+                ));
+            }
         }
         let at = margin.unwrap_or(SOLVABLE_CLEARANCE - 0.5) + 0.5;
         if !solvable_at(&scn, at) {

@@ -94,6 +94,16 @@ enum Cmd {
         /// Skip each field's lower bound (t_reach / t_lower_bound) to save its time.
         #[arg(long)]
         no_lower_bound: bool,
+        /// A water current, east and north [m/s], e.g. --current 0.2,0.
+        #[arg(long, value_delimiter = ',', num_args = 2, value_names = ["EAST", "NORTH"])]
+        current: Vec<f64>,
+        /// The current's slow random variation, its standard deviation per axis [m/s]
+        /// (correlation time 60 s).
+        #[arg(long, default_value_t = 0.0)]
+        current_sigma: f64,
+        /// Navigation noise: position sigma [m] and heading sigma [deg], e.g. --nav-noise 0.3,1.
+        #[arg(long, value_delimiter = ',', num_args = 2, value_names = ["METRES", "DEGREES"])]
+        nav_noise: Vec<f64>,
     },
 }
 
@@ -204,10 +214,22 @@ fn main() -> Result<()> {
             plot,
             margin,
             no_lower_bound,
+            current,
+            current_sigma,
+            nav_noise,
         } => {
+            let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
             let opts = dcf_sim::fields::FieldOptions {
                 margin,
                 lower_bound: !no_lower_bound,
+                disturbance: auv_sim::DisturbanceParams {
+                    current: dcf::Vec2::new(at(&current, 0), at(&current, 1)),
+                    current_sigma,
+                    position_sigma: at(&nav_noise, 0),
+                    heading_sigma_deg: at(&nav_noise, 1),
+                    seed: seed.wrapping_mul(1_000_003),
+                    ..Default::default()
+                },
             };
             let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {})?;
             println!("{stats}");

@@ -81,11 +81,13 @@ pub struct Scenario {
     pub sweep: Option<Sweep>,
 }
 
-/// Everything one run needs: guidance and dynamics parameters, T, t_max.
+/// Everything one run needs: guidance and dynamics parameters, the water's and the
+/// navigation's disturbances, T, t_max.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunConfig {
     pub guidance: GuidanceParams,
     pub dynamics: DynamicsParams,
+    pub disturbance: auv_sim::DisturbanceParams,
     pub dt: f64,
     pub t_max: f64,
 }
@@ -102,6 +104,17 @@ const GUIDANCE_NUMBERS: &[&str] = &[
     "a_cap",
     "agent_radius",
     "margin",
+];
+/// Keys of the `disturbance` section (auv_sim::DisturbanceParams).
+const DISTURBANCE_NUMBERS: &[&str] = &[
+    "current_east",
+    "current_north",
+    "current_sigma",
+    "current_tau",
+    "position_sigma",
+    "drift_rate",
+    "heading_sigma_deg",
+    "seed",
 ];
 const DYNAMICS_NUMBERS: &[&str] = &[
     "t_v",
@@ -301,15 +314,18 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
         },
         ("guidance", k) if GUIDANCE_NUMBERS.contains(&k) => Setting::Number(number(v, &field)?),
         ("dynamics", k) if DYNAMICS_NUMBERS.contains(&k) => Setting::Number(number(v, &field)?),
+        ("disturbance", k) if DISTURBANCE_NUMBERS.contains(&k) => {
+            Setting::Number(number(v, &field)?)
+        }
         _ => {
-            let allowed: Vec<&str> = if section == "guidance" {
-                GUIDANCE_NUMBERS
+            let allowed: Vec<&str> = match section {
+                "guidance" => GUIDANCE_NUMBERS
                     .iter()
                     .copied()
                     .chain(["occlusion", "yaw_law", "speed_cmd", "rotor_cutoff"])
-                    .collect()
-            } else {
-                DYNAMICS_NUMBERS.to_vec()
+                    .collect(),
+                "disturbance" => DISTURBANCE_NUMBERS.to_vec(),
+                _ => DYNAMICS_NUMBERS.to_vec(),
             };
             return err(
                 field,
@@ -350,6 +366,27 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("dynamics.alpha_max_deg_s2", Setting::Number(x)) => {
             d.alpha_max_deg_s2 = positive(*x, key)?
         }
+        (k, Setting::Number(x)) if k.starts_with("disturbance.") => {
+            let w = &mut cfg.disturbance;
+            let nonneg = |x: f64| {
+                if x >= 0.0 {
+                    Ok(x)
+                } else {
+                    err(key, format!("must be >= 0, got {x}"))
+                }
+            };
+            match &k["disturbance.".len()..] {
+                "current_east" => w.current.x = *x,
+                "current_north" => w.current.y = *x,
+                "current_sigma" => w.current_sigma = nonneg(*x)?,
+                "current_tau" => w.current_tau = nonneg(*x)?,
+                "position_sigma" => w.position_sigma = nonneg(*x)?,
+                "drift_rate" => w.drift_rate = nonneg(*x)?,
+                "heading_sigma_deg" => w.heading_sigma_deg = nonneg(*x)?,
+                "seed" if *x >= 0.0 && x.fract() == 0.0 => w.seed = *x as u64,
+                _ => return err(key, "cannot be set to this value"),
+            }
+        }
         _ => return err(key, "cannot be set to this value"),
     }
     Ok(())
@@ -379,6 +416,7 @@ impl Scenario {
                 "vehicles",
                 "guidance",
                 "dynamics",
+                "disturbance",
                 "sweep",
             ],
             "",
@@ -423,7 +461,7 @@ impl Scenario {
             .map(|(i, o)| vehicle(o, &format!("vehicles[{i}]")))
             .collect::<Result<Vec<_>, _>>()?;
         let mut settings = Vec::new();
-        for section in ["guidance", "dynamics"] {
+        for section in ["guidance", "dynamics", "disturbance"] {
             if let Some(s) = m.get(section) {
                 for (k, val) in object(s, section)? {
                     settings.push((format!("{section}.{k}"), setting(section, k, val)?));
@@ -488,6 +526,7 @@ impl Scenario {
         let mut cfg = RunConfig {
             guidance: GuidanceParams::for_profile(profile),
             dynamics: DynamicsParams::default(),
+            disturbance: auv_sim::DisturbanceParams::default(),
             dt: self.dt.unwrap_or(0.1),
             t_max: self.t_max.unwrap_or(150.0),
         };

@@ -74,6 +74,10 @@ pub fn run(
     let mut states = Vec::with_capacity(n);
     let mut guides = Vec::with_capacity(n);
     let mut sonars = Vec::with_capacity(n);
+    let mut water: Vec<auv_sim::Disturbance> = (0..n)
+        .map(|i| auv_sim::Disturbance::new(cfg.disturbance, i as u64))
+        .collect();
+    let disturbed = cfg.disturbance.is_active();
     for v in vehicles {
         let phi0 = v.initial_heading();
         states.push(VehicleState::at_rest(v.start, phi0));
@@ -125,11 +129,15 @@ pub fn run(
                 .enumerate()
                 .filter(|&(j, _)| j != i)
                 .map(|(_, &p)| p);
-            let cmd = guides[i].step(
-                &states[i].measured(),
-                sensed.iter().map(|&j| &obstacles[j]),
-                others,
-            );
+            // the guidance is told the navigated position and heading; the obstacles stay
+            // where the map has them
+            let mut seen = states[i].measured();
+            if disturbed {
+                let (p, h) = water[i].navigate(seen.position, seen.heading);
+                seen.position = p;
+                seen.heading = h;
+            }
+            let cmd = guides[i].step(&seen, sensed.iter().map(|&j| &obstacles[j]), others);
             max_w[i] = max_w[i].max(cmd.yaw_rate.abs());
             let h = &mut w_hist[i];
             *h = [h[1], h[2], cmd.yaw_rate];
@@ -159,7 +167,13 @@ pub fn run(
             if cmd.escaping {
                 stats.escape_steps += 1;
             }
-            let next = model.step(&states[i], cmd.speed, cmd.yaw_rate);
+            let next = if disturbed {
+                let c = water[i].current();
+                water[i].advance(cfg.dt);
+                model.step_in_current(&states[i], cmd.speed, cmd.yaw_rate, c)
+            } else {
+                model.step(&states[i], cmd.speed, cmd.yaw_rate)
+            };
             path[i] += (next.position - states[i].position).norm();
             states[i] = next;
         }

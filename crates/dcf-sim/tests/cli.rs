@@ -212,3 +212,52 @@ fn settings_and_sweep_apply_on_the_profile_defaults() {
     assert_eq!(robust.guidance.law, dcf::Law::Robust);
     assert_eq!(robust.guidance.a_r, 3.0);
 }
+
+/// The `disturbance` section: a current carries the vehicle over the ground, navigation noise
+/// reaches the guidance, and a run is the same for the same seed.
+#[test]
+fn a_current_and_navigation_noise_disturb_the_run() {
+    use dcf_sim::batch::{BatchOptions, run_batch};
+    let scn = |extra: &str| {
+        Scenario::from_json(&format!(
+            r#"{{"profile": "robust", "t_max": 120, "obstacles": [{{"type": "circle", "center": [20, 0.5], "radius": 2}}],
+                "vehicles": [{{"start": [0, 0], "heading_deg": 90, "waypoints": [[40, 0]]}}]{extra}}}"#
+        ))
+        .unwrap()
+    };
+    let run = |s: &Scenario| {
+        let r = run_batch(s, dcf::Profile::Robust, BatchOptions::default(), |_, _| {}).unwrap();
+        (r.summary.runs[0].vehicles[0].clone(), r.paths[0][0].clone())
+    };
+    let (calm, calm_path) = run(&scn(""));
+    let water = r#", "disturbance": {"current_north": 0.4, "current_sigma": 0.05, "position_sigma": 0.3, "heading_sigma_deg": 1, "seed": 4}"#;
+    let cfg = scn(water).run_config(dcf::Profile::Robust, None).unwrap();
+    assert_eq!(cfg.disturbance.current, dcf::Vec2::new(0.0, 0.4));
+    assert_eq!(
+        (cfg.disturbance.position_sigma, cfg.disturbance.seed),
+        (0.3, 4)
+    );
+    let (rough, rough_path) = run(&scn(water));
+    for v in [&calm, &rough] {
+        assert!(v.reached && !v.collided, "{v:?}");
+    }
+    assert_ne!(calm_path, rough_path);
+    // the same seed, the same run, sample for sample
+    assert_eq!(run(&scn(water)).1, rough_path);
+    // a current the law does not know about moves the path north of the calm one somewhere
+    let drift = rough_path
+        .iter()
+        .zip(&calm_path)
+        .map(|(r, c)| r.y - c.y)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(drift > 0.3, "{drift}");
+    let bad = Scenario::from_json(
+        r#"{"obstacles": [], "vehicles": [{"start": [0, 0], "heading_deg": 0, "waypoints": [[1, 2]]}],
+            "disturbance": {"current_speed": 1}}"#,
+    )
+    .unwrap_err();
+    assert!(
+        bad.to_string().contains("disturbance.current_speed"),
+        "{bad}"
+    );
+}

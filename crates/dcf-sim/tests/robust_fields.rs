@@ -61,6 +61,7 @@ fn lower_bound_ratios_and_smoothness_are_measured() {
     let opts = FieldOptions {
         margin: None,
         lower_bound: true,
+        ..Default::default()
     };
     let st = evaluate_with(12, SEED, Profile::Robust, opts, |_| {}).unwrap();
     eprintln!("{st}");
@@ -86,7 +87,7 @@ fn lower_bound_ratios_and_smoothness_are_measured() {
         Profile::Robust,
         FieldOptions {
             margin: Some(2.0),
-            lower_bound: false,
+            ..Default::default()
         },
         |_| {},
     )
