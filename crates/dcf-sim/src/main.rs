@@ -95,14 +95,14 @@ enum Cmd {
         #[arg(long)]
         no_lower_bound: bool,
         /// A water current, east and north [m/s], e.g. --current 0.2,0.
-        #[arg(long, value_delimiter = ',', num_args = 2, value_names = ["EAST", "NORTH"])]
+        #[arg(long, value_delimiter = ',', value_name = "EAST,NORTH")]
         current: Vec<f64>,
         /// The current's slow random variation, its standard deviation per axis [m/s]
         /// (correlation time 60 s).
         #[arg(long, default_value_t = 0.0)]
         current_sigma: f64,
         /// Navigation noise: position sigma [m] and heading sigma [deg], e.g. --nav-noise 0.3,1.
-        #[arg(long, value_delimiter = ',', num_args = 2, value_names = ["METRES", "DEGREES"])]
+        #[arg(long, value_delimiter = ',', value_name = "METRES,DEGREES")]
         nav_noise: Vec<f64>,
     },
 }
@@ -218,6 +218,14 @@ fn main() -> Result<()> {
             current_sigma,
             nav_noise,
         } => {
+            for (name, v) in [
+                ("--current EAST,NORTH", &current),
+                ("--nav-noise METRES,DEGREES", &nav_noise),
+            ] {
+                if !v.is_empty() && v.len() != 2 {
+                    anyhow::bail!("{name} takes two numbers, got {v:?}");
+                }
+            }
             let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
             let opts = dcf_sim::fields::FieldOptions {
                 margin,
