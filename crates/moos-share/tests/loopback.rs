@@ -500,10 +500,14 @@ async fn multicast_inside_the_namespace() {
     .await;
     assert_eq!((double(&m), m.src_str().as_ref()), (7.25, "uSimAUV"));
     assert_eq!(m.community.as_ref(), b"alpha");
-    // the same datagrams reach charlie: both listeners share the group's port
-    let m = until(
+    // and charlie, listening on the same group and port, gets them too (posting goes on
+    // until it has: its share may have joined the group after bravo's)
+    let m = post_until(
+        &sim,
+        "NAV_X",
+        7.25,
         &mut mail_c,
-        Duration::from_secs(5),
+        Duration::from_secs(15),
         "NAV_X_A in charlie",
         |m| is(m, "NAV_X_A"),
     )
