@@ -24,6 +24,8 @@ use std::collections::BinaryHeap;
 
 use dcf::{Limits, Obstacle, Vec2};
 
+use crate::sim::clearance;
+
 /// The bound and its parts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LowerBound {
@@ -77,16 +79,6 @@ impl Grid {
         (q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < self.nx && (q.y as usize) < self.ny)
             .then(|| (q.x as usize, q.y as usize))
     }
-}
-
-fn clearance(x: Vec2, obstacles: &[Obstacle]) -> f64 {
-    let mut d = f64::INFINITY;
-    for o in obstacles {
-        if o.distance_lower_bound(x) < d {
-            d = d.min(o.signed_distance(x));
-        }
-    }
-    d
 }
 
 /// Whether the segment keeps `keep` from every obstacle (checked every 5 cm).

@@ -14,44 +14,18 @@
 //!   cargo bench -p moos-share --bench forwarding -- --pshare /path/to/essential-moos/build/bin/pShare
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use moos_lite::client::{Client, ClientConfig, Event, MailReceiver};
 use moos_lite::local_time::unix_now;
-use moos_lite::server::{Server, ServerConfig, ServerHandle};
+use moos_lite::server::ServerHandle;
 use moos_lite::wire::Value;
 
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-async fn community(name: &str) -> (ServerHandle, u16) {
-    let server = Server::bind(ServerConfig {
-        bind: "127.0.0.1:0".parse().unwrap(),
-        community: name.into(),
-        ..Default::default()
-    })
-    .await
-    .unwrap();
-    let port = server.local_addr().port();
-    (server.spawn(), port)
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{Proc, community, free_udp_port};
 
 fn start_share(exe: &Path, dir: &Path, community: &str, db_port: u16, block: &str) -> Proc {
     // SHARE_BENCH_BLOCK: more lines for both blocks (e.g. `queue_length = 4096`)
@@ -59,26 +33,7 @@ fn start_share(exe: &Path, dir: &Path, community: &str, db_port: u16, block: &st
         "{block}\n{}",
         std::env::var("SHARE_BENCH_BLOCK").unwrap_or_default()
     );
-    let mission = dir.join(format!("{community}.moos"));
-    std::fs::write(
-        &mission,
-        format!(
-            "ServerHost = localhost\nServerPort = {db_port}\nCommunity = {community}\n\n\
-             ProcessConfig = pShare\n{{\n  AppTick = 20\n  CommsTick = 20\n{block}\n}}\n"
-        ),
-    )
-    .unwrap();
-    Proc(
-        Command::new(exe)
-            .arg(&mission)
-            .arg("pShare")
-            .env("RUST_LOG", "warn")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap_or_else(|e| panic!("{}: {e}", exe.display())),
-    )
+    common::start_share(exe, dir, community, db_port, &block, true)
 }
 
 async fn client(name: &str, port: u16) -> (Client, MailReceiver) {

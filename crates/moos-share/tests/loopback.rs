@@ -5,33 +5,17 @@
 //! Only 127.0.0.1 is used; every wait is bounded.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 use moos_lite::client::{Client, ClientConfig, Event, MailReceiver};
-use moos_lite::server::{Server, ServerConfig, ServerHandle};
 use moos_lite::wire::{Message, Value};
 use tokio::time::Instant;
 
 const BIN: &str = env!("CARGO_BIN_EXE_pShareLite");
 
-/// A pShareLite process, killed when the test ends (passing or not).
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+mod common;
+use common::{Proc, community, free_udp_port};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("pshare-lite-{name}-{}", std::process::id()));
@@ -39,36 +23,8 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-async fn community(name: &str) -> (ServerHandle, u16) {
-    let server = Server::bind(ServerConfig {
-        bind: "127.0.0.1:0".parse().unwrap(),
-        community: name.into(),
-        ..Default::default()
-    })
-    .await
-    .unwrap();
-    let port = server.local_addr().port();
-    (server.spawn(), port)
-}
-
 fn start_share(dir: &Path, community: &str, db_port: u16, block: &str) -> Proc {
-    let mission = dir.join(format!("{community}.moos"));
-    std::fs::write(
-        &mission,
-        format!(
-            "ServerHost = localhost\nServerPort = {db_port}\nCommunity = {community}\n\n\
-             ProcessConfig = pShare\n{{\n  AppTick = 20\n{block}\n}}\n"
-        ),
-    )
-    .unwrap();
-    let child = Command::new(BIN)
-        .arg(&mission)
-        .arg("pShare")
-        .env("RUST_LOG", "warn")
-        .stdin(Stdio::null())
-        .spawn()
-        .unwrap();
-    Proc(child)
+    common::start_share(Path::new(BIN), dir, community, db_port, block, false)
 }
 
 async fn client(name: &str, port: u16) -> (Client, MailReceiver) {

@@ -652,18 +652,18 @@ impl GuideCore {
         }
     }
 
+    /// The radius of another vehicle's region, its report `age` seconds old.
+    fn region_radius(&self, age: f64) -> f64 {
+        self.cfg.params.agent_radius + self.peer_reach(age)
+    }
+
     /// Other vehicles: (name, last position, age of the report, radius of its region).
     pub fn peer_regions(&self, now: f64) -> Vec<(String, Vec2, f64, f64)> {
         self.others
             .iter()
             .map(|(n, (p, t))| {
                 let age = (now - t).max(0.0);
-                (
-                    n.clone(),
-                    *p,
-                    age,
-                    self.cfg.params.agent_radius + self.peer_reach(age),
-                )
+                (n.clone(), *p, age, self.region_radius(age))
             })
             .collect()
     }
@@ -779,7 +779,7 @@ impl GuideCore {
         self.regions.clear();
         let mut points = Vec::new();
         for (p, t) in self.others.values() {
-            let r = self.cfg.params.agent_radius + self.peer_reach(now - t);
+            let r = self.region_radius(now - t);
             match dcf::Circle::new(*p, r) {
                 Ok(c) => self.regions.push(Obstacle::Circle(c)),
                 Err(_) => points.push(*p), // radius 0: a point, as agent_radius = 0 asks
