@@ -28,6 +28,7 @@ const PACKAGES: &[&str] = &[
     "i-iver2",
     "iver2-frontseat",
     "moos-share",
+    "moos-live",
 ];
 
 /// The folder holding the workspace's executables (debug profile, same target folder as the
@@ -66,6 +67,7 @@ pub fn bin_dir() -> &'static Path {
             "iIver2",
             "iver2-frontseat",
             "pShareLite",
+            "pFoxglove",
         ] {
             assert!(
                 dir.join(exe).is_file(),

@@ -8,13 +8,17 @@ pub const POSE_TOPIC: &str = "/nav/pose";
 pub const PATH_TOPIC: &str = "/nav/path";
 pub const FIX_TOPIC: &str = "/nav/fix";
 pub const LOG_TOPIC: &str = "/log";
+pub const SCENE_TOPIC: &str = "/scene";
 
 /// The frame of `/nav/pose` and `/nav/path`: MOOS's local grid (x east, y north, metres).
 pub const FRAME: &str = "moos_local";
 
 /// Whether a topic is a derived one (everything that is not a MOOS variable).
 pub fn is_derived(topic: &str) -> bool {
-    matches!(topic, POSE_TOPIC | PATH_TOPIC | FIX_TOPIC | LOG_TOPIC)
+    matches!(
+        topic,
+        POSE_TOPIC | PATH_TOPIC | FIX_TOPIC | LOG_TOPIC | SCENE_TOPIC
+    )
 }
 
 fn time_schema() -> Json {
@@ -65,6 +69,60 @@ pub fn log_schema() -> (&'static str, String) {
         "message":{"type":"string"},"name":{"type":"string"},"file":{"type":"string"},
         "line":{"type":"integer","minimum":0}}});
     ("foxglove.Log", s.to_string())
+}
+
+fn colour_schema() -> Json {
+    json!({"title":"foxglove.Color","type":"object","properties":{
+        "r":{"type":"number"},"g":{"type":"number"},"b":{"type":"number"},"a":{"type":"number"}}})
+}
+
+fn vector3_schema() -> Json {
+    json!({"title":"foxglove.Vector3","type":"object","properties":{
+        "x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}})
+}
+
+/// `foxglove.SceneUpdate`, with the entity primitives the scene uses (lines, spheres, arrows,
+/// texts); the others are listed as arrays so a client knows the fields.
+pub fn scene_update_schema() -> (&'static str, String) {
+    let point3 = json!({"title":"foxglove.Point3","type":"object","properties":{
+        "x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}});
+    let line = json!({"title":"foxglove.LinePrimitive","type":"object","properties":{
+        "type":{"title":"foxglove.LineType","oneOf":[{"title":"LINE_STRIP","const":0},
+            {"title":"LINE_LOOP","const":1},{"title":"LINE_LIST","const":2}]},
+        "pose":pose_schema(),"thickness":{"type":"number"},"scale_invariant":{"type":"boolean"},
+        "points":{"type":"array","items":point3},"color":colour_schema(),
+        "colors":{"type":"array","items":colour_schema()},
+        "indices":{"type":"array","items":{"type":"integer","minimum":0}}}});
+    let sphere = json!({"title":"foxglove.SpherePrimitive","type":"object","properties":{
+        "pose":pose_schema(),"size":vector3_schema(),"color":colour_schema()}});
+    let arrow = json!({"title":"foxglove.ArrowPrimitive","type":"object","properties":{
+        "pose":pose_schema(),"shaft_length":{"type":"number"},"shaft_diameter":{"type":"number"},
+        "head_length":{"type":"number"},"head_diameter":{"type":"number"},"color":colour_schema()}});
+    let text = json!({"title":"foxglove.TextPrimitive","type":"object","properties":{
+        "pose":pose_schema(),"billboard":{"type":"boolean"},"font_size":{"type":"number"},
+        "scale_invariant":{"type":"boolean"},"color":colour_schema(),"text":{"type":"string"}}});
+    let entity = json!({"title":"foxglove.SceneEntity","type":"object","properties":{
+        "timestamp":time_schema(),"frame_id":{"type":"string"},"id":{"type":"string"},
+        "lifetime":{"type":"object","title":"duration","properties":{
+            "sec":{"type":"integer"},"nsec":{"type":"integer","minimum":0,"maximum":999_999_999}}},
+        "frame_locked":{"type":"boolean"},
+        "metadata":{"type":"array","items":{"title":"foxglove.KeyValuePair","type":"object",
+            "properties":{"key":{"type":"string"},"value":{"type":"string"}}}},
+        "arrows":{"type":"array","items":arrow},
+        "cubes":{"type":"array","items":{"type":"object"}},
+        "spheres":{"type":"array","items":sphere},
+        "cylinders":{"type":"array","items":{"type":"object"}},
+        "lines":{"type":"array","items":line},
+        "triangles":{"type":"array","items":{"type":"object"}},
+        "texts":{"type":"array","items":text},
+        "models":{"type":"array","items":{"type":"object"}}}});
+    let s = json!({"title":"foxglove.SceneUpdate","description":"An update to the entities displayed in a 3D scene","type":"object","properties":{
+        "deletions":{"type":"array","items":{"title":"foxglove.SceneEntityDeletion","type":"object","properties":{
+            "timestamp":time_schema(),
+            "type":{"title":"foxglove.SceneEntityDeletionType","oneOf":[{"title":"MATCHING_ID","const":0},{"title":"ALL","const":1}]},
+            "id":{"type":"string"}}}},
+        "entities":{"type":"array","items":entity}}});
+    ("foxglove.SceneUpdate", s.to_string())
 }
 
 /// Foxglove's `time` from Unix nanoseconds.
@@ -127,5 +185,10 @@ mod tests {
             assert_eq!(j["title"], name);
             assert!(j["properties"]["timestamp"].is_object());
         }
+        let (name, s) = scene_update_schema();
+        let j: Json = serde_json::from_str(&s).unwrap();
+        assert_eq!(j["title"], name);
+        assert!(j["properties"]["entities"]["items"]["properties"]["lines"].is_object());
+        {}
     }
 }

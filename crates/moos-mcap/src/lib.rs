@@ -11,6 +11,7 @@
 //! - [`logger`]: the pLogMCAP app.
 
 pub mod alog;
+pub mod derive;
 pub mod foxglove;
 pub mod guidance;
 pub mod logger;

@@ -74,7 +74,8 @@ pub struct LoggerConfig {
     pub appcast_request: bool,
 }
 
-fn patterns(block: &Block, key: &str) -> Vec<String> {
+/// The comma-separated globs of every `key` entry of a block.
+pub fn patterns(block: &Block, key: &str) -> Vec<String> {
     block
         .all(key)
         .flat_map(|e| {
@@ -85,6 +86,15 @@ fn patterns(block: &Block, key: &str) -> Vec<String> {
         })
         .filter(|s| !s.is_empty())
         .collect()
+}
+
+/// Whether a variable passes the include globs and none of the omit globs.
+pub fn wanted(include: &[String], omit: &[String], key: &[u8]) -> bool {
+    if omit.is_empty() && include.iter().any(|p| p == "*") {
+        return true;
+    }
+    include.iter().any(|p| wild_cmp(p.as_bytes(), key))
+        && !omit.iter().any(|p| wild_cmp(p.as_bytes(), key))
 }
 
 /// A path from the block, relative to the mission file's folder.
@@ -151,11 +161,7 @@ impl LoggerConfig {
 
     /// Whether a variable is logged.
     pub fn wants(&self, key: &[u8]) -> bool {
-        if self.omit.is_empty() && self.include.iter().any(|p| p == "*") {
-            return true;
-        }
-        self.include.iter().any(|p| wild_cmp(p.as_bytes(), key))
-            && !self.omit.iter().any(|p| wild_cmp(p.as_bytes(), key))
+        wanted(&self.include, &self.omit, key)
     }
 
     /// The file name for a run starting at `unix_secs`.
@@ -198,8 +204,8 @@ pub struct LogMcap {
     omitted: u64,
     reported_drops: u64,
     last_appcast_req: f64,
-    /// Run warnings already sent to `/log`: (app, text) -> count.
-    warnings: std::collections::HashMap<(String, String), u64>,
+    /// Run warnings already sent to `/log`.
+    warnings: RunWarnings,
 }
 
 impl LogMcap {
@@ -211,23 +217,41 @@ impl LogMcap {
     }
 
     fn appcast_to_log(&mut self, m: &Message, ns: u64) {
-        let Some(cast) = AppCast::parse(&m.sval_str()) else {
-            return;
-        };
         let Some(sink) = &self.sink else { return };
+        for (app, text) in self.warnings.new_warnings(m) {
+            sink.log(ns, LEVEL_WARNING, &app, &text);
+        }
+    }
+}
+
+/// The run warnings of the AppCasts seen so far, to pass each new one on once (and again,
+/// with its count, when it comes back).
+#[derive(Debug, Default)]
+pub struct RunWarnings(std::collections::HashMap<(String, String), u64>);
+
+impl RunWarnings {
+    /// The `(app, text)` of the run warnings in this APPCAST that are new or came again.
+    pub fn new_warnings(&mut self, m: &Message) -> Vec<(String, String)> {
+        let Some(cast) = AppCast::parse(&m.sval_str()) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
         for (n, text) in &cast.run_warnings {
             let k = (cast.proc.clone(), text.clone());
-            let seen = self.warnings.get(&k).copied().unwrap_or(0);
+            let seen = self.0.get(&k).copied().unwrap_or(0);
             if *n > seen {
-                let msg = if seen == 0 {
-                    text.clone()
-                } else {
-                    format!("{text} ({n} times)")
-                };
-                sink.log(ns, LEVEL_WARNING, &cast.proc, &msg);
-                self.warnings.insert(k, *n);
+                out.push((
+                    cast.proc.clone(),
+                    if seen == 0 {
+                        text.clone()
+                    } else {
+                        format!("{text} ({n} times)")
+                    },
+                ));
+                self.0.insert(k, *n);
             }
         }
+        out
     }
 }
 
@@ -299,6 +323,16 @@ impl MoosApp for LogMcap {
             flush_period: Duration::from_secs_f64(cfg.flush_period),
             layout: LayoutOptions {
                 derived: cfg.derived,
+                outlines: match crate::derive::mission_obstacle_file(mission) {
+                    Some(p) if cfg.derived => match crate::derive::load_outlines(&p) {
+                        Ok(o) => o,
+                        Err(e) => {
+                            ctx.run_warning(format!("/scene without the obstacle file: {e}"));
+                            Vec::new()
+                        }
+                    },
+                    _ => Vec::new(),
+                },
                 ..Default::default()
             },
         };

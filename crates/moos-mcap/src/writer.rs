@@ -8,8 +8,8 @@ use std::io::{Seek, Write};
 use bytes::Bytes;
 use mcap::records::MessageHeader;
 use moos_lite::wire::{DataType, Message};
-use serde_json::Value as Json;
 
+use crate::derive::{DeriveOptions, Derived, Deriver, Outline, Topic};
 use crate::foxglove;
 use crate::record;
 
@@ -63,12 +63,14 @@ pub struct LayoutOptions {
     /// Target uncompressed chunk size (bytes); chunks also end at every flush.
     pub chunk_size: u64,
     pub zstd_level: u32,
-    /// Write the derived `/nav/*` and `/log` channels.
+    /// Write the derived channels (`/nav/*`, `/scene`, `/log`: [`crate::derive`]).
     pub derived: bool,
     /// Period of `/nav/path`, ns of log time.
     pub path_period_ns: u64,
     /// Most poses kept in `/nav/path` (older ones are thinned out by half when it is full).
     pub path_max_poses: usize,
+    /// The mission's obstacles, for `/scene`.
+    pub outlines: Vec<Outline>,
 }
 
 impl Default for LayoutOptions {
@@ -81,31 +83,16 @@ impl Default for LayoutOptions {
             derived: true,
             path_period_ns: 1_000_000_000,
             path_max_poses: 4096,
+            outlines: Vec::new(),
         }
     }
 }
 
-#[derive(Default)]
-struct Nav {
-    x: Option<f64>,
-    y: Option<f64>,
-    heading: f64,
-    depth: f64,
-    lat: Option<f64>,
-    lon: Option<f64>,
-    /// Whether a new x or y came since the last pose.
-    dirty_pose: bool,
-    dirty_fix: bool,
-}
-
-struct Derived {
-    pose: u16,
-    path: u16,
-    fix: u16,
-    log: u16,
-    nav: Nav,
-    poses: Vec<Json>,
-    last_path_ns: Option<u64>,
+struct DerivedChannels {
+    /// The MCAP channel of each derived topic, by `Topic as usize`.
+    ids: [u16; Topic::ALL.len()],
+    deriver: Deriver,
+    out: Vec<Derived>,
 }
 
 /// Counters of a written log.
@@ -121,10 +108,9 @@ pub struct WriteStats {
 /// A MOOS log being written.
 pub struct LogWriter<W: Write + Seek> {
     mcap: mcap::Writer<W>,
-    opts: LayoutOptions,
     schemas: HashMap<u8, u16>,
     channels: HashMap<(Bytes, u8), (u16, u32)>,
-    derived: Option<Derived>,
+    derived: Option<DerivedChannels>,
     seq: HashMap<u16, u32>,
     stats: WriteStats,
     /// The record being written (reused).
@@ -166,26 +152,29 @@ impl<W: Write + Seek> LogWriter<W> {
             })?;
         }
         let derived = if opts.derived {
-            let mut chan =
-                |(name, schema): (&str, String), topic: &str| -> Result<u16, WriteError> {
-                    let sid = mcap.add_schema(name, "jsonschema", schema.as_bytes())?;
-                    Ok(mcap.add_channel(sid, topic, "json", &BTreeMap::new())?)
-                };
-            Some(Derived {
-                pose: chan(foxglove::pose_in_frame_schema(), foxglove::POSE_TOPIC)?,
-                path: chan(foxglove::poses_in_frame_schema(), foxglove::PATH_TOPIC)?,
-                fix: chan(foxglove::location_fix_schema(), foxglove::FIX_TOPIC)?,
-                log: chan(foxglove::log_schema(), foxglove::LOG_TOPIC)?,
-                nav: Nav::default(),
-                poses: Vec::new(),
-                last_path_ns: None,
+            let mut ids = [0; Topic::ALL.len()];
+            for topic in Topic::ALL {
+                let (name, schema) = topic.schema();
+                let sid = mcap.add_schema(name, "jsonschema", schema.as_bytes())?;
+                ids[topic as usize] =
+                    mcap.add_channel(sid, topic.name(), "json", &BTreeMap::new())?;
+            }
+            let deriver = Deriver::new(DeriveOptions {
+                path_period_ns: opts.path_period_ns,
+                path_max_poses: opts.path_max_poses,
+                ..DeriveOptions::default()
+            })
+            .with_outlines(&opts.outlines);
+            Some(DerivedChannels {
+                ids,
+                deriver,
+                out: Vec::new(),
             })
         } else {
             None
         };
         Ok(LogWriter {
             mcap,
-            opts,
             schemas: HashMap::new(),
             channels: HashMap::new(),
             derived,
@@ -288,7 +277,7 @@ impl<W: Write + Seek> LogWriter<W> {
         let Some(d) = &self.derived else {
             return Ok(());
         };
-        let ch = d.log;
+        let ch = d.ids[Topic::Log as usize];
         let data = foxglove::log(log_ns, level, name, text).to_string();
         self.put(ch, log_ns, log_ns, data.as_bytes())?;
         self.stats.derived += 1;
@@ -299,67 +288,15 @@ impl<W: Write + Seek> LogWriter<W> {
         let Some(d) = self.derived.as_mut() else {
             return Ok(());
         };
-        if m.data_type != DataType::DOUBLE || !m.dval.is_finite() {
-            return Ok(());
-        }
-        let v = m.dval;
-        let n = &mut d.nav;
-        match m.key.as_ref() {
-            b"NAV_X" => {
-                n.x = Some(v);
-                n.dirty_pose = true;
-            }
-            b"NAV_Y" => {
-                n.y = Some(v);
-                n.dirty_pose = true;
-            }
-            b"NAV_HEADING" => n.heading = v,
-            b"NAV_DEPTH" => n.depth = v,
-            b"NAV_LAT" => {
-                n.lat = Some(v);
-                n.dirty_fix = true;
-            }
-            b"NAV_LONG" => {
-                n.lon = Some(v);
-                n.dirty_fix = true;
-            }
-            _ => return Ok(()),
-        }
-        let pub_ns = moos_time_ns(m.time);
-        let mut out: Vec<(u16, String)> = Vec::new();
-        // One pose per (x, y) pair: written when NAV_Y arrives (uSimMarine and uSimAUV post
-        // NAV_X first).
-        if let (Some(x), Some(y), true, b"NAV_Y") = (n.x, n.y, n.dirty_pose, m.key.as_ref()) {
-            n.dirty_pose = false;
-            let p = foxglove::pose(x, y, n.depth, n.heading);
-            out.push((d.pose, foxglove::pose_in_frame(ns, p.clone()).to_string()));
-            if d.last_path_ns
-                .is_none_or(|t| ns >= t + self.opts.path_period_ns)
-            {
-                d.last_path_ns = Some(ns);
-                if d.poses.len() >= self.opts.path_max_poses {
-                    let mut i = 0;
-                    d.poses.retain(|_| {
-                        i += 1;
-                        i % 2 == 0
-                    });
-                }
-                d.poses.push(p);
-                out.push((d.path, foxglove::poses_in_frame(ns, &d.poses).to_string()));
-            }
-        }
-        if let (Some(lat), Some(lon), true, b"NAV_LONG") =
-            (n.lat, n.lon, n.dirty_fix, m.key.as_ref())
-        {
-            n.dirty_fix = false;
-            out.push((
-                d.fix,
-                foxglove::location_fix(ns, lat, lon, n.depth).to_string(),
-            ));
-        }
-        for (ch, data) in out {
-            self.put(ch, ns, pub_ns, data.as_bytes())?;
+        let mut out = std::mem::take(&mut d.out);
+        d.deriver.on_message(m, ns, &mut out);
+        let ids = d.ids;
+        for x in out.drain(..) {
+            self.put(ids[x.topic as usize], x.log_ns, x.pub_ns, x.json.as_bytes())?;
             self.stats.derived += 1;
+        }
+        if let Some(d) = self.derived.as_mut() {
+            d.out = out;
         }
         Ok(())
     }

@@ -271,9 +271,22 @@ fn the_reference_readers_read_every_message_summary_included() {
 
 #[test]
 fn the_derived_channels_match_foxglove_schemas_message_by_message() {
-    // Navigation for /nav/pose, /nav/path and /nav/fix, and /log entries of every level with
-    // text that needs escaping.
-    let msgs = feed();
+    // Navigation for /nav/pose, /nav/path and /nav/fix, the scene's every kind of entity for
+    // /scene, and /log entries of every level with text that needs escaping.
+    let mut msgs = feed();
+    let t = msgs.last().map_or(0.0, |m| m.time);
+    for (k, v) in [
+        ("SONAR_CONTACT", "x=5,y=5,radius=1,label=c1,expires=99"),
+        (
+            "GIVEN_OBSTACLE",
+            "pts={10,10:12,10:12,12},label=g1,duration=60",
+        ),
+        ("VIEW_SEGLIST", "pts={40,8:80,0},label=wpts"),
+        ("VIEW_POINT", "x=40,y=8,label=next"),
+        ("NODE_REPORT", "NAME=bravo,X=3,Y=4,SPD=1,HDG=45,TIME=10"),
+    ] {
+        msgs.push(Message::notify(k, Value::from(v), t));
+    }
     let mut w = LogWriter::new(
         Cursor::new(Vec::new()),
         &run_info(),

@@ -14,6 +14,7 @@
 mod cli;
 mod context;
 mod held;
+pub mod log_count;
 mod runtime;
 mod status;
 

@@ -157,6 +157,8 @@ impl AppArgs {
 }
 
 fn init_logging() {
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
     let _ = tracing_subscriber::fmt()
@@ -164,6 +166,8 @@ fn init_logging() {
         .with_target(false)
         .with_ansi(crate::app::stderr_colour())
         .with_writer(std::io::stderr)
+        .finish()
+        .with(crate::app::log_count::CountLayer)
         .try_init();
 }
 

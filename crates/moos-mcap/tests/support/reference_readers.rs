@@ -43,7 +43,7 @@ fn python() -> PathBuf {
     p
 }
 
-fn node() -> PathBuf {
+pub fn node() -> PathBuf {
     let p = std::env::var("MOOS_LITE_NODE").unwrap_or_else(|_| "node".into());
     let installed = repo().join("crates/moos-mcap/tests/js/node_modules/@mcap/core/package.json");
     let ok = Command::new(&p)
@@ -183,6 +183,7 @@ pub fn derived_checked(
         (PATH_TOPIC, poses_in_frame_schema().0),
         (FIX_TOPIC, location_fix_schema().0),
         (LOG_TOPIC, log_schema().0),
+        (SCENE_TOPIC, scene_update_schema().0),
     ]
     .into_iter()
     .map(|(topic, schema)| {
