@@ -23,7 +23,7 @@ use moos_lite::app::{AppContext, AppInfo, MoosApp};
 use moos_lite::mission::{Block, Mission, MissionError};
 use moos_lite::wire::{DataType, Message, Value};
 use moos_mcap::derive::{DeriveOptions, Derived, Deriver, Topic};
-use moos_mcap::logger::RunWarnings;
+use moos_mcap::logger::{AppCastPoll, RunWarnings};
 use moos_mcap::{foxglove as fx, record};
 
 use crate::config::{EXAMPLE, INTERFACE, KEYS, LiveConfig};
@@ -152,7 +152,7 @@ pub struct Foxglove {
     warnings: RunWarnings,
     sent: u64,
     last_ns: u64,
-    last_appcast_req: f64,
+    appcast_poll: AppCastPoll,
     /// The SDK's "outbox for client … full" log lines (at most one per 30 s).
     outbox_full: Arc<AtomicU64>,
     closed: u64,
@@ -394,7 +394,7 @@ impl MoosApp for Foxglove {
             warnings: RunWarnings::default(),
             sent: 0,
             last_ns: 0,
-            last_appcast_req: f64::NEG_INFINITY,
+            appcast_poll: AppCastPoll::default(),
             outbox_full,
             closed: 0,
         })
@@ -472,16 +472,8 @@ impl MoosApp for Foxglove {
                 }
             }
         }
-        let now = ctx.moos_time();
-        if self.cfg.appcast_request && now - self.last_appcast_req >= 2.0 {
-            self.last_appcast_req = now;
-            ctx.notify(
-                "APPCAST_REQ",
-                format!(
-                    "node=all,app=all,duration=3,key={},thresh=run_warning",
-                    ctx.run_name()
-                ),
-            );
+        if self.cfg.appcast_request {
+            self.appcast_poll.poll(ctx);
         }
     }
 

@@ -76,9 +76,13 @@ impl LiveConfig {
             Some(e) => addr(e)?,
         };
         let map_bind = match block.get("map_bind") {
+            // the next port; any free one when the WebSocket's is (port 0) or there is no next
             None => Some(SocketAddr::new(
                 bind.ip(),
-                bind.port().wrapping_add(1).max(1),
+                bind.port()
+                    .checked_add(1)
+                    .filter(|_| bind.port() != 0)
+                    .unwrap_or(0),
             )),
             Some(e) if e.value.eq_ignore_ascii_case("off") => None,
             Some(e) => Some(addr(e)?),
@@ -171,6 +175,10 @@ mod tests {
         assert!(c.allow.allows("DEPLOY") && !c.allow.allows("DESIRED_SPEED"));
         assert_eq!(c.backlog, 1024);
         assert!(c.wants(b"NAV_X"));
+        assert_eq!(
+            cfg("bind = 127.0.0.1:0").unwrap().map_bind.unwrap().port(),
+            0
+        );
     }
 
     #[test]

@@ -397,34 +397,8 @@ impl Deriver {
 
     /// Updates the scene from a string message; returns the ids of the entities it changed.
     fn scene(&mut self, m: &Message, ns: u64) -> Vec<String> {
-        let lasting = matches!(
-            m.key.as_ref(),
-            b"GIVEN_OBSTACLE" | b"VIEW_SEGLIST" | b"DCF_WAYPOINTS" | b"VIEW_POINT"
-        );
-        let spec = m.sval_str().into_owned();
-        if lasting
-            && self
-                .entities
-                .values()
-                .any(|e| e.spec.as_deref() == Some(spec.as_str()))
-        {
-            return Vec::new();
-        }
-        let changed = self.scene_entity(m, ns);
-        if lasting {
-            for id in &changed {
-                if let Some(e) = self.entities.get_mut(id) {
-                    e.spec = Some(spec.clone());
-                }
-            }
-        }
-        changed
-    }
-
-    fn scene_entity(&mut self, m: &Message, ns: u64) -> Vec<String> {
-        let key = m.key.as_ref();
         if !matches!(
-            key,
+            m.key.as_ref(),
             b"GIVEN_OBSTACLE"
                 | b"SONAR_CONTACT"
                 | b"VIEW_SEGLIST"
@@ -434,6 +408,34 @@ impl Deriver {
         ) {
             return Vec::new();
         }
+        let lasting = matches!(
+            m.key.as_ref(),
+            b"GIVEN_OBSTACLE" | b"VIEW_SEGLIST" | b"DCF_WAYPOINTS" | b"VIEW_POINT"
+        );
+        // an entity that holds until replaced, built again from the same string, is unchanged
+        let spec = lasting.then(|| m.sval_str().into_owned());
+        if let Some(sp) = &spec {
+            if self
+                .entities
+                .values()
+                .any(|e| e.spec.as_deref() == Some(sp.as_str()))
+            {
+                return Vec::new();
+            }
+        }
+        let changed = self.scene_entity(m, ns);
+        if let Some(sp) = spec {
+            for id in &changed {
+                if let Some(e) = self.entities.get_mut(id) {
+                    e.spec = Some(sp.clone());
+                }
+            }
+        }
+        changed
+    }
+
+    fn scene_entity(&mut self, m: &Message, ns: u64) -> Vec<String> {
+        let key = m.key.as_ref();
         let s = m.sval_str();
         match key {
             b"GIVEN_OBSTACLE" | b"SONAR_CONTACT" => {

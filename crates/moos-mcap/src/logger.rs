@@ -203,7 +203,7 @@ pub struct LogMcap {
     last_ns: u64,
     omitted: u64,
     reported_drops: u64,
-    last_appcast_req: f64,
+    appcast_poll: AppCastPoll,
     /// Run warnings already sent to `/log`.
     warnings: RunWarnings,
 }
@@ -220,6 +220,37 @@ impl LogMcap {
         let Some(sink) = &self.sink else { return };
         for (app, text) in self.warnings.new_warnings(m) {
             sink.log(ns, LEVEL_WARNING, &app, &text);
+        }
+    }
+}
+
+/// Asks every app of the community for AppCasts with their run warnings (`APPCAST_REQ`
+/// every 2 s of MOOS time, each good for 3 s), so the warnings reach `/log`.
+#[derive(Debug)]
+pub struct AppCastPoll {
+    last: f64,
+}
+
+impl Default for AppCastPoll {
+    fn default() -> Self {
+        AppCastPoll {
+            last: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl AppCastPoll {
+    pub fn poll(&mut self, ctx: &mut AppContext) {
+        let now = ctx.moos_time();
+        if now - self.last >= 2.0 {
+            self.last = now;
+            ctx.notify(
+                "APPCAST_REQ",
+                format!(
+                    "node=all,app=all,duration=3,key={},thresh=run_warning",
+                    ctx.run_name()
+                ),
+            );
         }
     }
 }
@@ -351,7 +382,7 @@ impl MoosApp for LogMcap {
             last_ns: start_ns,
             omitted: 0,
             reported_drops: 0,
-            last_appcast_req: f64::NEG_INFINITY,
+            appcast_poll: AppCastPoll::default(),
             warnings: Default::default(),
         })
     }
@@ -422,16 +453,8 @@ impl MoosApp for LogMcap {
         if s.counters().failed.load(Ordering::Relaxed) != 0 {
             ctx.run_warning("the log file cannot be written");
         }
-        let now = ctx.moos_time();
-        if self.cfg.appcast_request && now - self.last_appcast_req >= 2.0 {
-            self.last_appcast_req = now;
-            ctx.notify(
-                "APPCAST_REQ",
-                format!(
-                    "node=all,app=all,duration=3,key={},thresh=run_warning",
-                    ctx.run_name()
-                ),
-            );
+        if self.cfg.appcast_request {
+            self.appcast_poll.poll(ctx);
         }
     }
 
