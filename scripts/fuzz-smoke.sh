@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz and crates/moos-share/fuzz,
-# cargo-fuzz's layout) for a few seconds (FUZZ_SECONDS, default 10), one process and one thread
+# Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz, crates/moos-share/fuzz and
+# crates/moos-live/fuzz, cargo-fuzz's layout) for a few seconds (FUZZ_SECONDS, default 10), one process and one thread
 # each, starting from the committed seeds: moos-lite's are built from the wire vectors
 # (scripts/fuzz-corpus.py), iver2's are sentences written by hand, moos-share's are the C++
-# pShare's datagrams and damaged copies. .ci/run runs it with FUZZ_SECONDS=5 after the suite.
+# pShare's datagrams and damaged copies, moos-live's are viewers' posts and requests written by
+# hand. .ci/run runs it with FUZZ_SECONDS=5 after the suite.
 #
 #   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
 #   FUZZ_SECONDS=180 FUZZ_RELEASE=1 bash scripts/fuzz-smoke.sh decode_packet
@@ -23,13 +24,14 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${FUZZ_SECONDS:-10}"
-all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram)
+all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram parse_payload parse_request)
 # the crate whose fuzz/ directory holds a target
 crate_of() {
     case "$1" in
         decode_packet | server_connection | db_rules) echo moos-lite ;;
         parse_sentence) echo iver2 ;;
         decode_datagram) echo moos-share ;;
+        parse_payload | parse_request) echo moos-live ;;
         *) return 1 ;;
     esac
 }

@@ -9,11 +9,14 @@
 //! The map page (`assets/map.html`) is one self-contained file: it speaks the Foxglove
 //! WebSocket protocol to the bridge, as any Foxglove client does, and draws with SVG.
 
+#[cfg(feature = "bridge")]
 pub mod bridge;
+#[cfg(feature = "bridge")]
 pub mod config;
 pub mod http;
 pub mod publish;
 
+#[cfg(feature = "bridge")]
 pub use bridge::Foxglove;
 
 /// The map page, served at `/`.
