@@ -247,29 +247,38 @@ async fn main() {
         }));
     }
     drop(ws);
-    // a viewer that subscribes and never reads
+    // a viewer that subscribes and never reads, three rounds of the bus alone and with it
     let rss0 = rss_kib(pid);
-    let base = phase_without(2_000, 5.0, pid, &poster, &mut mail).await;
+    let mut rounds = Vec::new();
+    let mut rss_mid = 0;
+    for _ in 0..3 {
+        let mut base = phase_without(2_000, 5.0, pid, &poster, &mut mail).await;
+        let stalled = ws_subscribe(ws_port, &poster).await;
+        let mut slow = phase_without(2_000, 5.0, pid, &poster, &mut mail).await;
+        rss_mid = rss_mid.max(rss_kib(pid));
+        drop(stalled);
+        let (b50, b99) = (pct(&mut base.bus, 0.5), pct(&mut base.bus, 0.99));
+        let (s50, s99) = (pct(&mut slow.bus, 0.5), pct(&mut slow.bus, 0.99));
+        rounds.push(json!({
+            "bus_latency_ms_without": {"p50": b50, "p99": b99},
+            "bus_latency_ms_with": {"p50": s50, "p99": s99},
+            "p50_ratio": s50 / b50,
+            "p99_ratio": s99 / b99,
+        }));
+    }
     let stalled = ws_subscribe(ws_port, &poster).await;
-    let mut slow = phase_without(2_000, 5.0, pid, &poster, &mut mail).await;
-    let rss_mid = rss_kib(pid);
     let slow2 = phase_without(20_000, 5.0, pid, &poster, &mut mail).await;
     let rss1 = rss_kib(pid);
-    let mut base = base;
-    let (b50, b99) = (pct(&mut base.bus, 0.5), pct(&mut base.bus, 0.99));
-    let (s50, s99) = (pct(&mut slow.bus, 0.5), pct(&mut slow.bus, 0.99));
     drop(stalled);
     println!(
         "{}",
         serde_json::to_string_pretty(&json!({
             "rates": rates,
             "stalled_client": {
-                "bus_latency_ms_without": {"p50": b50, "p99": b99},
-                "bus_latency_ms_with": {"p50": s50, "p99": s99},
-                "p99_ratio": s99 / b99,
+                "rounds_at_2000_per_s": rounds,
                 "bus_received_at_20000_per_s": slow2.bus.len(),
                 "posted_at_20000_per_s": slow2.posted,
-                "bridge_rss_kib": {"before": rss0, "after_2000_per_s_5_s": rss_mid, "after_20000_per_s_5_s": rss1},
+                "bridge_rss_kib": {"before": rss0, "most_at_2000_per_s": rss_mid, "after_20000_per_s_5_s": rss1},
             },
         }))
         .unwrap()
