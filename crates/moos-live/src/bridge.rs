@@ -178,6 +178,22 @@ fn json_channel(
         .expect("a JSON channel with a JSON schema builds")
 }
 
+/// The variables among `keys` that a `DB_VARSUMMARY` (a line per variable, its name first) no
+/// longer lists; none when the summary lists nothing (not a summary to go by).
+pub fn forgotten<'a>(summary: &str, keys: impl Iterator<Item = &'a Bytes>) -> Vec<Bytes> {
+    let listed: HashSet<&[u8]> = summary
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .map(str::as_bytes)
+        .collect();
+    if listed.is_empty() {
+        return Vec::new();
+    }
+    keys.filter(|k| !listed.contains(k.as_ref()))
+        .cloned()
+        .collect()
+}
+
 /// The page's settings, as `/config.json` serves them.
 fn page_config(cfg: &LiveConfig, ws: SocketAddr, community: &str) -> String {
     serde_json::json!({
@@ -285,21 +301,7 @@ impl Foxglove {
 
     /// Closes the channels of variables the DB no longer has.
     fn prune(&mut self, summary: &str) {
-        let listed: HashSet<&[u8]> = summary
-            .lines()
-            .filter_map(|l| l.split_whitespace().next())
-            .map(str::as_bytes)
-            .collect();
-        if listed.is_empty() {
-            return;
-        }
-        let gone: Vec<Bytes> = self
-            .vars
-            .keys()
-            .filter(|k| !listed.contains(k.as_ref()))
-            .cloned()
-            .collect();
-        for k in gone {
+        for k in forgotten(summary, self.vars.keys()) {
             if let Some(v) = self.vars.remove(&k) {
                 v.channel.close();
                 self.closed += 1;
@@ -523,5 +525,25 @@ impl MoosApp for Foxglove {
             let _ = s.ws.stop();
             s.runtime.shutdown_background();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_variable_the_db_no_longer_lists_is_forgotten() {
+        let keys = [Bytes::from_static(b"NAV_X"), Bytes::from_static(b"OLD")];
+        let summary = "NAV_X                21:00:01.000         uSimAUV              20.0Hz D  3.0\n\
+                       DB_TIME              21:00:01.000         MOOSDB_auv1          1.0Hz  D  1.0\n";
+        assert_eq!(
+            forgotten(summary, keys.iter()),
+            vec![Bytes::from_static(b"OLD")]
+        );
+        assert!(
+            forgotten("", keys.iter()).is_empty(),
+            "an empty summary forgets nothing"
+        );
     }
 }
