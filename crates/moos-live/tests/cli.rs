@@ -16,3 +16,29 @@ fn example_block_and_interface_print_and_exit() {
     let i = Command::new(exe).arg("--interface").output().unwrap();
     assert!(String::from_utf8_lossy(&i.stdout).contains("foxglove.sdk.v1"));
 }
+
+#[test]
+fn check_passes_a_good_block_and_names_the_line_of_a_bad_one() {
+    let exe = env!("CARGO_BIN_EXE_pFoxglove");
+    let dir = std::env::temp_dir().join(format!("pfoxglove-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, block: &str| {
+        let p = dir.join(name);
+        std::fs::write(
+            &p,
+            format!("ServerPort = 9000\nCommunity = auv1\n\nProcessConfig = pFoxglove\n{{\n{block}\n}}\n"),
+        )
+        .unwrap();
+        p
+    };
+    let good = write("good.moos", "  bind = 127.0.0.1:8765\n  allow_publish = DEPLOY");
+    let out = Command::new(exe).arg("--check").arg(&good).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && err.contains("configuration of pFoxglove OK"), "{err}");
+    let bad = write("bad.moos", "  AppTick = 20\n  bind = everywhere");
+    let out = Command::new(exe).arg("--check").arg(&bad).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.moos:7") && err.contains("bind"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
