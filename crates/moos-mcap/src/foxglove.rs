@@ -1,6 +1,8 @@
-//! The derived viewing channels, in Foxglove's well-known JSON schemas (`foxglove.PoseInFrame`,
-//! `foxglove.PosesInFrame`, `foxglove.LocationFix`, `foxglove.Log`), field for field as the
-//! Foxglove schemas define them. They are for viewing only: replay and conversion skip them.
+//! The derived viewing channels' records and schemas, in Foxglove's well-known JSON schemas
+//! (`foxglove.PoseInFrame`, `foxglove.PosesInFrame`, `foxglove.LocationFix`, `foxglove.Log`,
+//! `foxglove.SceneUpdate`), field for field as the Foxglove schemas define them
+//! ([`crate::derive`] computes them). They are for viewing only: replay and conversion skip
+//! them.
 
 use serde_json::{Value as Json, json};
 

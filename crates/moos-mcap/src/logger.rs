@@ -40,7 +40,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pLogMCAP
   WildCardOmitPattern = *_STATUS  // variables never logged (globs, comma separated; repeatable)
   queue_size   = 65536            // messages waiting for the writer thread before drops
   flush_period = 0.5              // wall seconds between flushes (at most 1)
-  derived_channels = true         // /nav/pose, /nav/path, /nav/fix, /log for Foxglove
+  derived_channels = true         // /nav/pose, /nav/path, /nav/fix, /scene, /log for Foxglove
   appcast_request  = true         // ask every app for AppCasts, so run warnings reach /log
 }"#;
 
