@@ -19,6 +19,117 @@ pub const HEIGHT: f64 = 50.0;
 /// solvable \[m\] (the robust margin of 1 m plus half a metre).
 pub const SOLVABLE_CLEARANCE: f64 = 1.5;
 
+/// Which generator makes the fields.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Family {
+    /// 10 to 22 obstacles of 0.8 to 4 m, placed independently (they may touch or overlap).
+    #[default]
+    Classic,
+    /// 25 to 40 smaller obstacles (0.8 to 2.8 m) with gaps of at least 2.5 m between any two
+    /// (between their bounding circles, so the true gap may be wider): a maze of narrow passages.
+    Dense,
+}
+
+impl Family {
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Classic => "classic",
+            Family::Dense => "dense",
+        }
+    }
+}
+
+/// Random field number `index` of `family` with seed `seed`.
+pub fn field_of(family: Family, seed: u64, index: usize) -> Scenario {
+    match family {
+        Family::Classic => field(seed, index),
+        Family::Dense => dense_field(seed, index),
+    }
+}
+
+/// The least gap between two obstacles of the dense family, between bounding circles \[m\].
+pub const DENSE_MIN_GAP: f64 = 2.5;
+
+/// A random obstacle centred at `c`: a circle of radius `circle` (range) with probability 0.65,
+/// else a convex polygon of 3 to 6 vertices on an ellipse of semi-axis `poly` (range).
+fn random_obstacle(
+    rng: &mut Rng,
+    c: Vec2,
+    circle: (f64, f64),
+    poly: (f64, f64),
+) -> Option<Obstacle> {
+    if rng.uniform(0.0, 1.0) < 0.65 {
+        return Some(Obstacle::Circle(
+            Circle::new(c, rng.uniform(circle.0, circle.1)).expect("radius > 0"),
+        ));
+    }
+    let k = 3 + (rng.next_u64() % 4) as usize;
+    let r = rng.uniform(poly.0, poly.1);
+    let rot = rng.uniform(0.0, std::f64::consts::TAU);
+    let stretch = rng.uniform(0.5, 1.0);
+    let vs = (0..k)
+        .map(|j| {
+            let a = rot + j as f64 * std::f64::consts::TAU / k as f64;
+            let (ca, sa) = (a.cos() * r, a.sin() * r * stretch);
+            c + Vec2::new(
+                ca * rot.cos() - sa * rot.sin(),
+                ca * rot.sin() + sa * rot.cos(),
+            )
+        })
+        .collect();
+    Polygon::new(vs).ok().map(Obstacle::Polygon)
+}
+
+/// The dense family: as [`field`]'s water-space, start and way-point, with 25 to 40 obstacles
+/// of 0.8 to 2.8 m kept [`DENSE_MIN_GAP`] apart (rejection sampling; a field that cannot take
+/// its count in 20 000 draws keeps what it has, which never happened on seeds 1 and 2).
+pub fn dense_field(seed: u64, index: usize) -> Scenario {
+    let mut rng = Rng::new(
+        (seed ^ 0x5DE5_E0F1_E1D5_0000) ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+    );
+    let start = Vec2::new(5.0, rng.uniform(15.0, 35.0));
+    let goal = Vec2::new(75.0, rng.uniform(15.0, 35.0));
+    let heading_deg = 90.0 + rng.uniform(-60.0, 60.0);
+    let n = 25 + (rng.next_u64() % 16) as usize;
+    let mut obstacles: Vec<ObstacleSpec> = Vec::with_capacity(n);
+    let mut draws = 0;
+    while obstacles.len() < n && draws < 20_000 {
+        draws += 1;
+        let c = Vec2::new(rng.uniform(13.0, 67.0), rng.uniform(1.0, 49.0));
+        let Some(o) = random_obstacle(&mut rng, c, (1.0, 3.0), (1.2, 3.4)) else {
+            continue;
+        };
+        if o.signed_distance(start) < 4.0 || o.signed_distance(goal) < 4.0 {
+            continue;
+        }
+        let r = o.bounding_radius();
+        let apart = obstacles.iter().all(|q| {
+            (q.obstacle.location() - c).norm() - q.obstacle.bounding_radius() - r >= DENSE_MIN_GAP
+        });
+        if apart {
+            obstacles.push(ObstacleSpec {
+                obstacle: o,
+                label: None,
+            });
+        }
+    }
+    Scenario {
+        name: Some(format!("dense-{seed}-{index}")),
+        profile: Profile::Paper,
+        dt: None,
+        t_max: Some(200.0),
+        obstacles,
+        vehicles: vec![VehicleSpec {
+            name: Some("auv".into()),
+            start,
+            heading_deg,
+            waypoints: vec![goal],
+        }],
+        settings: Vec::new(),
+        sweep: None,
+    }
+}
+
 /// Random field number `index` of the family `seed`.
 pub fn field(seed: u64, index: usize) -> Scenario {
     let mut rng = Rng::new(seed ^ (index as u64).wrapping_mul(0xA24B_AED4_963E_E407));
@@ -156,6 +267,10 @@ pub fn solvable_at(scn: &Scenario, clearance: f64) -> bool {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FieldStats {
     pub profile: String,
+    /// The field family's name.
+    pub family: String,
+    /// "yaw rate", or "heading (loop gain K 1/s)".
+    pub interface: String,
     pub fields: usize,
     pub solvable: usize,
     /// Solvable fields where the way-point was reached without collision.
@@ -203,8 +318,10 @@ impl fmt::Display for FieldStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "profile {}: {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, t_reach / t_lower_bound mean {:.3} (from {:.3} to {:.3}; over the drive alone {:.3}), yaw-command change {:.2} deg/s per m, heading-error sign changes {:.1} per run, chatter {} of {} steps (longest run {}); margin {} m: least clearance {:.2} m, {} fields under the margin; failed fields {:?}",
+            "profile {} ({}, {} fields): {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, t_reach / t_lower_bound mean {:.3} (from {:.3} to {:.3}; over the drive alone {:.3}), yaw-command change {:.2} deg/s per m, heading-error sign changes {:.1} per run, chatter {} of {} steps (longest run {}); margin {} m: least clearance {:.2} m, {} fields under the margin; failed fields {:?}",
             self.profile,
+            self.interface,
+            self.family,
             self.fields,
             self.solvable,
             self.succeeded,
@@ -265,6 +382,15 @@ pub struct FieldOptions {
     /// The water's and the navigation's disturbances (default: none); field `i` draws from
     /// seed `disturbance.seed + i`.
     pub disturbance: auv_sim::DisturbanceParams,
+    /// Which generator makes the fields.
+    pub family: Family,
+    /// The heading interface: the vehicle follows the guidance's heading command through a
+    /// heading loop of this gain \[1/s\] (`dynamics.heading_gain`), as uSimAUV's
+    /// `heading_control` and the Iver 2's front seat do. None: yaw-rate commands.
+    pub heading_gain: Option<f64>,
+    /// With the heading interface, command φ_c itself instead of the feed-forward heading
+    /// (`guidance.heading_feedforward = false`).
+    pub no_feedforward: bool,
 }
 
 /// [`evaluate`] with [`FieldOptions`].
@@ -282,7 +408,19 @@ pub fn evaluate_with(
         paths: false,
     };
     let one = |i: usize| -> anyhow::Result<Option<FieldOutcome>> {
-        let mut scn = field(seed, i);
+        let mut scn = field_of(opts_in.family, seed, i);
+        if let Some(k) = opts_in.heading_gain {
+            scn.settings.push((
+                "dynamics.heading_gain".into(),
+                crate::scenario::Setting::Number(k),
+            ));
+            if opts_in.no_feedforward {
+                scn.settings.push((
+                    "guidance.heading_feedforward".into(),
+                    crate::scenario::Setting::Bool(false),
+                ));
+            }
+        }
         if let Some(m) = margin {
             scn.settings.push((
                 "guidance.margin".into(),
@@ -367,6 +505,14 @@ pub fn evaluate_with(
     });
     let mut st = FieldStats {
         profile: profile_name(profile).into(),
+        family: opts_in.family.name().into(),
+        interface: match opts_in.heading_gain {
+            Some(k) if opts_in.no_feedforward => {
+                format!("heading, no feed-forward (loop gain {k} 1/s)")
+            }
+            Some(k) => format!("heading (loop gain {k} 1/s)"),
+            None => "yaw rate".into(),
+        },
         fields: count,
         ..Default::default()
     };
@@ -423,10 +569,11 @@ pub fn plot_fields(
     indices: &[usize],
     seed: u64,
     profile: Profile,
+    family: Family,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
     for &i in indices {
-        let scn = field(seed, i);
+        let scn = field_of(family, seed, i);
         let res = run_batch(
             &scn,
             profile,

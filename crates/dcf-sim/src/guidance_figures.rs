@@ -48,12 +48,7 @@ pub fn guidance_figures(out: &Path, fields: &[usize], seed: u64) -> Result<()> {
     let yaw: Vec<(f64, f64)> = (0..=180)
         .map(|k| {
             let e = (k as f64).to_radians();
-            // The steady value (no rate limit): start from the target itself.
-            let mut w = 0.0;
-            for _ in 0..1000 {
-                w = yaw_command(e, w, &p);
-            }
-            (k as f64, deg(w))
+            (k as f64, deg(yaw_command(e, &p)))
         })
         .collect();
     let prop: Vec<(f64, f64)> = (0..=60)

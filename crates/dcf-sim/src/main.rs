@@ -36,6 +36,21 @@ impl From<ProfileArg> for Profile {
     }
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum FamilyArg {
+    Classic,
+    Dense,
+}
+
+impl From<FamilyArg> for dcf_sim::fields::Family {
+    fn from(f: FamilyArg) -> Self {
+        match f {
+            FamilyArg::Classic => dcf_sim::fields::Family::Classic,
+            FamilyArg::Dense => dcf_sim::fields::Family::Dense,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scenario (every sweep value) and write its summary and trajectory.
@@ -104,6 +119,18 @@ enum Cmd {
         /// Navigation noise: position sigma [m] and heading sigma [deg], e.g. --nav-noise 0.3,1.
         #[arg(long, value_delimiter = ',', value_name = "METRES,DEGREES")]
         nav_noise: Vec<f64>,
+        /// The field generator: classic (10 to 22 obstacles) or dense (25 to 40, gaps down to
+        /// 2.5 m).
+        #[arg(long, value_enum, default_value = "classic")]
+        family: FamilyArg,
+        /// The heading interface: the vehicle follows the heading command with a heading loop
+        /// of this gain [1/s], as uSimAUV's heading_control (default: yaw-rate commands).
+        #[arg(long, value_name = "GAIN")]
+        heading_gain: Option<f64>,
+        /// With --heading-gain, command the chosen heading itself, without the feed-forward of
+        /// the planned turn.
+        #[arg(long, requires = "heading_gain")]
+        no_feedforward: bool,
     },
 }
 
@@ -217,7 +244,13 @@ fn main() -> Result<()> {
             current,
             current_sigma,
             nav_noise,
+            family,
+            heading_gain,
+            no_feedforward,
         } => {
+            if let Some(k) = heading_gain.filter(|k| !(*k > 0.0 && k.is_finite())) {
+                anyhow::bail!("--heading-gain must be a positive number of 1/s, got {k}");
+            }
             for (name, v) in [
                 ("--current EAST,NORTH", &current),
                 ("--nav-noise METRES,DEGREES", &nav_noise),
@@ -238,6 +271,9 @@ fn main() -> Result<()> {
                     seed: seed.wrapping_mul(1_000_003),
                     ..Default::default()
                 },
+                family: family.into(),
+                heading_gain,
+                no_feedforward,
             };
             let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {})?;
             println!("{stats}");
@@ -247,7 +283,7 @@ fn main() -> Result<()> {
                 } else {
                     plot
                 };
-                dcf_sim::fields::plot_fields(&dir, &which, seed, profile.into())?;
+                dcf_sim::fields::plot_fields(&dir, &which, seed, profile.into(), family.into())?;
             }
             Ok(())
         }

@@ -90,6 +90,14 @@ pub struct RunConfig {
     pub disturbance: auv_sim::DisturbanceParams,
     pub dt: f64,
     pub t_max: f64,
+    /// The heading interface (`dynamics.heading_gain` > 0): the vehicle follows the guidance's
+    /// heading command with a heading loop of this gain \[1/s\] on its own (true) heading, as
+    /// uSimAUV's `heading_control` and the Iver 2 front seat do. None: yaw-rate commands.
+    pub heading_gain: Option<f64>,
+    /// With the heading interface, command the heading with the feed-forward of the planned turn
+    /// (`dcf::command::feedforward_heading`, `guidance.heading_feedforward`, default true), or
+    /// else the heading φ_c itself.
+    pub heading_feedforward: bool,
 }
 
 const GUIDANCE_NUMBERS: &[&str] = &[
@@ -125,6 +133,7 @@ const DYNAMICS_NUMBERS: &[&str] = &[
     "a_max_kts_s",
     "w_max_deg_s",
     "alpha_max_deg_s2",
+    "heading_gain",
 ];
 
 fn number(v: &Value, field: &str) -> Result<f64, ScenarioError> {
@@ -308,7 +317,7 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                 _ => SpeedCmd::Proj,
             })
         }
-        ("guidance", "rotor_cutoff") => match v.as_bool() {
+        ("guidance", "rotor_cutoff" | "heading_feedforward") => match v.as_bool() {
             Some(b) => Setting::Bool(b),
             None => return err(field, format!("expected true or false, got {v}")),
         },
@@ -322,7 +331,13 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                 "guidance" => GUIDANCE_NUMBERS
                     .iter()
                     .copied()
-                    .chain(["occlusion", "yaw_law", "speed_cmd", "rotor_cutoff"])
+                    .chain([
+                        "occlusion",
+                        "yaw_law",
+                        "speed_cmd",
+                        "rotor_cutoff",
+                        "heading_feedforward",
+                    ])
                     .collect(),
                 "disturbance" => DISTURBANCE_NUMBERS.to_vec(),
                 _ => DYNAMICS_NUMBERS.to_vec(),
@@ -356,6 +371,14 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.yaw_law", Setting::YawLaw(y)) => g.yaw_law = *y,
         ("guidance.speed_cmd", Setting::SpeedCmd(c)) => g.speed_cmd = *c,
         ("guidance.rotor_cutoff", Setting::Bool(b)) => g.rotor_cutoff = *b,
+        ("guidance.heading_feedforward", Setting::Bool(b)) => cfg.heading_feedforward = *b,
+        ("dynamics.heading_gain", Setting::Number(x)) => {
+            cfg.heading_gain = match *x {
+                0.0 => None,
+                k if k > 0.0 => Some(k),
+                _ => return err(key, format!("must be >= 0 (0: yaw-rate commands), got {x}")),
+            }
+        }
         ("dynamics.t_v", Setting::Number(x)) => d.t_v = positive(*x, key)?,
         ("dynamics.zeta_v", Setting::Number(x)) => d.zeta_v = *x,
         ("dynamics.t_w", Setting::Number(x)) => d.t_w = positive(*x, key)?,
@@ -529,6 +552,8 @@ impl Scenario {
             disturbance: auv_sim::DisturbanceParams::default(),
             dt: self.dt.unwrap_or(0.1),
             t_max: self.t_max.unwrap_or(150.0),
+            heading_gain: None,
+            heading_feedforward: true,
         };
         for (k, s) in &self.settings {
             apply(&mut cfg, k, s)?;

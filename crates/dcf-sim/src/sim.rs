@@ -167,12 +167,31 @@ pub fn run(
             if cmd.escaping {
                 stats.escape_steps += 1;
             }
+            // The heading interface: the vehicle's own heading loop, on its true heading, follows
+            // the heading command (with the planned turn's feed-forward, from the heading the
+            // guidance saw).
+            let yaw_rate = match cfg.heading_gain {
+                Some(k) => {
+                    let target = if cfg.heading_feedforward {
+                        dcf::command::feedforward_heading(seen.heading, cmd.yaw_rate, k)
+                    } else {
+                        cmd.heading
+                    };
+                    auv_sim::heading_control(
+                        k,
+                        target,
+                        states[i].heading,
+                        cfg.guidance.limits.w_max,
+                    )
+                }
+                None => cmd.yaw_rate,
+            };
             let next = if disturbed {
                 let c = water[i].current();
                 water[i].advance(cfg.dt);
-                model.step_in_current(&states[i], cmd.speed, cmd.yaw_rate, c)
+                model.step_in_current(&states[i], cmd.speed, yaw_rate, c)
             } else {
-                model.step(&states[i], cmd.speed, cmd.yaw_rate)
+                model.step(&states[i], cmd.speed, yaw_rate)
             };
             path[i] += (next.position - states[i].position).norm();
             states[i] = next;

@@ -95,3 +95,74 @@ fn lower_bound_ratios_and_smoothness_are_measured() {
     assert!(wide.min_clearance > 1.8, "{wide}");
     assert_eq!(wide.mean_lb_ratio, 0.0, "no bound computed: {wide}");
 }
+
+/// The dense family: 25 to 40 obstacles, at least 2.5 m apart (bounding circles), seeded; the
+/// robust profile crosses its first fields without collision and keeps the margin.
+#[test]
+fn dense_family_is_dense_and_crossed() {
+    use dcf_sim::fields::{
+        DENSE_MIN_GAP, Family, FieldOptions, dense_field, evaluate_with, field_of,
+    };
+    for i in 0..50 {
+        let f = dense_field(SEED, i);
+        assert!(
+            (25..=40).contains(&f.obstacles.len()),
+            "field {i}: {}",
+            f.obstacles.len()
+        );
+        for (a, oa) in f.obstacles.iter().enumerate() {
+            for ob in &f.obstacles[a + 1..] {
+                let (p, q) = (&oa.obstacle, &ob.obstacle);
+                let gap = (p.location() - q.location()).norm()
+                    - p.bounding_radius()
+                    - q.bounding_radius();
+                assert!(gap >= DENSE_MIN_GAP - 1e-9, "field {i}: gap {gap}");
+            }
+        }
+    }
+    assert_eq!(field_of(Family::Dense, SEED, 3), dense_field(SEED, 3));
+    assert_ne!(dense_field(SEED, 3), dense_field(SEED, 4));
+    let opts = FieldOptions {
+        family: Family::Dense,
+        ..Default::default()
+    };
+    let st = evaluate_with(12, SEED, Profile::Robust, opts, |_| {}).unwrap();
+    eprintln!("{st}");
+    assert!(st.solvable >= 10, "{st}");
+    assert_eq!(st.collided, 0, "{st}");
+    assert_eq!(st.succeeded, st.solvable, "{st}");
+    assert!(
+        st.below_margin.is_empty() && st.min_clearance >= 1.0,
+        "{st}"
+    );
+}
+
+/// The heading interface: the vehicle's own heading loop follows the heading command. With the
+/// feed-forward of the planned turn and exact navigation, the loop turns at exactly the
+/// commanded yaw rate, so the runs are the yaw-rate runs (to rounding); without it, the loop steers to φ_c
+/// and the runs differ, still without collision.
+#[test]
+fn heading_interface_through_a_heading_loop() {
+    use dcf_sim::fields::{FieldOptions, evaluate_with};
+    let run = |heading_gain, no_feedforward| {
+        let opts = FieldOptions {
+            heading_gain,
+            no_feedforward,
+            ..Default::default()
+        };
+        evaluate_with(8, SEED, Profile::Robust, opts, |_| {}).unwrap()
+    };
+    let (yaw, ff, plain) = (
+        run(None, false),
+        run(Some(1.0), false),
+        run(Some(1.0), true),
+    );
+    eprintln!("{yaw}\n{ff}\n{plain}");
+    assert_eq!(ff.mean_t_reach, yaw.mean_t_reach, "{ff}");
+    // the same runs up to rounding (φ + ω/k, wrapped, then k·wrap(· − φ))
+    assert!((ff.min_clearance - yaw.min_clearance).abs() < 1e-6, "{ff}");
+    assert!(ff.interface.starts_with("heading"), "{ff}");
+    assert_ne!(plain.mean_t_reach, yaw.mean_t_reach, "{plain}");
+    assert_eq!(plain.collided, 0, "{plain}");
+    assert_eq!(plain.succeeded, plain.solvable, "{plain}");
+}

@@ -39,6 +39,22 @@ impl Command {
     }
 }
 
+/// The heading command for a vehicle whose heading loop has gain `loop_gain` \[1/s\] (a
+/// proportional autopilot `ω = k·wrap(φ_cmd − φ)`, as uSimAUV's `heading_control` and the Iver 2
+/// front seat run): `φ + ω_c/k`, the feed-forward of the planned turn. Such a loop, seeing the
+/// heading φ the guidance saw, then turns at exactly the commanded yaw rate ω_c (while
+/// `|ω_c| < k·π`), so the heading interface keeps the yaw command's braking limit.
+/// Wrapped to \[−π, π); a non-finite yaw rate or a gain ≤ 0 gives φ itself.
+#[inline]
+pub fn feedforward_heading(phi: f64, yaw_rate: f64, loop_gain: f64) -> f64 {
+    let h = phi + yaw_rate / loop_gain;
+    if loop_gain > 0.0 && h.is_finite() {
+        wrap(h)
+    } else {
+        phi
+    }
+}
+
 /// The measured velocity `v(k−1) = v·h`, `h = (cos φ, sin φ)` (inputs of eq 19).
 #[inline]
 pub fn measured_velocity(speed: f64, phi: f64) -> Vec2 {
@@ -91,4 +107,30 @@ pub fn yaw_rate_hfb(phi_c: f64, phi_prev: f64, omega_prev: f64, dt: f64) -> f64 
 #[inline]
 pub fn yaw_rate_literal(phi_c: f64, phi_c_prev: f64, omega_prev: f64, dt: f64) -> f64 {
     2.0 / dt * wrap(phi_c - phi_c_prev) - omega_prev
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The proportional loop `k·wrap(φ_cmd − φ)` fed the feed-forward heading turns at ω_c.
+    #[test]
+    fn feedforward_heading_gives_the_yaw_rate_through_a_p_loop() {
+        for &k in &[0.5, 1.0, 2.0] {
+            for &phi in &[-3.1, -1.0, 0.0, 0.7, 3.1] {
+                for &w in &[-0.66, -0.1, 0.0, 0.2, 0.66] {
+                    let h = feedforward_heading(phi, w, k);
+                    assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&h));
+                    let turned = k * wrap(h - phi);
+                    assert!(
+                        (turned - w).abs() < 1e-12,
+                        "k {k} phi {phi} w {w}: {turned}"
+                    );
+                }
+            }
+        }
+        assert_eq!(feedforward_heading(0.3, f64::NAN, 1.0), 0.3);
+        assert_eq!(feedforward_heading(0.3, 0.2, 0.0), 0.3);
+        assert_eq!(feedforward_heading(0.3, f64::INFINITY, 1.0), 0.3);
+    }
 }

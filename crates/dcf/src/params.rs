@@ -103,6 +103,12 @@ pub struct RobustParams {
     /// Length l of the repulsion limit `A⁻·(l/d')²` \[m\]: an obstacle's term
     /// equals the way-point's pull at `d' = l`.
     pub repulsion_length: f64,
+    /// Clearance the heading filter keeps beyond `margin` \[m\]: the turn's overshoot eats into it,
+    /// so that the vehicle itself stays `margin` clear.
+    pub clearance_buffer: f64,
+    /// How much nearer the preferred heading (\[rad\]) an admissible heading on the other side of
+    /// an obstacle must be before the search switches to that side.
+    pub side_hysteresis: f64,
 }
 
 impl Default for RobustParams {
@@ -110,7 +116,7 @@ impl Default for RobustParams {
         RobustParams {
             margin: 1.0,
             k_heading: 1.0,
-            yaw_brake_frac: 0.5,
+            yaw_brake_frac: 0.8,
             speed_brake_frac: 0.5,
             lag_time: 0.6,
             turn_exponent: 2.0,
@@ -118,9 +124,11 @@ impl Default for RobustParams {
             progress_min: 1.0,
             escape_time: 60.0,
             field_margin: 0.5,
-            look_ahead: 6.0,
-            heading_step: 10f64.to_radians(),
+            look_ahead: 8.0,
+            heading_step: 3f64.to_radians(),
             repulsion_length: 2.0,
+            clearance_buffer: 0.15,
+            side_hysteresis: 15f64.to_radians(),
         }
     }
 }
@@ -192,8 +200,8 @@ impl GuidanceParams {
     /// The robust profile (docs/guidance.md).
     pub fn robust() -> Self {
         GuidanceParams {
-            a_s: 1.0,
-            a_r: 1.0,
+            a_s: 0.25,
+            a_r: 0.25,
             rotor_cutoff: true,
             law: Law::Robust,
             ..Self::paper()
@@ -271,6 +279,8 @@ impl GuidanceParams {
         pos("robust.look_ahead", rp.look_ahead)?;
         pos("robust.heading_step", rp.heading_step)?;
         pos("robust.repulsion_length", rp.repulsion_length)?;
+        nonneg("robust.clearance_buffer", rp.clearance_buffer)?;
+        nonneg("robust.side_hysteresis", rp.side_hysteresis)?;
         Ok(())
     }
 }

@@ -25,13 +25,16 @@ pub struct RobustState {
     pub escape_elapsed: f64,
     /// `best` when the escape started \[m\].
     pub escape_entry: f64,
-    /// Previous yaw-rate command \[rad/s\] (the command is rate limited).
+    /// Previous yaw-rate command \[rad/s\].
     pub omega_cmd: f64,
     /// Side (+1 counter-clockwise) searched first for an admissible heading
     /// (hysteresis: the last side that worked).
     pub side: f64,
     /// The heading chosen at the previous sample \[rad\] (NaN before the first).
     pub chosen: f64,
+    /// The heading the yaw command steers to \[rad\] (NaN before the first): the chosen one,
+    /// with its steps of one or two search steps smoothed over a few samples.
+    pub target: f64,
     /// Adaptive factor on the obstacle terms: halved at each local minimum,
     /// 1 again at the next way-point.
     pub gain: f64,
@@ -48,6 +51,7 @@ impl Default for RobustState {
             omega_cmd: 0.0,
             side: 1.0,
             chosen: f64::NAN,
+            target: f64::NAN,
             gain: 1.0,
         }
     }
@@ -67,19 +71,18 @@ impl RobustState {
 
 /// Heading controller (replaces eq 21 in the robust law): `ω = sign(e)·min(k·|e|, sqrt(2·f·α_max·|e|), w_max)`
 /// (proportional near the target heading, braking-limited so the yaw
-/// acceleration limit can stop the turn in time), then rate limited to
-/// `α_max·T` per sample from the previous command.
+/// acceleration limit can stop the turn in time). The command is not rate limited: the
+/// vehicle's yaw lag saturates its own yaw acceleration, and limiting the command as well only
+/// delays every turn.
 #[inline]
-pub fn yaw_command(e: f64, omega_prev_cmd: f64, p: &GuidanceParams) -> f64 {
+pub fn yaw_command(e: f64, p: &GuidanceParams) -> f64 {
     let rp = &p.robust;
     let lim = &p.limits;
     let mag = (rp.k_heading * e.abs())
         .min((2.0 * rp.yaw_brake_frac * lim.alpha_max * e.abs()).sqrt())
         .min(lim.w_max);
     let want = mag.copysign(e);
-    let step = lim.alpha_max * p.dt;
-    want.clamp(omega_prev_cmd - step, omega_prev_cmd + step)
-        .clamp(-lim.w_max, lim.w_max)
+    want.clamp(-lim.w_max, lim.w_max)
 }
 
 /// The clearance field (eq 3 minimised over the features): signed distance from `x` to the nearest sensed
@@ -271,7 +274,7 @@ where
     // Admissible heading nearest the preferred one. Inside the margin already,
     // a heading is admissible when it does not lose clearance.
     let here = nearest.map_or(f64::INFINITY, |c| c.d);
-    let keep = rp.margin.min(here - 0.05);
+    let keep = (rp.margin + rp.clearance_buffer).min(here - 0.05);
     // Escaping, look twice as far: a pocket shorter than that is not entered.
     let look = if st.escape_side.is_some() {
         2.0 * rp.look_ahead
@@ -298,12 +301,31 @@ where
         chosen = st.chosen;
         best_free = need;
     }
+    // Return to the preferred heading at most one search step per sample: a ray that grazes an
+    // obstacle's edge is free at one sample and blocked at the next, and jumping back and forth
+    // would make the yaw command chatter at the sample rate.
+    if best_free >= need && st.chosen.is_finite() {
+        let back = wrap(chosen - st.chosen);
+        if back.abs() > rp.heading_step {
+            let a = st.chosen + rp.heading_step.copysign(back);
+            if free(a) >= need {
+                chosen = a;
+            }
+        }
+    }
     if best_free < need {
         let n = (std::f64::consts::PI / rp.heading_step).ceil() as usize;
+        // Side hysteresis: the other side is searched `lag` steps behind the side that worked
+        // last, so that with an obstacle dead ahead the heading does not flip from one side
+        // to the other as their edges move.
+        let lag = (rp.side_hysteresis / rp.heading_step).round() as usize;
         let mut found = false;
-        'search: for k in 1..=n {
-            for s in [st.side, -st.side] {
-                let a = phi_p + s * k as f64 * rp.heading_step;
+        'search: for k in 1..=n + lag {
+            for (s, j) in [(st.side, k), (-st.side, k.saturating_sub(lag))] {
+                if j == 0 || j > n {
+                    continue;
+                }
+                let a = phi_p + s * j as f64 * rp.heading_step;
                 let f = free(a);
                 if f >= need {
                     chosen = a;
@@ -322,8 +344,23 @@ where
         }
     }
     st.chosen = chosen;
-    let e = wrap(chosen - phi);
-    let omega = yaw_command(e, st.omega_cmd, p);
+    // The search's headings are quantised: as an obstacle's edge sweeps by, the chosen heading
+    // moves in steps of `heading_step` every few samples, and the yaw command would ripple at
+    // the sample rate. Steps of up to two search steps are smoothed (half of what is left at
+    // each sample); a larger change is a new decision, followed at once.
+    let target = if st.target.is_finite() {
+        let d = wrap(chosen - st.target);
+        if d.abs() <= 2.0 * rp.heading_step {
+            st.target + 0.5 * d
+        } else {
+            chosen
+        }
+    } else {
+        chosen
+    };
+    st.target = target;
+    let e = wrap(target - phi);
+    let omega = yaw_command(e, p);
     st.omega_cmd = omega;
 
     // Speed: brake within the free distance ahead (after the lag's delay), and

@@ -111,17 +111,16 @@ proptest! {
         let p = GuidanceParams::robust();
         let lim = p.limits;
         let mut g = Guidance::new(p, vec![wp], 0.0).unwrap();
-        let mut prev: Option<f64> = None;
         for (x, heading, speed, yaw_rate) in states {
             let st = MeasuredState { position: x, heading, speed, accel: 0.0, yaw_rate };
             let c = g.step(&st, obs.iter(), std::iter::empty());
             prop_assert!(all_finite(&c));
             prop_assert!((0.0..=lim.v_max).contains(&c.speed));
             prop_assert!(c.yaw_rate.abs() <= lim.w_max);
-            if let Some(w) = prev {
-                prop_assert!((c.yaw_rate - w).abs() <= lim.alpha_max * p.dt * (1.0 + 1e-12));
-            }
-            prev = Some(c.yaw_rate);
+            // never faster than the yaw-acceleration limit can stop the turn (the yaw lag
+            // saturates the rate of change itself): |ω| ≤ √(2·f·α_max·π)
+            let stop = (2.0 * p.robust.yaw_brake_frac * lim.alpha_max * std::f64::consts::PI).sqrt();
+            prop_assert!(c.yaw_rate.abs() <= stop * (1.0 + 1e-12));
         }
     }
 

@@ -50,6 +50,8 @@ pub const KEYS: &[&str] = &[
     "look_ahead",
     "heading_step",
     "repulsion_length",
+    "clearance_buffer",
+    "side_hysteresis",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -70,8 +72,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   tick_marks = true               // post DCF_TICK (what each tick used) before its commands, and DCF_SUBSCRIBED
 
   // The control functions (eqs 6-16)
-  a_s = 2.1389                    // A_s+ [m], stator repulsion
-  a_r = 2.1389                    // A_r+ [m], rotor repulsion
+  a_s = 2.1389                    // A_s+ [m], stator repulsion (default: 2.1389 paper, 0.25 robust)
+  a_r = 2.1389                    // A_r+ [m], rotor repulsion (default: 2.1389 paper, 0.25 robust)
   a_minus = 1.0                   // A- [m/s^2], way-point attraction
   r = 3.0                         // [m], way-point quadratic zone
   d0 = 1.5                        // [m], way-point potential offset (does not change the motion)
@@ -98,7 +100,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   // The robust law (docs/guidance.md)
   margin = 1.0                    // m added to every obstacle
   k_heading = 1.0                 // 1/s
-  yaw_brake_frac = 0.5
+  yaw_brake_frac = 0.8
   speed_brake_frac = 0.5
   lag_time = 0.6                  // s
   turn_exponent = 2.0
@@ -106,9 +108,11 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   progress_min = 1.0              // m
   escape_time = 60                // s before trying the other side
   field_margin = 0.5              // m, margin inside the control functions
-  look_ahead = 6.0                // m of free water a heading needs to be admissible
-  heading_step = 10               // deg, step of the admissible-heading search
+  look_ahead = 8.0                // m of free water a heading needs to be admissible
+  heading_step = 3                // deg, step of the admissible-heading search
   repulsion_length = 2.0          // m, an obstacle's push equals the way-point's pull at this distance
+  clearance_buffer = 0.15         // m the heading filter keeps beyond margin, for the turn's overshoot
+  side_hysteresis = 15            // deg nearer the preferred heading the other side of an obstacle must be
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -306,6 +310,12 @@ impl GuideConfig {
             rp.heading_step.to_degrees(),
         )?);
         rp.repulsion_length = positive(block, "repulsion_length", rp.repulsion_length)?;
+        rp.clearance_buffer = nonneg(block, "clearance_buffer", rp.clearance_buffer)?;
+        rp.side_hysteresis = deg_to_rad(nonneg(
+            block,
+            "side_hysteresis",
+            rp.side_hysteresis.to_degrees(),
+        )?);
         if let Err(e) = p.validate() {
             return Err(MissionError::BadValue {
                 at: block.at.clone(),
