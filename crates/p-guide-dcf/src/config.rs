@@ -17,6 +17,7 @@ pub const KEYS: &[&str] = &[
     "comms_timeout",
     "peer_max_speed",
     "tick_marks",
+    "heading_loop_gain",
     "a_s",
     "a_r",
     "a_minus",
@@ -70,6 +71,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
                                   //    and an unheard vehicle's region is kept, not forgotten
   peer_max_speed = 3.0            // kt another vehicle can go: its last report grows by this x its age
   tick_marks = true               // post DCF_TICK (what each tick used) before its commands, and DCF_SUBSCRIBED
+  heading_loop_gain = 1.0         // 1/s of the heading loop that follows DESIRED_HEADING (uSimAUV's heading_gain,
+                                  //   the front seat's): DESIRED_HEADING = heading + yaw-rate command / gain, so
+                                  //   that loop turns at the commanded rate; 0: DESIRED_HEADING = phi_c itself
 
   // The control functions (eqs 6-16)
   a_s = 2.1389                    // A_s+ [m], stator repulsion (default: 2.1389 paper, 0.25 robust)
@@ -133,7 +137,8 @@ Subscribes:
 Publishes:
   DESIRED_SPEED      double  m/s     surge-speed command (0 when stopped or nav is stale)
   DESIRED_YAWRATE    double  deg/s   yaw-rate command, clockwise positive
-  DESIRED_HEADING    double  deg     commanded heading phi_c as a compass heading, for pMarinePID / the Iver 2 front seat
+  DESIRED_HEADING    double  deg     compass heading for pMarinePID / the Iver 2 front seat / uSimAUV's heading loop:
+                                     heading + DESIRED_YAWRATE / heading_loop_gain (0: phi_c itself)
   DCF_WPT_INDEX      double          index of the active way-point
   DCF_STATUS         string          state=,wpt=,of=,dist=,speed_cmd=,contacts=,escaping=,profile=
   DCF_COMPLETE       string          "true" once the last way-point is reached
@@ -166,6 +171,10 @@ pub struct GuideConfig {
     pub peer_max_speed: f64,
     /// Post a `DCF_TICK` marker every tick (what the tick used), for an exact replay.
     pub tick_marks: bool,
+    /// Gain \[1/s\] of the heading loop that follows DESIRED_HEADING: with `k > 0`,
+    /// DESIRED_HEADING is the feed-forward heading `φ + ω_c/k` (dcf::command::feedforward_heading),
+    /// with 0 the commanded heading φ_c itself.
+    pub heading_loop_gain: f64,
 }
 
 fn num(
@@ -344,6 +353,7 @@ impl GuideConfig {
             comms_timeout: nonneg(block, "comms_timeout", 0.0)?,
             peer_max_speed: nonneg(block, "peer_max_speed", p.limits.v_max / KNOT)? * KNOT,
             tick_marks: block.get_bool("tick_marks")?.unwrap_or(true),
+            heading_loop_gain: nonneg(block, "heading_loop_gain", 1.0)?,
         })
     }
 }

@@ -819,7 +819,12 @@ impl GuideCore {
         self.stop_published = false;
         ctx.notify("DESIRED_SPEED", cmd.speed);
         ctx.notify("DESIRED_YAWRATE", paper_rate_to_compass_deg_s(cmd.yaw_rate));
-        ctx.notify("DESIRED_HEADING", paper_to_compass_deg(cmd.heading));
+        // A heading loop of gain k fed φ + ω_c/k turns at ω_c (the turn's feed-forward).
+        let heading = match self.cfg.heading_loop_gain {
+            k if k > 0.0 => dcf::command::feedforward_heading(state.heading, cmd.yaw_rate, k),
+            _ => cmd.heading,
+        };
+        ctx.notify("DESIRED_HEADING", paper_to_compass_deg(heading));
         self.last_cmd = Some(cmd);
         self.publish_views(ctx);
         self.publish_status(ctx, dist);

@@ -65,6 +65,10 @@ struct Loop {
     yaw_cmd: f64,
     t: f64,
     published: Vec<(String, Value)>,
+    /// Follow DESIRED_HEADING with a heading loop of this gain (uSimAUV's heading_control)
+    /// instead of DESIRED_YAWRATE.
+    heading_loop: Option<f64>,
+    heading_cmd: f64,
 }
 
 impl Loop {
@@ -83,6 +87,8 @@ impl Loop {
             yaw_cmd: 0.0,
             t,
             published: Vec::new(),
+            heading_loop: None,
+            heading_cmd: f64::NAN,
         }
     }
 
@@ -105,13 +111,25 @@ impl Loop {
         if let Some(v) = double(&out, "DESIRED_YAWRATE") {
             self.yaw_cmd = compass_rate_deg_s_to_paper(v);
         }
+        if let Some(v) = double(&out, "DESIRED_HEADING") {
+            self.heading_cmd = v;
+        }
         for (k, v) in &out {
             if let Value::Double(d) = v {
                 assert!(d.is_finite(), "{k} = {d} published");
             }
         }
         self.published.extend(out);
-        self.state = self.vehicle.step(&self.state, self.speed_cmd, self.yaw_cmd);
+        let yaw = match self.heading_loop {
+            Some(k) if self.heading_cmd.is_finite() => auv_sim::heading_control(
+                k,
+                dcf_moos::nav::compass_deg_to_paper(self.heading_cmd),
+                self.state.heading,
+                38f64.to_radians(),
+            ),
+            _ => self.yaw_cmd,
+        };
+        self.state = self.vehicle.step(&self.state, self.speed_cmd, yaw);
         self.t += 0.1;
     }
 }
@@ -549,4 +567,57 @@ fn the_vehicle_keeps_clear_of_a_silent_vehicle_region() {
         l.state.position
     );
     assert!(min_clear > 0.9, "{min_clear} m from the grown region");
+}
+
+/// DESIRED_HEADING carries the turn's feed-forward (NAV_HEADING + DESIRED_YAWRATE / k), so a
+/// vehicle whose heading loop of gain k follows it gets around the contact as the yaw-rate
+/// commands would take it.
+#[test]
+fn a_heading_loop_follows_desired_heading_around_a_contact() {
+    let body = "waypoints = pts={30,0:30,20}\nactive_at_start = true\nresume = false\nheading_loop_gain = 2";
+    let mut l = Loop::new(body, Vec2::new(0.0, 0.0), 0.0);
+    l.heading_loop = Some(2.0);
+    let rock = msg("SONAR_CONTACT", "x=15,y=0.5,radius=2,label=rock");
+    let mut min_clear = f64::INFINITY;
+    let mut checked = 0;
+    for _ in 0..3000 {
+        let nav_heading = paper_to_compass_deg(l.state.heading);
+        l.published.clear();
+        l.tick(true, std::slice::from_ref(&rock));
+        if let (Some(h), Some(r)) = (
+            double(&l.published, "DESIRED_HEADING"),
+            double(&l.published, "DESIRED_YAWRATE"),
+        ) {
+            let want = (nav_heading + r / 2.0).rem_euclid(360.0);
+            let diff = (h - want + 540.0).rem_euclid(360.0) - 180.0;
+            assert!(diff.abs() < 1e-6, "DESIRED_HEADING {h}, want {want}");
+            checked += 1;
+        }
+        min_clear = min_clear.min((l.state.position - Vec2::new(15.0, 0.5)).norm() - 2.0);
+        if l.core.state() == GuideState::Complete {
+            break;
+        }
+    }
+    assert_eq!(
+        l.core.state(),
+        GuideState::Complete,
+        "at {:?}",
+        l.state.position
+    );
+    assert!(checked > 100, "{checked}");
+    assert!(min_clear >= 1.0, "clearance {min_clear}");
+    // heading_loop_gain = 0: DESIRED_HEADING is phi_c, not the feed-forward
+    let mut l = Loop::new(
+        "waypoints = pts={0,30}\nactive_at_start = true\nresume = false\nheading_loop_gain = 0",
+        Vec2::new(0.0, 0.0),
+        0.0,
+    );
+    for _ in 0..3 {
+        l.tick(true, &[]);
+    }
+    let h = double(&l.published, "DESIRED_HEADING").unwrap();
+    assert!(
+        (h - 0.0).abs() < 1e-6 || (h - 360.0).abs() < 1e-6,
+        "phi_c north: {h}"
+    );
 }
