@@ -600,3 +600,63 @@ pub fn plot_fields(
     }
     Ok(())
 }
+
+/// One generated field for a run on the bus: the obstacle file uSimAUV reads
+/// (docs/obstacles.md) and a JSON description (start, heading, way-point, obstacles, whether it
+/// is solvable at `margin + 0.5`, and its lower bound at `margin`).
+pub fn export_field(family: Family, seed: u64, index: usize, margin: f64) -> (String, String) {
+    use std::fmt::Write;
+    let scn = field_of(family, seed, index);
+    let v = &scn.vehicles[0];
+    let mut file = format!(
+        "// {} field {index} of seed {seed} (dcf-sim field)\n",
+        family.name()
+    );
+    let mut shapes = Vec::new();
+    for (k, o) in scn.obstacles.iter().enumerate() {
+        match &o.obstacle {
+            Obstacle::Circle(c) => {
+                let _ = writeln!(
+                    file,
+                    "circle = x={},y={},radius={},label=ob_{k}",
+                    c.center.x, c.center.y, c.radius
+                );
+                shapes.push(serde_json::json!({"circle": [c.center.x, c.center.y, c.radius]}));
+            }
+            Obstacle::Polygon(p) => {
+                let pts: Vec<String> = p
+                    .vertices()
+                    .iter()
+                    .map(|q| format!("{},{}", q.x, q.y))
+                    .collect();
+                let _ = writeln!(file, "polygon = pts={{{}}},label=ob_{k}", pts.join(":"));
+                let vs: Vec<[f64; 2]> = p.vertices().iter().map(|q| [q.x, q.y]).collect();
+                shapes.push(serde_json::json!({ "polygon": vs }));
+            }
+        }
+    }
+    let limits = dcf::GuidanceParams::robust().limits;
+    let lb = crate::lower_bound::lower_bound(
+        &scn.obstacle_list(),
+        v.start,
+        v.heading_deg,
+        &v.waypoints,
+        margin,
+        1.0,
+        &limits,
+        0.25,
+    );
+    let json = serde_json::json!({
+        "family": family.name(),
+        "seed": seed,
+        "index": index,
+        "start": [v.start.x, v.start.y],
+        "heading_deg": v.heading_deg,
+        "goal": [v.waypoints[0].x, v.waypoints[0].y],
+        "margin": margin,
+        "solvable": solvable_at(&scn, margin + 0.5),
+        "t_lower_bound": lb.as_ref().map(|b| b.time),
+        "obstacles": shapes,
+    });
+    (file, json.to_string())
+}

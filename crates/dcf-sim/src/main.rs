@@ -88,6 +88,24 @@ enum Cmd {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Writes generated fields for runs on the bus: FIELD-I.txt (uSimAUV's obstacle file) and
+    /// FIELD-I.json (start, heading, way-point, obstacles, solvability, lower bound).
+    Field {
+        #[arg(long, value_enum, default_value = "classic")]
+        family: FamilyArg,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The first field's index.
+        #[arg(long, default_value_t = 0)]
+        first: usize,
+        #[arg(long, default_value_t = 1)]
+        count: usize,
+        /// The margin of the solvability test (at margin + 0.5 m) and the lower bound [m].
+        #[arg(long, default_value_t = 1.0)]
+        margin: f64,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Success rate and collisions on seeded random cluttered fields.
     Fields {
         #[arg(long, default_value_t = 300)]
@@ -232,6 +250,23 @@ fn main() -> Result<()> {
         Cmd::PaperStudy { missions, out } => dcf_sim::study::paper_study(&missions, &out),
         Cmd::GuidanceFigures { out, fields, seed } => {
             dcf_sim::guidance_figures::guidance_figures(&out, &fields, seed)
+        }
+        Cmd::Field {
+            family,
+            seed,
+            first,
+            count,
+            margin,
+            out,
+        } => {
+            for i in first..first + count {
+                let family: dcf_sim::fields::Family = family.into();
+                let (file, json) = dcf_sim::fields::export_field(family, seed, i, margin);
+                let name = format!("{}-{i}", family.name());
+                write(&out.join(format!("{name}.txt")), &file)?;
+                write(&out.join(format!("{name}.json")), &(json + "\n"))?;
+            }
+            Ok(())
         }
         Cmd::Fields {
             count,

@@ -317,10 +317,12 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                 _ => SpeedCmd::Proj,
             })
         }
-        ("guidance", "rotor_cutoff" | "heading_feedforward") => match v.as_bool() {
-            Some(b) => Setting::Bool(b),
-            None => return err(field, format!("expected true or false, got {v}")),
-        },
+        ("guidance", "rotor_cutoff" | "heading_feedforward" | "estimate_current") => {
+            match v.as_bool() {
+                Some(b) => Setting::Bool(b),
+                None => return err(field, format!("expected true or false, got {v}")),
+            }
+        }
         ("guidance", k) if GUIDANCE_NUMBERS.contains(&k) => Setting::Number(number(v, &field)?),
         ("dynamics", k) if DYNAMICS_NUMBERS.contains(&k) => Setting::Number(number(v, &field)?),
         ("disturbance", k) if DISTURBANCE_NUMBERS.contains(&k) => {
@@ -337,6 +339,7 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                         "speed_cmd",
                         "rotor_cutoff",
                         "heading_feedforward",
+                        "estimate_current",
                     ])
                     .collect(),
                 "disturbance" => DISTURBANCE_NUMBERS.to_vec(),
@@ -372,6 +375,7 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.speed_cmd", Setting::SpeedCmd(c)) => g.speed_cmd = *c,
         ("guidance.rotor_cutoff", Setting::Bool(b)) => g.rotor_cutoff = *b,
         ("guidance.heading_feedforward", Setting::Bool(b)) => cfg.heading_feedforward = *b,
+        ("guidance.estimate_current", Setting::Bool(b)) => g.robust.estimate_current = *b,
         ("dynamics.heading_gain", Setting::Number(x)) => {
             cfg.heading_gain = match *x {
                 0.0 => None,

@@ -261,3 +261,52 @@ fn a_current_and_navigation_noise_disturb_the_run() {
         "{bad}"
     );
 }
+
+/// `dcf-sim field` writes each field as uSimAUV's obstacle file (read back by the same parser
+/// uSimAUV and pGuideDCF use) and a JSON description for runs on the bus.
+#[test]
+fn field_exports_obstacle_files_for_the_bus() {
+    let out = tmpdir("field");
+    let st = bin()
+        .args([
+            "field", "--family", "dense", "--seed", "1", "--first", "3", "--count", "2", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    for i in [3, 4] {
+        let scn = dcf_sim::fields::dense_field(1, i);
+        let path = out.join(format!("dense-{i}.txt"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let read = dcf_moos::obstacle_file::parse_obstacles(&text, &path).unwrap();
+        assert_eq!(read.len(), scn.obstacles.len());
+        for (a, b) in read.iter().zip(&scn.obstacles) {
+            for p in [dcf::Vec2::new(40.0, 25.0), dcf::Vec2::new(10.0, 3.0)] {
+                let (da, db) = (a.obstacle.signed_distance(p), b.obstacle.signed_distance(p));
+                assert!((da - db).abs() < 1e-9, "{da} {db}");
+            }
+        }
+        let j: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("dense-{i}.json"))).unwrap(),
+        )
+        .unwrap();
+        let v = &scn.vehicles[0];
+        assert_eq!(j["start"][0].as_f64().unwrap(), v.start.x);
+        assert_eq!(j["goal"][1].as_f64().unwrap(), v.waypoints[0].y);
+        assert_eq!(j["heading_deg"].as_f64().unwrap(), v.heading_deg);
+        assert_eq!(
+            j["obstacles"].as_array().unwrap().len(),
+            scn.obstacles.len()
+        );
+        assert_eq!(
+            j["solvable"].as_bool().unwrap(),
+            dcf_sim::fields::solvable_at(&scn, 1.5)
+        );
+        assert!(j["t_lower_bound"].as_f64().unwrap() > 70.0 / 1.6);
+    }
+}

@@ -166,3 +166,59 @@ fn heading_interface_through_a_heading_loop() {
     assert_eq!(plain.collided, 0, "{plain}");
     assert_eq!(plain.succeeded, plain.solvable, "{plain}");
 }
+
+/// In a current of 0.3 m/s across the way with navigation noise, the robust law estimates the
+/// current (dcf::current) and steers and checks its rays along the ground track: no collision.
+#[test]
+fn robust_profile_keeps_clear_in_a_current() {
+    use dcf_sim::fields::{FieldOptions, evaluate_with};
+    let opts = FieldOptions {
+        disturbance: auv_sim::DisturbanceParams {
+            current: dcf::Vec2::new(0.0, 0.3),
+            current_sigma: 0.05,
+            position_sigma: 0.3,
+            heading_sigma_deg: 1.0,
+            seed: 11,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let st = evaluate_with(20, SEED, Profile::Robust, opts, |_| {}).unwrap();
+    eprintln!("{st}");
+    assert_eq!(st.collided, 0, "{st}");
+    assert!(st.succeeded + 1 >= st.solvable, "{st}");
+}
+
+/// One obstacle beside the way and a current of 0.4 m/s across it, toward the obstacle: with
+/// the current estimated the vehicle crabs along its way and keeps its margin; told to ignore
+/// the current (`guidance.estimate_current = false`), it is set off its way, keeps re-aiming,
+/// and arrives more than 10 % later on a longer path.
+#[test]
+fn the_current_estimate_crabs_along_the_way() {
+    let run = |estimate: bool| {
+        let text = format!(
+            r#"{{"name": "cross-current", "profile": "robust", "t_max": 80,
+              "obstacles": [{{"type": "circle", "center": [25, -3.2], "radius": 2}}],
+              "vehicles": [{{"start": [0, 0], "heading_deg": 90, "waypoints": [[50, 0]]}}],
+              "guidance": {{"estimate_current": {estimate}}},
+              "disturbance": {{"current_north": -0.4}}}}"#
+        );
+        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
+        let opts = dcf_sim::batch::BatchOptions {
+            csv: false,
+            csv_t_max: 0.0,
+            paths: false,
+        };
+        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
+        res.summary.runs[0].vehicles[0].clone()
+    };
+    let (with, without) = (run(true), run(false));
+    assert!(with.reached && !with.collided, "{with:?}");
+    assert!(with.min_clearance.unwrap() >= 1.0, "{with:?}");
+    assert!(without.reached, "{without:?}");
+    assert!(
+        with.t_reach.unwrap() < 0.9 * without.t_reach.unwrap()
+            && with.path_length < without.path_length,
+        "{with:?} {without:?}"
+    );
+}

@@ -7,6 +7,7 @@ use crate::command::{
     Command, heading_command, measured_acceleration, measured_velocity, speed_norm, speed_proj,
     velocity_command, yaw_rate_hfb, yaw_rate_literal,
 };
+use crate::current::CurrentEstimator;
 use crate::error::ParamError;
 use crate::features::Obstacle;
 use crate::frames::heading_vector;
@@ -47,6 +48,7 @@ pub struct Guidance {
     active: usize,
     memory: Memory,
     robust: RobustState,
+    current: CurrentEstimator,
 }
 
 impl Guidance {
@@ -86,6 +88,7 @@ impl Guidance {
                 phi_c: initial_heading,
             },
             robust: RobustState::default(),
+            current: CurrentEstimator::new(params.limits.v_max),
         })
     }
 
@@ -186,16 +189,28 @@ impl Guidance {
                     escaping: false,
                 }
             }
-            Law::Robust => robust::step(
-                p,
-                &mut self.robust,
-                state.position,
-                state.heading,
-                state.speed,
-                x_wp,
-                obstacles,
-                others,
-            ),
+            Law::Robust => {
+                let current = if p.robust.estimate_current {
+                    self.current.update(
+                        state.position,
+                        heading_vector(state.heading) * state.speed,
+                        p.dt,
+                    )
+                } else {
+                    Vec2::zeros()
+                };
+                robust::step(
+                    p,
+                    &mut self.robust,
+                    state.position,
+                    state.heading,
+                    state.speed,
+                    x_wp,
+                    current,
+                    obstacles,
+                    others,
+                )
+            }
         };
         cmd.waypoint = Some(self.active);
         self.memory = Memory {

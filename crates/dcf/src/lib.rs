@@ -26,6 +26,7 @@
 pub mod acceleration;
 pub mod command;
 pub mod control;
+pub mod current;
 pub mod error;
 pub mod features;
 pub mod frames;

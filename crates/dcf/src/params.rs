@@ -109,6 +109,9 @@ pub struct RobustParams {
     /// How much nearer the preferred heading (\[rad\]) an admissible heading on the other side of
     /// an obstacle must be before the search switches to that side.
     pub side_hysteresis: f64,
+    /// Estimate the water current from the navigated track (crate::current) and steer and check
+    /// rays along the ground track it gives.
+    pub estimate_current: bool,
 }
 
 impl Default for RobustParams {
@@ -129,6 +132,7 @@ impl Default for RobustParams {
             repulsion_length: 2.0,
             clearance_buffer: 0.15,
             side_hysteresis: 15f64.to_radians(),
+            estimate_current: true,
         }
     }
 }

@@ -161,6 +161,7 @@ pub fn step<'a, I, J>(
     phi: f64,
     speed: f64,
     x_wp: Vec2,
+    current: Vec2,
     obstacles: I,
     others: J,
 ) -> Command
@@ -270,6 +271,28 @@ where
     } else {
         phi
     };
+    // In a current ĉ (crate::current), heading a moves the vehicle over the ground along
+    // v·h(a) + ĉ, with v at least half the speed limit (the speed it is about to have): the
+    // preferred heading is crabbed so that the ground track, not the bow, points along the
+    // preferred direction, and every ray below follows a ground track.
+    let v_ref = speed.max(0.5 * p.limits.v_max);
+    let drift = current.norm_squared() > 0.0;
+    let phi_p = if drift {
+        let u = heading_vector(phi_p);
+        let across = (u.x * current.y - u.y * current.x) / v_ref;
+        phi_p - across.clamp(-1.0, 1.0).asin()
+    } else {
+        phi_p
+    };
+    let track = |a: f64| {
+        let h = heading_vector(a);
+        if !drift {
+            return h;
+        }
+        let g = h * v_ref + current;
+        let n = g.norm();
+        if n > 1e-3 * v_ref { g / n } else { h }
+    };
 
     // Admissible heading nearest the preferred one. Inside the margin already,
     // a heading is admissible when it does not lose clearance.
@@ -285,7 +308,7 @@ where
     let free = |a: f64| {
         free_distance(
             x,
-            heading_vector(a),
+            track(a),
             keep,
             look,
             obstacles.clone(),

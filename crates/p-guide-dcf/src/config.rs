@@ -53,6 +53,7 @@ pub const KEYS: &[&str] = &[
     "repulsion_length",
     "clearance_buffer",
     "side_hysteresis",
+    "estimate_current",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -117,6 +118,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   repulsion_length = 2.0          // m, an obstacle's push equals the way-point's pull at this distance
   clearance_buffer = 0.15         // m the heading filter keeps beyond margin, for the turn's overshoot
   side_hysteresis = 15            // deg nearer the preferred heading the other side of an obstacle must be
+  estimate_current = true         // estimate the water current from the navigated track; steer and check along the ground track
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -320,6 +322,9 @@ impl GuideConfig {
         )?);
         rp.repulsion_length = positive(block, "repulsion_length", rp.repulsion_length)?;
         rp.clearance_buffer = nonneg(block, "clearance_buffer", rp.clearance_buffer)?;
+        rp.estimate_current = block
+            .get_bool("estimate_current")?
+            .unwrap_or(rp.estimate_current);
         rp.side_hysteresis = deg_to_rad(nonneg(
             block,
             "side_hysteresis",

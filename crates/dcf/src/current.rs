@@ -1,0 +1,184 @@
+//! The water current seen by the vehicle: what the navigated positions moved over the ground
+//! beyond what the vehicle's own velocity through the water explains.
+//!
+//! The paper's eq 19 integrates the measured acceleration into a velocity through the water; a
+//! current adds a velocity over the ground that no term of the law knows, and the robust law's
+//! rays (which assume the vehicle goes where it points) would lead it sideways onto the
+//! obstacles it passes. Over a window of `N` samples,
+//!
+//! `ĉ = (x(k) − x(k−N+1)) / ((N−1)·T) − mean(v·h over those N−1 intervals)`,
+//!
+//! a difference over a long baseline, so that white position noise of σ costs
+//! `√2·σ / ((N−1)·T)` (0.07 m/s at σ = 0.3 m, 64 samples of 0.1 s; the first estimates, from a
+//! quarter of the window on, are noisier). A slow position drift reads
+//! as a current too, which is what the rays need: it is where the navigation says the vehicle is
+//! going. Pure and allocation-free.
+
+use crate::Vec2;
+
+/// Samples in the estimator's window.
+pub const WINDOW: usize = 64;
+
+/// Samples before the first estimate.
+pub const MIN_SAMPLES: usize = WINDOW / 4;
+
+/// A jump of the navigated position larger than this in one sample is a navigation reset (a GPS
+/// fix after a dive, a new origin): the window starts again \[m\].
+pub const RESET_JUMP: f64 = 5.0;
+
+/// The current estimator's memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurrentEstimator {
+    positions: [Vec2; WINDOW],
+    water: [Vec2; WINDOW],
+    /// Samples held (≤ WINDOW).
+    len: usize,
+    /// Index of the newest sample.
+    newest: usize,
+    /// The largest current believed \[m/s\]: the estimate is clamped to it.
+    max_current: f64,
+}
+
+impl CurrentEstimator {
+    /// An empty estimator; estimates are clamped to `max_current` \[m/s\].
+    pub fn new(max_current: f64) -> Self {
+        CurrentEstimator {
+            positions: [Vec2::zeros(); WINDOW],
+            water: [Vec2::zeros(); WINDOW],
+            len: 0,
+            newest: WINDOW - 1,
+            max_current,
+        }
+    }
+
+    /// Forgets every sample.
+    pub fn reset(&mut self) {
+        self.len = 0;
+    }
+
+    /// Takes the sample's navigated position and velocity through the water (`v·h`) and returns
+    /// the estimate ([`Self::estimate`]); a sample whose input is not finite is skipped.
+    pub fn update(&mut self, position: Vec2, water_velocity: Vec2, dt: f64) -> Vec2 {
+        if !(position.iter().all(|v| v.is_finite())
+            && water_velocity.iter().all(|v| v.is_finite())
+            && dt > 0.0)
+        {
+            return self.estimate(dt);
+        }
+        if self.len > 0 && (position - self.positions[self.newest]).norm() > RESET_JUMP {
+            self.reset();
+        }
+        self.newest = (self.newest + 1) % WINDOW;
+        self.positions[self.newest] = position;
+        self.water[self.newest] = water_velocity;
+        self.len = (self.len + 1).min(WINDOW);
+        self.estimate(dt)
+    }
+
+    /// The current estimate \[m/s\]: over the samples held, zero until a quarter of the window
+    /// is (the baseline, and so the noise, of the first estimates is that of a shorter window).
+    pub fn estimate(&self, dt: f64) -> Vec2 {
+        let n = self.len;
+        if n < MIN_SAMPLES || !(dt > 0.0) {
+            return Vec2::zeros();
+        }
+        let oldest = (self.newest + WINDOW + 1 - n) % WINDOW;
+        let span = (n - 1) as f64 * dt;
+        let over_ground = (self.positions[self.newest] - self.positions[oldest]) / span;
+        // the water velocities of the n−1 intervals: every sample but the newest
+        let mut through_water = Vec2::zeros();
+        for k in 0..n - 1 {
+            through_water += self.water[(oldest + k) % WINDOW];
+        }
+        let c = over_ground - through_water / (n - 1) as f64;
+        let m = c.norm();
+        if !m.is_finite() {
+            Vec2::zeros()
+        } else if m > self.max_current {
+            c * (self.max_current / m)
+        } else {
+            c
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A vehicle at 1.5 m/s east in a current of (0.1, −0.3): the estimate is the current once
+    /// a quarter of the window is full, zero before, and a navigation jump starts it again.
+    #[test]
+    fn finds_a_steady_current_and_restarts_after_a_jump() {
+        let dt = 0.1;
+        let c = Vec2::new(0.1, -0.3);
+        let mut e = CurrentEstimator::new(2.0);
+        let mut x = Vec2::new(3.0, 4.0);
+        for k in 0..200 {
+            let phi = 0.01 * k as f64; // turning slowly
+            let w = Vec2::new(phi.cos(), phi.sin()) * 1.5;
+            let got = e.update(x, w, dt);
+            if k < MIN_SAMPLES - 1 {
+                assert_eq!(got, Vec2::zeros(), "sample {k}");
+            } else {
+                assert!((got - c).norm() < 1e-3, "sample {k}: {got:?}");
+            }
+            x += (w + c) * dt;
+        }
+        // a jump of 10 m: the window starts again
+        x += Vec2::new(10.0, 0.0);
+        assert_eq!(e.update(x, Vec2::new(1.5, 0.0), dt), Vec2::zeros());
+        // non-finite input is skipped
+        assert_eq!(
+            e.update(Vec2::new(f64::NAN, 0.0), Vec2::zeros(), dt),
+            Vec2::zeros()
+        );
+    }
+
+    #[test]
+    fn the_estimate_is_clamped() {
+        let dt = 0.1;
+        let mut e = CurrentEstimator::new(0.5);
+        let mut x = Vec2::zeros();
+        let mut got = Vec2::zeros();
+        for _ in 0..WINDOW {
+            got = e.update(x, Vec2::zeros(), dt);
+            x += Vec2::new(0.0, 3.0) * dt; // 3 m/s over the ground at rest in the water
+        }
+        assert!((got - Vec2::new(0.0, 0.5)).norm() < 1e-12, "{got:?}");
+    }
+
+    /// White position noise of 0.3 m costs about √2·0.3/6.3 ≈ 0.07 m/s.
+    #[test]
+    fn position_noise_costs_little() {
+        let dt = 0.1;
+        let mut e = CurrentEstimator::new(2.0);
+        let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut gauss = || {
+            // Box-Muller on SplitMix64
+            let mut u = || {
+                seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut z = seed;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+            };
+            let (a, b) = (u().max(1e-300), u());
+            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+        };
+        let mut x = Vec2::zeros();
+        let mut sq = 0.0;
+        let mut n = 0;
+        for k in 0..5000 {
+            let noisy = x + Vec2::new(gauss(), gauss()) * 0.3;
+            let got = e.update(noisy, Vec2::new(1.5, 0.0), dt);
+            if k >= WINDOW {
+                sq += got.norm_squared();
+                n += 1;
+            }
+            x += Vec2::new(1.5, 0.0) * dt;
+        }
+        let rms = (sq / n as f64).sqrt();
+        assert!(rms > 0.05 && rms < 0.15, "rms {rms}");
+    }
+}

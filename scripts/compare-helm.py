@@ -1,0 +1,344 @@
+#!/usr/bin/env python3
+"""Runs guidances on the same generated fields on the bus (moosdb-lite, uSimAUV) and prints
+their table: pGuideDCF (yaw-rate commands, or DESIRED_HEADING through uSimAUV's heading loop)
+and, with --ivp-bin, MOOS-IvP's pHelmIvP (BHV_Waypoint + BHV_AvoidObstacleV24 through
+pObstacleMgr, every obstacle given in advance).
+
+Not a CI test: the helm needs MOOS-IvP built from its public source (moos-ivp/moos-ivp):
+    ./build-moos.sh -m --with-proj=off && ./build-ivp.sh --nogui
+then
+    python3 scripts/compare-helm.py --count 100 --ivp-bin ~/moos-ivp/ivp/bin
+
+Each run is measured on uSimAUV's trajectory file (the simulated truth): arrival time from
+the first motion to the way-point's 1 m capture circle, least clearance to the obstacles, and
+the vehicle's total |change of yaw rate| per metre. docs/guidance.md gives the figures.
+Python 3 standard library only.
+"""
+
+import argparse
+import json
+import math
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+GUIDANCES = {
+    "dcf": "pGuideDCF, yaw-rate commands (DESIRED_YAWRATE)",
+    "dcf-heading": "pGuideDCF, DESIRED_HEADING through uSimAUV's heading loop",
+    "helm": "pHelmIvP (BHV_Waypoint + BHV_AvoidObstacleV24, pObstacleMgr), DESIRED_HEADING",
+}
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def circle_polygon(x, y, r, n=16):
+    """A regular n-gon around the circle (its edges touch it), as pObstacleMgr takes polygons."""
+    R = r / math.cos(math.pi / n)
+    return [(x + R * math.cos(2 * math.pi * k / n), y + R * math.sin(2 * math.pi * k / n)) for k in range(n)]
+
+
+def sim_block(f, port_dir, heading_control):
+    sx, sy = f["start"]
+    return f"""ProcessConfig = uSimAUV
+{{
+  AppTick         = 20
+  start_pos       = x={sx}, y={sy}, heading={f['heading_deg']}, speed=0
+  sample_time     = 0.1
+  obstacle_file   = obstacles.txt
+  sonar_range     = 10
+  sonar_period    = 0.2
+  occlusion       = cover
+  heading_control = {'true' if heading_control else 'false'}
+  heading_gain    = 1.0
+  trajectory_file = trajectory.csv
+}}
+"""
+
+
+def header(port, warp, apps):
+    runs = "\n".join(f"  Run = {a} @ NewConsole = false ~ {a}" for a in apps)
+    return f"""ServerHost   = localhost
+ServerPort   = {port}
+Community    = auv1
+MOOSTimeWarp = {warp}
+LatOrigin    = 43.825300
+LongOrigin   = -70.330400
+
+ProcessConfig = ANTLER
+{{
+  MSBetweenLaunches = 100
+  Run = MOOSDB @ NewConsole = false
+{runs}
+}}
+"""
+
+
+def dcf_mission(f, port, warp, heading):
+    gx, gy = f["goal"]
+    return (
+        header(port, warp, ["uSimAUV", "pGuideDCF"])
+        + sim_block(f, port, heading)
+        + f"""
+ProcessConfig = pGuideDCF
+{{
+  AppTick           = 10
+  waypoints         = pts={{{gx},{gy}}}
+  profile           = robust
+  active_at_start   = true
+  resume            = false
+  capture_radius    = 1.0
+  sensor_range      = 10
+  heading_loop_gain = 1.0
+}}
+"""
+    )
+
+
+def helm_mission(f, port, warp):
+    lines = []
+    for k, o in enumerate(f["obstacles"]):
+        pts = circle_polygon(*o["circle"]) if "circle" in o else o["polygon"]
+        s = ":".join(f"{x:.3f},{y:.3f}" for x, y in pts)
+        lines.append(f"  given_obstacle = pts={{{s}}},label=ob_{k}")
+    given = "\n".join(lines)
+    return (
+        header(port, warp, ["uSimAUV", "pObstacleMgr", "pHelmIvP"])
+        + sim_block(f, port, True)
+        + f"""
+ProcessConfig = pHelmIvP
+{{
+  AppTick   = 4
+  CommsTick = 4
+  behaviors = helm.bhv
+  verbose   = false
+  domain    = course:0:359:360
+  domain    = speed:0:2:21
+}}
+
+ProcessConfig = pObstacleMgr
+{{
+  AppTick   = 4
+  CommsTick = 4
+  point_var = TRACKED_FEATURE
+  post_view_polys = false
+  given_max_duration = 1000
+{given}
+}}
+"""
+    )
+
+
+def helm_behaviors(f):
+    gx, gy = f["goal"]
+    return f"""initialize DEPLOY = true
+initialize MOOS_MANUAL_OVERRIDE = false
+initialize ARRIVED = false
+
+Behavior = BHV_Waypoint
+{{
+  name      = waypt
+  pwt       = 100
+  condition = DEPLOY = true
+  endflag   = ARRIVED = true
+  speed     = 1.5
+  capture_radius = 1
+  points    = {gx},{gy}
+}}
+
+Behavior = BHV_AvoidObstacleV24
+{{
+  name       = avd_ob_
+  pwt        = 500
+  condition  = DEPLOY = true
+  templating = spawn
+  updates    = OBSTACLE_ALERT
+  use_refinery      = true
+  allowable_ttc     = 5
+  min_util_cpa_dist = 3
+  max_util_cpa_dist = 7
+  pwt_outer_dist    = 10
+  pwt_inner_dist    = 5
+  completed_dist    = 15
+}}
+"""
+
+
+def measure(csv_path, goal, capture=1.0):
+    """Arrival time (first motion to the capture circle), least clearance, yaw-rate change per
+    metre, path length; None for the time when the way-point was not reached."""
+    rows = []
+    with open(csv_path) as fh:
+        head = fh.readline().strip().split(",")
+        ix = {k: i for i, k in enumerate(head)}
+        for line in fh:
+            p = line.strip().split(",")
+            if len(p) < len(head):
+                continue
+            rows.append([float(p[ix[k]]) for k in ("t", "x", "y", "speed", "yaw_rate_deg_s", "clearance")])
+    t0 = next((r[0] for r in rows if r[3] > 0.05), None)
+    t_arrive, clear, yaw_change, length = None, math.inf, 0.0, 0.0
+    prev = None
+    for r in rows:
+        clear = min(clear, r[5])
+        if prev is not None:
+            length += math.hypot(r[1] - prev[1], r[2] - prev[2])
+            yaw_change += abs(r[4] - prev[4])
+        prev = r
+        if math.hypot(r[1] - goal[0], r[2] - goal[1]) <= capture:
+            t_arrive = r[0]
+            break
+    return {
+        "t_reach": None if t_arrive is None or t0 is None else t_arrive - t0,
+        "min_clearance": clear,
+        "yaw_change_per_m": yaw_change / max(length, 1e-9),
+        "path_length": length,
+    }
+
+
+def run_one(args, guidance, f, run_dir):
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "obstacles.txt").write_text(f["obstacle_file"])
+    port = free_port()
+    if guidance == "helm":
+        (run_dir / "helm.bhv").write_text(helm_behaviors(f))
+        text, until = helm_mission(f, port, args.warp), "ARRIVED=true"
+    else:
+        text, until = dcf_mission(f, port, args.warp, guidance == "dcf-heading"), "DCF_COMPLETE=true"
+    mission = run_dir / "mission.moos"
+    mission.write_text(text)
+    traj = run_dir / "trajectory.csv"
+    if traj.exists():
+        traj.unlink()
+    env = dict(os.environ)
+    if args.ivp_bin:
+        env["PATH"] = f"{args.ivp_bin}:{env['PATH']}"
+    cmd = [str(args.bin_dir / "moos-launch"), str(mission), "--bin-dir", str(args.bin_dir),
+           "--until", until, "--timeout", str(args.timeout)]
+    with open(run_dir / "launch.log", "w") as log:
+        subprocess.run(cmd, cwd=run_dir, env=env, stdout=log, stderr=subprocess.STDOUT)
+    if not traj.exists():
+        return {"error": f"no trajectory: see {run_dir / 'launch.log'}"}
+    return measure(traj, f["goal"])
+
+
+def summarise(results, lower_bounds):
+    """Per guidance: success, collisions, clearance; arrival times over the fields every
+    guidance reached (every pass)."""
+    names = list(results)
+    fields = sorted({i for g in names for i in results[g]})
+
+    def ok(r):
+        return r.get("t_reach") is not None and r["min_clearance"] >= 0
+
+    both = [i for i in fields if all(i in results[g] and all(ok(r) for r in results[g][i]) for g in names)]
+    table = []
+    for g in names:
+        runs = [r for i in fields for r in results[g].get(i, [])]
+        reached = sum(1 for r in runs if ok(r))
+        collided = sum(1 for r in runs if r.get("min_clearance", 1) < 0)
+        t_both = [statistics.mean(r["t_reach"] for r in results[g][i]) for i in both]
+        ratio = [statistics.mean(r["t_reach"] for r in results[g][i]) / lower_bounds[i]
+                 for i in both if lower_bounds.get(i)]
+        table.append({
+            "guidance": g,
+            "runs": len(runs),
+            "reached": reached,
+            "collided": collided,
+            "median_min_clearance": statistics.median(r["min_clearance"] for r in runs) if runs else None,
+            "least_clearance": min((r["min_clearance"] for r in runs), default=None),
+            "fields_all_reached": len(both),
+            "mean_t_reach_on_those": statistics.mean(t_both) if t_both else None,
+            "mean_t_over_lower_bound": statistics.mean(ratio) if ratio else None,
+            "mean_yaw_change_per_m": statistics.mean(r["yaw_change_per_m"] for r in runs if ok(r)) if reached else None,
+        })
+    return table
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--count", type=int, default=100, help="fields 0..COUNT-1 (default 100)")
+    ap.add_argument("--seed", type=int, default=2)
+    ap.add_argument("--family", choices=["classic", "dense"], default="classic")
+    ap.add_argument("--passes", type=int, default=2, help="runs of each field (the helm varies with timing)")
+    ap.add_argument("--guidance", default=None,
+                    help="comma-separated: " + ", ".join(GUIDANCES) + " (default: dcf,dcf-heading and, with --ivp-bin, helm)")
+    ap.add_argument("--warp", type=float, default=10, help="MOOSTimeWarp (default 10)")
+    ap.add_argument("--timeout", type=float, default=200, help="MOOS seconds a run may take (default 200)")
+    ap.add_argument("--ivp-bin", type=Path, default=None, help="MOOS-IvP's bin directory (pHelmIvP, pObstacleMgr)")
+    ap.add_argument("--bin-dir", type=Path, default=ROOT / "target" / "release")
+    ap.add_argument("--out", type=Path, default=ROOT / "out" / "compare")
+    args = ap.parse_args()
+    guidances = args.guidance.split(",") if args.guidance else ["dcf", "dcf-heading"] + (["helm"] if args.ivp_bin else [])
+    for g in guidances:
+        if g not in GUIDANCES:
+            ap.error(f"unknown guidance {g!r} (known: {', '.join(GUIDANCES)})")
+        if g == "helm" and not args.ivp_bin:
+            ap.error("--guidance helm needs --ivp-bin (MOOS-IvP's bin directory)")
+    if args.ivp_bin and not (args.ivp_bin / "pHelmIvP").exists():
+        ap.error(f"no pHelmIvP in {args.ivp_bin}")
+    for exe in ("moos-launch", "moosdb-lite", "uSimAUV", "pGuideDCF", "dcf-sim"):
+        if not (args.bin_dir / exe).exists():
+            ap.error(f"no {exe} in {args.bin_dir}: run cargo build --release --workspace --bins")
+
+    fields_dir = args.out / "fields"
+    subprocess.run([str(args.bin_dir / "dcf-sim"), "field", "--family", args.family, "--seed", str(args.seed),
+                    "--count", str(args.count), "--out", str(fields_dir)], check=True)
+    fields = {}
+    for i in range(args.count):
+        name = f"{args.family}-{i}"
+        f = json.loads((fields_dir / f"{name}.json").read_text())
+        if not f["solvable"]:
+            continue
+        f["obstacle_file"] = (fields_dir / f"{name}.txt").read_text()
+        fields[i] = f
+    print(f"{len(fields)} of {args.count} {args.family} fields (seed {args.seed}) solvable at margin + 0.5 m; "
+          f"{len(guidances)} guidances x {args.passes} passes at MOOSTimeWarp {args.warp}", file=sys.stderr)
+    results = {g: {} for g in guidances}
+    total = len(fields) * len(guidances) * args.passes
+    done, started = 0, time.time()
+    jsonl = args.out / "runs.jsonl"
+    args.out.mkdir(parents=True, exist_ok=True)
+    with open(jsonl, "w") as out:
+        for p in range(args.passes):
+            for i, f in fields.items():
+                for g in guidances:
+                    r = run_one(args, g, f, args.out / g / f"{args.family}-{i}-pass{p}")
+                    done += 1
+                    if "error" in r:
+                        print(f"field {i} {g}: {r['error']}", file=sys.stderr)
+                        continue
+                    results[g].setdefault(i, []).append(r)
+                    out.write(json.dumps({"field": i, "guidance": g, "pass": p, **r}) + "\n")
+                    out.flush()
+                    eta = (time.time() - started) / done * (total - done)
+                    t = "not reached" if r["t_reach"] is None else f"{r['t_reach']:.1f} s"
+                    print(f"[{done}/{total}, {eta / 60:.0f} min left] field {i} {g}: {t}, "
+                          f"clearance {r['min_clearance']:.2f} m", file=sys.stderr)
+    lbs = {i: f["t_lower_bound"] for i, f in fields.items()}
+    table = summarise(results, lbs)
+    (args.out / "summary.json").write_text(json.dumps(table, indent=2) + "\n")
+    print(f"\n{args.family} fields 0..{args.count - 1} of seed {args.seed}, {args.passes} passes each; "
+          f"times over the fields every guidance reached on every pass\n")
+    print("| guidance | reached | collisions | median least clearance | least clearance | mean arrival time | t / t_lower_bound | yaw-rate change per m |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    fmt = lambda x, f="{:.2f}": "–" if x is None else f.format(x)
+    for row in table:
+        print(f"| {row['guidance']} | {row['reached']}/{row['runs']} | {row['collided']} | "
+              f"{fmt(row['median_min_clearance'])} m | {fmt(row['least_clearance'])} m | "
+              f"{fmt(row['mean_t_reach_on_those'], '{:.1f}')} s ({row['fields_all_reached']} fields) | "
+              f"{fmt(row['mean_t_over_lower_bound'], '{:.3f}')} | {fmt(row['mean_yaw_change_per_m'])} °/s |")
+    print(f"\nruns: {jsonl}; summary: {args.out / 'summary.json'}")
+
+
+if __name__ == "__main__":
+    main()
