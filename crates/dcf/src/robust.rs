@@ -11,6 +11,9 @@ use crate::features::{Contact, Obstacle, circle_contact};
 use crate::frames::{bearing, heading_vector, wrap};
 use crate::params::GuidanceParams;
 
+/// Most obstacles near enough to stop a ray that the rays visit alone (more: they visit all).
+pub const NEAR_MAX: usize = 128;
+
 /// Memory of the robust law between samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState {
@@ -305,16 +308,46 @@ where
         rp.look_ahead
     };
     let need = look.min(dist + p.capture_radius);
+    // The rays reach `look` from x and care about `keep` around them: obstacles farther than
+    // that (by their cheap lower bound) cannot stop one, so the rays visit only the near ones,
+    // held on the stack (all of them when there are more than NEAR_MAX).
+    let reach = look + keep + 1.0;
+    let mut near: [Option<&'a Obstacle>; NEAR_MAX] = [None; NEAR_MAX];
+    let mut n_near = 0;
+    let mut crowded = false;
+    for o in obstacles.clone() {
+        if o.distance_lower_bound(x) <= reach {
+            if n_near == NEAR_MAX {
+                crowded = true;
+                break;
+            }
+            near[n_near] = Some(o);
+            n_near += 1;
+        }
+    }
+    let near = &near[..n_near];
     let free = |a: f64| {
-        free_distance(
-            x,
-            track(a),
-            keep,
-            look,
-            obstacles.clone(),
-            others.clone(),
-            p.agent_radius,
-        )
+        if crowded {
+            free_distance(
+                x,
+                track(a),
+                keep,
+                look,
+                obstacles.clone(),
+                others.clone(),
+                p.agent_radius,
+            )
+        } else {
+            free_distance(
+                x,
+                track(a),
+                keep,
+                look,
+                near.iter().filter_map(|o| *o),
+                others.clone(),
+                p.agent_radius,
+            )
+        }
     };
     let mut chosen = phi_p;
     let mut best_free = free(phi_p);
