@@ -140,27 +140,8 @@ pub fn field(seed: u64, index: usize) -> Scenario {
     let mut obstacles = Vec::with_capacity(n);
     while obstacles.len() < n {
         let c = Vec2::new(rng.uniform(14.0, 66.0), rng.uniform(2.0, 48.0));
-        let o = if rng.uniform(0.0, 1.0) < 0.65 {
-            Obstacle::Circle(Circle::new(c, rng.uniform(0.8, 3.5)).expect("radius > 0"))
-        } else {
-            let k = 3 + (rng.next_u64() % 4) as usize;
-            let r = rng.uniform(1.2, 4.0);
-            let rot = rng.uniform(0.0, std::f64::consts::TAU);
-            let stretch = rng.uniform(0.5, 1.0);
-            let vs = (0..k)
-                .map(|j| {
-                    let a = rot + j as f64 * std::f64::consts::TAU / k as f64;
-                    let (ca, sa) = (a.cos() * r, a.sin() * r * stretch);
-                    c + Vec2::new(
-                        ca * rot.cos() - sa * rot.sin(),
-                        ca * rot.sin() + sa * rot.cos(),
-                    )
-                })
-                .collect();
-            match Polygon::new(vs) {
-                Ok(p) => Obstacle::Polygon(p),
-                Err(_) => continue,
-            }
+        let Some(o) = random_obstacle(&mut rng, c, (0.8, 3.5), (1.2, 4.0)) else {
+            continue;
         };
         if o.signed_distance(start) < 4.0 || o.signed_distance(goal) < 4.0 {
             continue;

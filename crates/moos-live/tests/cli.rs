@@ -31,10 +31,20 @@ fn check_passes_a_good_block_and_names_the_line_of_a_bad_one() {
         .unwrap();
         p
     };
-    let good = write("good.moos", "  bind = 127.0.0.1:8765\n  allow_publish = DEPLOY");
-    let out = Command::new(exe).arg("--check").arg(&good).output().unwrap();
+    let good = write(
+        "good.moos",
+        "  bind = 127.0.0.1:8765\n  allow_publish = DEPLOY",
+    );
+    let out = Command::new(exe)
+        .arg("--check")
+        .arg(&good)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success() && err.contains("configuration of pFoxglove OK"), "{err}");
+    assert!(
+        out.status.success() && err.contains("configuration of pFoxglove OK"),
+        "{err}"
+    );
     let bad = write("bad.moos", "  AppTick = 20\n  bind = everywhere");
     let out = Command::new(exe).arg("--check").arg(&bad).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
