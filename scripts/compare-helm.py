@@ -47,7 +47,7 @@ def circle_polygon(x, y, r, n=16):
     return [(x + R * math.cos(2 * math.pi * k / n), y + R * math.sin(2 * math.pi * k / n)) for k in range(n)]
 
 
-def sim_block(f, port_dir, heading_control):
+def sim_block(f, heading_control):
     sx, sy = f["start"]
     return f"""ProcessConfig = uSimAUV
 {{
@@ -87,7 +87,7 @@ def dcf_mission(f, port, warp, heading):
     gx, gy = f["goal"]
     return (
         header(port, warp, ["uSimAUV", "pGuideDCF"])
-        + sim_block(f, port, heading)
+        + sim_block(f, heading)
         + f"""
 ProcessConfig = pGuideDCF
 {{
@@ -113,7 +113,7 @@ def helm_mission(f, port, warp):
     given = "\n".join(lines)
     return (
         header(port, warp, ["uSimAUV", "pObstacleMgr", "pHelmIvP"])
-        + sim_block(f, port, True)
+        + sim_block(f, True)
         + f"""
 ProcessConfig = pHelmIvP
 {{
