@@ -9,6 +9,7 @@
 //!   `position_sigma` per axis (GPS-like, at the surface) plus a drift that walks
 //!   `drift_rate` m per √s per axis (dead reckoning under water); the heading is the truth plus
 //!   white noise of `heading_sigma_deg`.
+//! - **Sonar:** range noise, missed pings and false contacts, in [`crate::sonar_noise`].
 
 use dcf::Vec2;
 
@@ -57,11 +58,14 @@ pub struct DisturbanceParams {
     pub drift_rate: f64,
     /// White noise on the navigated heading \[deg\].
     pub heading_sigma_deg: f64,
+    /// What the sonar gets wrong ([`crate::NoisySonar`], drawn from its own stream of `seed`).
+    pub sonar: crate::SonarNoise,
     pub seed: u64,
 }
 
 impl DisturbanceParams {
-    /// Whether anything is disturbed at all.
+    /// Whether the water or the navigation is disturbed (the sonar's noise is
+    /// [`crate::SonarNoise::is_active`]).
     pub fn is_active(&self) -> bool {
         self.current != Vec2::zeros()
             || self.current_sigma > 0.0

@@ -26,6 +26,11 @@ impl Sonar {
         &self.seen
     }
 
+    /// The range \[m\], to an obstacle's boundary.
+    pub fn range(&self) -> f64 {
+        self.sensor.range
+    }
+
     /// The last sensed indices.
     pub fn last(&self) -> &[usize] {
         &self.seen

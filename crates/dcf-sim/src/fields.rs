@@ -360,7 +360,7 @@ pub struct FieldOptions {
     pub margin: Option<f64>,
     /// Compute each field's lower bound (crate::lower_bound) for `t_reach / t_lower_bound`.
     pub lower_bound: bool,
-    /// The water's and the navigation's disturbances (default: none); field `i` draws from
+    /// The water's, the navigation's and the sonar's disturbances (default: none); field `i` draws from
     /// seed `disturbance.seed + i`.
     pub disturbance: auv_sim::DisturbanceParams,
     /// Which generator makes the fields.
@@ -408,7 +408,7 @@ pub fn evaluate_with(
                 crate::scenario::Setting::Number(m),
             ));
         }
-        if opts_in.disturbance.is_active() {
+        if opts_in.disturbance.is_active() || opts_in.disturbance.sonar.is_active() {
             let d = &opts_in.disturbance;
             for (k, v) in [
                 ("current_east", d.current.x),
@@ -418,6 +418,10 @@ pub fn evaluate_with(
                 ("position_sigma", d.position_sigma),
                 ("drift_rate", d.drift_rate),
                 ("heading_sigma_deg", d.heading_sigma_deg),
+                ("sonar_range_sigma", d.sonar.range_sigma),
+                ("sonar_miss_prob", d.sonar.miss_prob),
+                ("sonar_false_rate", d.sonar.false_rate),
+                ("sonar_false_radius", d.sonar.false_radius),
                 ("seed", (d.seed + i as u64) as f64),
             ] {
                 scn.settings.push((

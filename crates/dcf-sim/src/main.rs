@@ -137,6 +137,11 @@ enum Cmd {
         /// Navigation noise: position sigma [m] and heading sigma [deg], e.g. --nav-noise 0.3,1.
         #[arg(long, value_delimiter = ',', value_name = "METRES,DEGREES")]
         nav_noise: Vec<f64>,
+        /// Sonar noise: range sigma [m], the probability of missing an obstacle in a sweep, and
+        /// false contacts per sweep (circles of 0.5 m), e.g. --sonar-noise 0.2,0.1,0.05. The
+        /// guidance then holds each contact for 1 s, as pGuideDCF holds uSimAUV's.
+        #[arg(long, value_delimiter = ',', value_name = "METRES,PROB,RATE")]
+        sonar_noise: Vec<f64>,
         /// The field generator: classic (10 to 22 obstacles) or dense (25 to 40, gaps down to
         /// 2.5 m).
         #[arg(long, value_enum, default_value = "classic")]
@@ -279,6 +284,7 @@ fn main() -> Result<()> {
             current,
             current_sigma,
             nav_noise,
+            sonar_noise,
             family,
             heading_gain,
             no_feedforward,
@@ -294,6 +300,19 @@ fn main() -> Result<()> {
                     anyhow::bail!("{name} takes two numbers, got {v:?}");
                 }
             }
+            if !sonar_noise.is_empty() && sonar_noise.len() != 3 {
+                anyhow::bail!(
+                    "--sonar-noise METRES,PROB,RATE takes three numbers, got {sonar_noise:?}"
+                );
+            }
+            if let Some(p) = sonar_noise.get(1).filter(|p| !(0.0..=1.0).contains(*p)) {
+                anyhow::bail!(
+                    "--sonar-noise: the probability of a miss must be in [0, 1], got {p}"
+                );
+            }
+            if let Some(x) = sonar_noise.iter().find(|x| !(**x >= 0.0 && x.is_finite())) {
+                anyhow::bail!("--sonar-noise takes numbers >= 0, got {x}");
+            }
             let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
             let opts = dcf_sim::fields::FieldOptions {
                 margin,
@@ -303,6 +322,12 @@ fn main() -> Result<()> {
                     current_sigma,
                     position_sigma: at(&nav_noise, 0),
                     heading_sigma_deg: at(&nav_noise, 1),
+                    sonar: auv_sim::SonarNoise {
+                        range_sigma: at(&sonar_noise, 0),
+                        miss_prob: at(&sonar_noise, 1),
+                        false_rate: at(&sonar_noise, 2),
+                        false_radius: 0.0,
+                    },
                     seed: seed.wrapping_mul(1_000_003),
                     ..Default::default()
                 },

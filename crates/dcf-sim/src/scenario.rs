@@ -122,6 +122,10 @@ const DISTURBANCE_NUMBERS: &[&str] = &[
     "position_sigma",
     "drift_rate",
     "heading_sigma_deg",
+    "sonar_range_sigma",
+    "sonar_miss_prob",
+    "sonar_false_rate",
+    "sonar_false_radius",
     "seed",
 ];
 const DYNAMICS_NUMBERS: &[&str] = &[
@@ -410,6 +414,11 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
                 "position_sigma" => w.position_sigma = nonneg(*x)?,
                 "drift_rate" => w.drift_rate = nonneg(*x)?,
                 "heading_sigma_deg" => w.heading_sigma_deg = nonneg(*x)?,
+                "sonar_range_sigma" => w.sonar.range_sigma = nonneg(*x)?,
+                "sonar_miss_prob" if (0.0..=1.0).contains(x) => w.sonar.miss_prob = *x,
+                "sonar_miss_prob" => return err(key, format!("must be in [0, 1], got {x}")),
+                "sonar_false_rate" => w.sonar.false_rate = nonneg(*x)?,
+                "sonar_false_radius" => w.sonar.false_radius = nonneg(*x)?,
                 "seed" if *x >= 0.0 && x.fract() == 0.0 => w.seed = *x as u64,
                 _ => return err(key, "cannot be set to this value"),
             }

@@ -2,7 +2,7 @@
 //! order of CONVENTIONS.md "One step, in order", with the outcome measures.
 
 use crate::scenario::{RunConfig, VehicleSpec};
-use auv_sim::{Sonar, Vehicle, VehicleState};
+use auv_sim::{ContactSource, NoisySonar, Sonar, Vehicle, VehicleState};
 use dcf::frames::rad_to_deg;
 use dcf::{Guidance, Obstacle, Vec2};
 use serde::Serialize;
@@ -26,6 +26,37 @@ pub struct Sample {
     pub step: usize,
     pub t: f64,
     pub state: VehicleState,
+}
+
+/// How long the guidance holds a contact of the noisy sonar after its last sighting \[s\]:
+/// uSimAUV's `contact_lifetime`, the `expires=` pGuideDCF keeps each SONAR_CONTACT by.
+pub const CONTACT_LIFETIME: f64 = 1.0;
+
+/// The contacts the guidance holds from a noisy sonar, as pGuideDCF holds SONAR_CONTACTs: each
+/// source's latest report, until [`CONTACT_LIFETIME`] after it came.
+#[derive(Debug, Default)]
+struct ContactHold {
+    held: Vec<(ContactSource, Obstacle, f64)>,
+}
+
+impl ContactHold {
+    fn update(&mut self, sonar: &NoisySonar, t: f64) {
+        self.held.retain(|h| h.2 >= t);
+        for c in sonar.last() {
+            let expires = t + CONTACT_LIFETIME;
+            match self.held.iter_mut().find(|h| h.0 == c.source) {
+                Some(h) => {
+                    h.1 = c.obstacle.clone();
+                    h.2 = expires;
+                }
+                None => self.held.push((c.source, c.obstacle.clone(), expires)),
+            }
+        }
+    }
+
+    fn obstacles(&self) -> impl Iterator<Item = &Obstacle> + Clone {
+        self.held.iter().map(|h| &h.1)
+    }
 }
 
 /// Minimum signed distance from `x` to any static obstacle (+∞ without any).
@@ -78,6 +109,9 @@ pub fn run(
         .map(|i| auv_sim::Disturbance::new(cfg.disturbance, i as u64))
         .collect();
     let disturbed = cfg.disturbance.is_active();
+    // The noisy sonar, when it is on: the guidance then holds its contacts as pGuideDCF does.
+    let noisy_sonar = cfg.disturbance.sonar.is_active();
+    let mut noisy: Vec<(NoisySonar, ContactHold)> = Vec::new();
     for v in vehicles {
         let phi0 = v.initial_heading();
         states.push(VehicleState::at_rest(v.start, phi0));
@@ -86,6 +120,18 @@ pub fn run(
             cfg.guidance.sensor_range,
             cfg.guidance.occlusion,
         ));
+        if noisy_sonar {
+            noisy.push((
+                NoisySonar::new(
+                    cfg.guidance.sensor_range,
+                    cfg.guidance.occlusion,
+                    cfg.disturbance.sonar,
+                    cfg.disturbance.seed,
+                    noisy.len() as u64,
+                ),
+                ContactHold::default(),
+            ));
+        }
     }
     let mut min_clear: Vec<f64> = states
         .iter()
@@ -123,7 +169,6 @@ pub fn run(
             if done[i] {
                 continue;
             }
-            let sensed = sonars[i].sense(snapshot[i], obstacles);
             let others = snapshot
                 .iter()
                 .enumerate()
@@ -137,7 +182,15 @@ pub fn run(
                 seen.position = p;
                 seen.heading = h;
             }
-            let cmd = guides[i].step(&seen, sensed.iter().map(|&j| &obstacles[j]), others);
+            let cmd = if noisy_sonar {
+                let (sonar, hold) = &mut noisy[i];
+                sonar.sweep(snapshot[i], obstacles);
+                hold.update(sonar, k as f64 * cfg.dt);
+                guides[i].step(&seen, hold.obstacles(), others)
+            } else {
+                let sensed = sonars[i].sense(snapshot[i], obstacles);
+                guides[i].step(&seen, sensed.iter().map(|&j| &obstacles[j]), others)
+            };
             max_w[i] = max_w[i].max(cmd.yaw_rate.abs());
             let h = &mut w_hist[i];
             *h = [h[1], h[2], cmd.yaw_rate];

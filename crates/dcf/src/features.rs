@@ -261,6 +261,21 @@ impl Obstacle {
         }
     }
 
+    /// The same obstacle moved by `by` (a sonar's range error, a map offset).
+    pub fn translated(&self, by: Vec2) -> Obstacle {
+        match self {
+            Obstacle::Circle(c) => Obstacle::Circle(Circle {
+                center: c.center + by,
+                radius: c.radius,
+            }),
+            Obstacle::Polygon(p) => Obstacle::Polygon(Polygon {
+                vertices: p.vertices.iter().map(|v| v + by).collect(),
+                centroid: p.centroid + by,
+                radius: p.radius,
+            }),
+        }
+    }
+
     /// A lower bound of the signed distance from `x`, cheap: the distance to
     /// the bounding circle (exact for a circle).
     #[inline]

@@ -83,6 +83,17 @@ ProcessConfig = iver2-frontseat
                                //   hold: keep the last heading, speed and depth
                                // (each expiry is logged once)
 
+  // Real water, uSimAUV's keys (all 0 by default: perfect). $OSI, the compass line and
+  // $GPRMC carry the disturbed navigation; the trajectory file keeps the truth.
+  current_east  = 0            // m/s: the current's constant part, moving the vehicle over
+  current_north = 0            //   the ground
+  current_sigma = 0            // m/s per axis: its slow random variation (Gauss-Markov)
+  current_tau   = 60           // s: the variation's correlation time
+  position_sigma    = 0        // m per axis: white noise on the reported position (GPS-like)
+  drift_rate        = 0        // m/sqrt(s) per axis: dead-reckoning drift of the position
+  heading_sigma_deg = 0        // deg: white noise on the reported heading
+  disturbance_seed  = 1        // their draws: the same seed repeats them
+
   obstacle_file   = obstacles.txt          // optional: the trajectory's clearance column
   trajectory_file = out/trajectory.csv     // optional: uSimAUV's layout
                                            // (t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance)
@@ -155,6 +166,10 @@ pub struct FrontSeatConfig {
     pub garble_fraction: f64,
     pub bad_checksum_fraction: f64,
     pub faults: Vec<ScheduledFault>,
+    /// The water and the navigation's errors (uSimAUV's keys; all zero: perfect). `$OSI`,
+    /// the compass line and `$GPRMC` carry the disturbed navigation; the trajectory file keeps
+    /// the truth.
+    pub disturbance: auv_sim::DisturbanceParams,
 }
 
 /// Everything the front seat needs, read from the mission without creating anything: the
@@ -447,6 +462,7 @@ impl FrontSeatConfig {
             garble_fraction,
             bad_checksum_fraction,
             faults: read_faults(block)?,
+            disturbance: vehicle_config::read_disturbance(block)?,
         })
     }
 }
@@ -511,6 +527,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn disturbances_are_read_with_usimauv_keys() {
+        let c = setup(ORIGIN, "").unwrap().config;
+        assert!(!c.disturbance.is_active());
+        let c = setup(
+            ORIGIN,
+            "current_north = 0.2\nposition_sigma = 0.3\nheading_sigma_deg = 1\ndisturbance_seed = 7",
+        )
+        .unwrap()
+        .config;
+        let d = c.disturbance;
+        assert_eq!(d.current, dcf::Vec2::new(0.0, 0.2));
+        assert_eq!(
+            (d.position_sigma, d.heading_sigma_deg, d.seed),
+            (0.3, 1.0, 7)
+        );
+        let e = setup(ORIGIN, "drift_rate = -1").unwrap_err().to_string();
+        assert!(
+            e.contains("/tmp/f.moos:5") && e.contains("drift_rate"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The front seat itself, as plain state: lines in, lines out, time passed in. No I/O.
 
-use auv_sim::{Vehicle, VehicleState, heading_control};
+use auv_sim::{Disturbance, Vehicle, VehicleState, heading_control};
 use dcf_moos::LabeledObstacle;
 use dcf_moos::nav::{compass_deg_to_paper, paper_to_compass_deg};
 use iver2::{
@@ -129,6 +129,8 @@ pub struct FrontSeat {
     log: Vec<String>,
     samples: Vec<Sample>,
     no_latlon_logged: bool,
+    /// The water and the navigation's errors.
+    water: Disturbance,
 }
 
 impl FrontSeat {
@@ -176,6 +178,7 @@ impl FrontSeat {
             log: Vec::new(),
             samples: Vec::new(),
             no_latlon_logged: false,
+            water: Disturbance::new(cfg.disturbance, 0),
             cfg,
         }
     }
@@ -273,12 +276,19 @@ impl FrontSeat {
     /// The lines a `$OSD` asking for `requests` gets at `now`, undamaged (also in a silence).
     pub fn reports(&mut self, requests: &Osd, now: f64) -> Vec<String> {
         let s = &self.state;
-        let heading_deg = paper_to_compass_deg(s.heading);
+        // What the navigation says: the truth, or the truth with its errors (one draw for all
+        // the lines of one answer).
+        let (position, heading) = if self.cfg.disturbance.is_active() {
+            self.water.navigate(s.position, s.heading)
+        } else {
+            (s.position, s.heading)
+        };
+        let heading_deg = paper_to_compass_deg(heading);
         let speed = s.surge.y;
-        let latlon = self.geodesy.utm_to_latlon(s.position.x, s.position.y).ok();
+        let latlon = self.geodesy.utm_to_latlon(position.x, position.y).ok();
         if latlon.is_none() && !self.no_latlon_logged {
             self.no_latlon_logged = true;
-            let (x, y) = (s.position.x, s.position.y);
+            let (x, y) = (position.x, position.y);
             self.log(
                 now,
                 format!("no latitude/longitude for x={x:.1} y={y:.1}: no $OSI or $GPRMC"),
@@ -581,7 +591,14 @@ impl FrontSeat {
             ),
             None => (0.0, 0.0, 0.0),
         };
-        self.state = self.vehicle.step(&self.state, speed_cmd, yaw_rate_cmd);
+        self.state = if self.cfg.disturbance.is_active() {
+            let c = self.water.current();
+            self.water.advance(dt);
+            self.vehicle
+                .step_in_current(&self.state, speed_cmd, yaw_rate_cmd, c)
+        } else {
+            self.vehicle.step(&self.state, speed_cmd, yaw_rate_cmd)
+        };
         // first-order lag, exact for a held command
         let a = (-dt / self.cfg.depth_time_constant).exp();
         let depth = depth_cmd + (self.depth - depth_cmd) * a;

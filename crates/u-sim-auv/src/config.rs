@@ -7,8 +7,8 @@ use dcf::{Occlusion, Vec2};
 use moos_lite::mission::{Block, Entry, Mission, MissionError};
 
 use crate::vehicle_config::{
-    mission_origin, obstacle_file, positive, read_dynamics, read_sample_time, read_start_pos,
-    trajectory_file,
+    mission_origin, non_negative, obstacle_file, positive, read_disturbance, read_dynamics,
+    read_sample_time, read_start_pos, trajectory_file,
 };
 
 pub const KEYS: &[&str] = &[
@@ -35,6 +35,18 @@ pub const KEYS: &[&str] = &[
     "vehicle_type",
     "trajectory_file",
     "command_timeout",
+    "current_east",
+    "current_north",
+    "current_sigma",
+    "current_tau",
+    "position_sigma",
+    "drift_rate",
+    "heading_sigma_deg",
+    "disturbance_seed",
+    "sonar_range_sigma",
+    "sonar_miss_prob",
+    "sonar_false_rate",
+    "sonar_false_radius",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
@@ -66,6 +78,21 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
 
   command_timeout = 2.0        // s of MOOS time: without a new DESIRED_* the vehicle stops, as the
                                // Iver 2 front seat does when the back seat falls silent (0 = never)
+  // Real water (all 0 by default: a perfect simulator). The published NAV_* are disturbed; the
+  // trajectory file, the clearance and OBSTACLE_HIT keep the truth.
+  current_east  = 0            // m/s: the current's constant part, moving the vehicle over
+  current_north = 0            //   the ground
+  current_sigma = 0            // m/s per axis: its slow random variation (Gauss-Markov)
+  current_tau   = 60           // s: the variation's correlation time
+  position_sigma    = 0        // m per axis: white noise on NAV_X/NAV_Y (GPS-like)
+  drift_rate        = 0        // m/sqrt(s) per axis: dead-reckoning drift of NAV_X/NAV_Y
+  heading_sigma_deg = 0        // deg: white noise on NAV_HEADING
+  sonar_range_sigma  = 0       // m: each contact moved along its line of sight
+  sonar_miss_prob    = 0       // 0..1: the chance a sweep misses an obstacle in range
+  sonar_false_rate   = 0       // false contacts per sweep, on average (label false_contact_N)
+  sonar_false_radius = 0.5     // m: a false contact's radius
+  disturbance_seed   = 1       // the draws of all the above: the same seed repeats them
+
   heading_control = false      // true: follow DESIRED_HEADING with a P loop instead of DESIRED_YAWRATE
   heading_gain    = 1.0        // 1/s, of that loop
   node_report     = false      // true: publish NODE_REPORT_LOCAL
@@ -84,8 +111,10 @@ Subscribes:
   DESIRED_HEADING   double  deg        compass heading command (only with heading_control = true)
 
 Publishes:
-  NAV_X, NAV_Y      double  m          position (x east, y north)
-  NAV_HEADING       double  deg        compass heading (0 = north, clockwise), in [0, 360)
+  NAV_X, NAV_Y      double  m          position (x east, y north), with position_sigma and
+                                       drift_rate added
+  NAV_HEADING       double  deg        compass heading (0 = north, clockwise), in [0, 360), with
+                                       heading_sigma_deg added
   NAV_SPEED         double  m/s        surge speed
   NAV_YAW_RATE      double  deg/s      yaw rate, clockwise positive
   NAV_DEPTH         double  m          always 0 (surface vehicle model)
@@ -139,6 +168,8 @@ pub struct SimConfig {
     pub trajectory_file: Option<PathBuf>,
     pub command_timeout: f64,
     pub origin: Option<(f64, f64)>,
+    /// The water, the navigation and the sonar (all zero: perfect).
+    pub disturbance: auv_sim::DisturbanceParams,
 }
 
 impl SimConfig {
@@ -198,8 +229,35 @@ impl SimConfig {
                 }
             },
             origin: mission_origin(mission)?,
+            disturbance: {
+                let mut d = read_disturbance(block)?;
+                d.sonar = read_sonar_noise(block)?;
+                d
+            },
         })
     }
+}
+
+/// The sonar's noise: `sonar_range_sigma` \[m\], `sonar_miss_prob` (0..1), `sonar_false_rate`
+/// (per sweep), `sonar_false_radius` \[m\].
+fn read_sonar_noise(block: &Block) -> Result<auv_sim::SonarNoise, MissionError> {
+    let miss_prob = non_negative(block, "sonar_miss_prob", 0.0)?;
+    if miss_prob > 1.0 {
+        let e = block
+            .get("sonar_miss_prob")
+            .expect("a value other than 0 came from it");
+        return Err(e.bad_value("a probability in [0, 1]", "0.1 misses one sweep in ten"));
+    }
+    Ok(auv_sim::SonarNoise {
+        range_sigma: non_negative(block, "sonar_range_sigma", 0.0)?,
+        miss_prob,
+        false_rate: non_negative(block, "sonar_false_rate", 0.0)?,
+        false_radius: positive(
+            block,
+            "sonar_false_radius",
+            auv_sim::sonar_noise::DEFAULT_FALSE_RADIUS,
+        )?,
+    })
 }
 
 #[cfg(test)]
@@ -236,6 +294,40 @@ mod tests {
     }
 
     #[test]
+    fn disturbances_are_off_by_default_and_read_when_set() {
+        let c = cfg("").unwrap();
+        assert!(!c.disturbance.is_active() && !c.disturbance.sonar.is_active());
+        let c = cfg(
+            "current_east = 0.2\ncurrent_north = -0.1\ncurrent_sigma = 0.05\n\
+                     position_sigma = 0.3\nheading_sigma_deg = 1\ndrift_rate = 0.01\n\
+                     sonar_range_sigma = 0.2\nsonar_miss_prob = 0.1\nsonar_false_rate = 0.05\n\
+                     disturbance_seed = 42",
+        )
+        .unwrap();
+        let d = c.disturbance;
+        assert_eq!(d.current, Vec2::new(0.2, -0.1));
+        assert_eq!(
+            (
+                d.current_sigma,
+                d.position_sigma,
+                d.heading_sigma_deg,
+                d.drift_rate
+            ),
+            (0.05, 0.3, 1.0, 0.01)
+        );
+        assert_eq!(
+            (
+                d.sonar.range_sigma,
+                d.sonar.miss_prob,
+                d.sonar.false_rate,
+                d.sonar.false_radius
+            ),
+            (0.2, 0.1, 0.05, 0.5)
+        );
+        assert_eq!(d.seed, 42);
+    }
+
+    #[test]
     fn bad_values_name_line_and_key() {
         for (body, key) in [
             ("start_pos = x=1,y=zz", "start_pos"),
@@ -248,6 +340,13 @@ mod tests {
             ("node_report = maybe", "node_report"),
             ("command_timeout = -2", "command_timeout"),
             ("mode = hover", "mode"),
+            ("current_east = 11", "current_east"),
+            ("current_north = nan", "current_north"),
+            ("position_sigma = -0.3", "position_sigma"),
+            ("heading_sigma_deg = x", "heading_sigma_deg"),
+            ("disturbance_seed = -1", "disturbance_seed"),
+            ("sonar_miss_prob = 1.5", "sonar_miss_prob"),
+            ("sonar_false_radius = 0", "sonar_false_radius"),
         ] {
             let e = cfg(body).unwrap_err();
             let s = e.to_string();

@@ -14,7 +14,7 @@
 mod config;
 pub mod vehicle_config;
 
-use auv_sim::{Sonar, Vehicle, VehicleState, heading_control};
+use auv_sim::{ContactSource, Disturbance, NoisySonar, Vehicle, VehicleState, heading_control};
 use dcf::Vec2;
 use dcf_moos::nav::{
     compass_deg_to_paper, compass_rate_deg_s_to_paper, paper_rate_to_compass_deg_s,
@@ -84,8 +84,10 @@ pub struct USimAuv {
     obstacles: Vec<LabeledObstacle>,
     obstacle_geom: Vec<dcf::Obstacle>,
     inside: Vec<bool>,
-    sonar: Sonar,
+    sonar: NoisySonar,
     last_sonar: f64,
+    /// The water and the navigation's errors.
+    water: Disturbance,
     last_views: f64,
     path_length: f64,
     min_clearance: f64,
@@ -121,7 +123,14 @@ impl USimAuv {
             (true, None) => 0.0,
             (false, _) => self.yaw_rate_cmd,
         };
-        let next = self.vehicle.step(&self.state, self.speed_cmd, omega_cmd);
+        let next = if self.cfg.disturbance.is_active() {
+            let c = self.water.current();
+            self.water.advance(self.cfg.sample_time);
+            self.vehicle
+                .step_in_current(&self.state, self.speed_cmd, omega_cmd, c)
+        } else {
+            self.vehicle.step(&self.state, self.speed_cmd, omega_cmd)
+        };
         self.path_length += (next.position - self.state.position).norm();
         self.state = next;
         let x = self.state.position;
@@ -142,16 +151,22 @@ impl USimAuv {
     fn publish_nav(&mut self, ctx: &mut AppContext) {
         let s = &self.state;
         let t = self.sim_time.unwrap_or(ctx.moos_time());
-        let hdg = paper_to_compass_deg(s.heading);
-        ctx.notify("NAV_X", s.position.x);
-        ctx.notify("NAV_Y", s.position.y);
+        // What the navigation says: the truth, or the truth with its errors.
+        let (position, heading) = if self.cfg.disturbance.is_active() {
+            self.water.navigate(s.position, s.heading)
+        } else {
+            (s.position, s.heading)
+        };
+        let hdg = paper_to_compass_deg(heading);
+        ctx.notify("NAV_X", position.x);
+        ctx.notify("NAV_Y", position.y);
         ctx.notify("NAV_HEADING", hdg);
         ctx.notify("NAV_SPEED", s.surge.y);
         ctx.notify("NAV_YAW_RATE", paper_rate_to_compass_deg_s(s.yaw.y));
         ctx.notify("NAV_DEPTH", 0.0);
         let latlon = match self
             .geodesy
-            .map(|g| g.utm_to_latlon(s.position.x, s.position.y))
+            .map(|g| g.utm_to_latlon(position.x, position.y))
         {
             Some(Ok(latlon)) => Some(latlon),
             Some(Err(_)) => {
@@ -175,8 +190,8 @@ impl USimAuv {
                     .vehicle_name
                     .clone()
                     .unwrap_or_else(|| ctx.community().to_string()),
-                x: s.position.x,
-                y: s.position.y,
+                x: position.x,
+                y: position.y,
                 spd: s.surge.y,
                 hdg,
                 dep: 0.0,
@@ -195,21 +210,22 @@ impl USimAuv {
     }
 
     fn publish_sonar(&mut self, ctx: &mut AppContext) {
-        let seen: Vec<usize> = self
-            .sonar
-            .sense(self.state.position, &self.obstacle_geom)
-            .to_vec();
+        self.sonar.sweep(self.state.position, &self.obstacle_geom);
         let expires = ctx.moos_time() + self.cfg.contact_lifetime;
         if let Some(w) = self.trajectory.as_mut() {
             // At every sweep, so a killed simulator loses well under a second of its log.
             let _ = w.flush();
         }
-        for i in seen {
-            let o = &self.obstacles[i];
-            ctx.notify(
-                "SONAR_CONTACT",
-                format_contact(&o.obstacle, &o.label, Some(expires)),
-            );
+        for c in self.sonar.last() {
+            let spec = match c.source {
+                ContactSource::Obstacle(i) => {
+                    format_contact(&c.obstacle, &self.obstacles[i].label, Some(expires))
+                }
+                ContactSource::False(n) => {
+                    format_contact(&c.obstacle, &format!("false_contact_{n}"), Some(expires))
+                }
+            };
+            ctx.notify("SONAR_CONTACT", spec);
         }
     }
 
@@ -342,6 +358,23 @@ impl MoosApp for USimAuv {
         state.surge.y = cfg.start_speed;
         let obstacle_geom: Vec<dcf::Obstacle> =
             obstacles.iter().map(|o| o.obstacle.clone()).collect();
+        let d = &cfg.disturbance;
+        if d.is_active() || d.sonar.is_active() {
+            ctx.event(format!(
+                "disturbed: current ({}, {}) m/s ± {} m/s, navigation noise {} m and {} deg, \
+                 drift {} m/√s, sonar range noise {} m, miss {}, false contacts {} per sweep, seed {}",
+                d.current.x,
+                d.current.y,
+                d.current_sigma,
+                d.position_sigma,
+                d.heading_sigma_deg,
+                d.drift_rate,
+                d.sonar.range_sigma,
+                d.sonar.miss_prob,
+                d.sonar.false_rate,
+                d.seed
+            ));
+        }
         match cfg.mode {
             SimMode::Dynamics => ctx.event(format!(
                 "{} obstacles, sample time {} s",
@@ -363,7 +396,14 @@ impl MoosApp for USimAuv {
             last_cmd_time: None,
             commands_timed_out: false,
             inside: vec![false; obstacles.len()],
-            sonar: Sonar::new(cfg.sonar_range, cfg.occlusion),
+            sonar: NoisySonar::new(
+                cfg.sonar_range,
+                cfg.occlusion,
+                cfg.disturbance.sonar,
+                cfg.disturbance.seed,
+                0,
+            ),
+            water: Disturbance::new(cfg.disturbance, 0),
             obstacle_geom,
             obstacles,
             last_sonar: f64::NEG_INFINITY,
@@ -489,9 +529,9 @@ impl MoosApp for USimAuv {
                 ),
             ];
         }
-        vec![
+        let mut lines = vec![
             format!(
-                "position: x={:.2} y={:.2} m, heading {:.1} deg",
+                "position: x={:.2} y={:.2} m, heading {:.1} deg (true)",
                 s.position.x,
                 s.position.y,
                 paper_to_compass_deg(s.heading)
@@ -513,7 +553,18 @@ impl MoosApp for USimAuv {
                 "path length {:.1} m, min clearance {:.2} m",
                 self.path_length, self.min_clearance
             ),
-        ]
+        ];
+        if self.cfg.disturbance.is_active() {
+            let c = self.water.current();
+            lines.push(format!(
+                "current now x={:.2} y={:.2} m/s; navigation noise {} m, {} deg",
+                c.x,
+                c.y,
+                self.cfg.disturbance.position_sigma,
+                self.cfg.disturbance.heading_sigma_deg
+            ));
+        }
+        lines
     }
 
     fn on_shutdown(&mut self, ctx: &mut AppContext) {

@@ -1,5 +1,6 @@
 //! The parts of uSimAUV's block that describe the simulated Iver 2 itself — start pose,
-//! dynamics, sample time, obstacle and trajectory files — and the trajectory file's writer.
+//! dynamics, sample time, obstacle and trajectory files, the water it is in and how wrong its
+//! navigation is — and the trajectory file's writer.
 //! Public so that every simulator of the vehicle (uSimAUV, the simulated front seat
 //! `iver2-frontseat`) reads the same keys with the same defaults and writes the same file,
 //! which `mission-report` reads.
@@ -29,7 +30,18 @@ pub const VEHICLE_KEYS: &[&str] = &[
     "max_yaw_accel",
     "obstacle_file",
     "trajectory_file",
+    "current_east",
+    "current_north",
+    "current_sigma",
+    "current_tau",
+    "position_sigma",
+    "drift_rate",
+    "heading_sigma_deg",
+    "disturbance_seed",
 ];
+
+/// The largest current the keys take \[m/s\]: far beyond any an Iver 2 could make way in.
+pub const MAX_CURRENT: f64 = 10.0;
 
 /// The default `sample_time` \[s\]: the paper's.
 pub const DEFAULT_SAMPLE_TIME: f64 = 0.1;
@@ -69,6 +81,69 @@ pub fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionEr
             }
         }
     }
+}
+
+/// A finite number `>= 0`, or the default.
+pub fn non_negative(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
+    match block.get(key) {
+        None => Ok(default),
+        Some(e) => {
+            let v = e.as_f64()?;
+            if v >= 0.0 && v.is_finite() {
+                Ok(v)
+            } else {
+                Err(e.bad_value("a number >= 0", "0 turns it off"))
+            }
+        }
+    }
+}
+
+/// The water and the navigation (auv-sim's disturbances; every key 0 by default, a perfect
+/// simulator):
+/// - `current_east`, `current_north` \[m/s\]: the current's constant part, moving the vehicle
+///   over the ground;
+/// - `current_sigma` \[m/s\], `current_tau` \[s; 0 means 60 s\]: its slow random variation per axis;
+/// - `position_sigma` \[m\]: white noise on the published position (GPS-like);
+/// - `drift_rate` \[m/√s\]: a dead-reckoning drift of the published position;
+/// - `heading_sigma_deg` \[deg\]: white noise on the published heading;
+/// - `disturbance_seed` (default 1): their draws.
+///
+/// The published navigation is disturbed; the trajectory file and the clearance keep the
+/// truth.
+pub fn read_disturbance(block: &Block) -> Result<auv_sim::DisturbanceParams, MissionError> {
+    let current = |key: &str| -> Result<f64, MissionError> {
+        match block.get(key) {
+            None => Ok(0.0),
+            Some(e) => {
+                let v = e.as_f64()?;
+                if v.is_finite() && v.abs() <= MAX_CURRENT {
+                    Ok(v)
+                } else {
+                    Err(e.bad_value(
+                        &format!("m/s within ±{MAX_CURRENT}"),
+                        "x east, y north: current_east = 0.2 sets 0.2 m/s towards the east",
+                    ))
+                }
+            }
+        }
+    };
+    let seed =
+        match block.get("disturbance_seed") {
+            None => 1,
+            Some(e) => e.value.trim().parse::<u64>().map_err(|_| {
+                e.bad_value("a whole number >= 0", "the same seed repeats the draws")
+            })?,
+        };
+    Ok(auv_sim::DisturbanceParams {
+        current: Vec2::new(current("current_east")?, current("current_north")?),
+        current_sigma: non_negative(block, "current_sigma", 0.0)?,
+        current_tau: non_negative(block, "current_tau", 0.0)?,
+        position_sigma: non_negative(block, "position_sigma", 0.0)?,
+        drift_rate: non_negative(block, "drift_rate", 0.0)?,
+        heading_sigma_deg: non_negative(block, "heading_sigma_deg", 0.0)?,
+        sonar: auv_sim::SonarNoise::default(),
+        seed,
+    })
 }
 
 /// A path relative to the mission file's folder.

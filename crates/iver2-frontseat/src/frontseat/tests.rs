@@ -400,3 +400,63 @@ fn the_garble_fraction_is_kept_with_a_fixed_seed() {
         );
     }
 }
+
+#[test]
+fn a_current_carries_the_vehicle_and_the_reports_carry_the_navigation_noise() {
+    let g = Geodesy::new(43.8253, -70.3304).unwrap();
+    // no $OMS: the vehicle makes no way through the water; 0.25 m/s east carries it
+    let mut fs = seat("start_pos = x=100, y=0, heading=0, speed=0\ncurrent_east = 0.25");
+    let t = run(&mut fs, T0, 20.0, None);
+    let st = *fs.state();
+    assert!((st.position.x - 105.0).abs() < 1e-6, "{:?}", st.position);
+    assert!(st.position.y.abs() < 1e-9 && st.surge.y == 0.0);
+    // without navigation noise the reports are the truth
+    let s = parsed(&fs.on_line(&osd(), t));
+    let Sentence::Osi(osi) = &s[0] else {
+        panic!("{s:?}")
+    };
+    let (lat, lon) = g.utm_to_latlon(105.0, 0.0).unwrap();
+    assert!((osi.lat_deg - lat).abs() < 1e-7 && (osi.lon_deg - lon).abs() < 1e-7);
+
+    // Navigation noise of 0.3 m and 1 deg: each answer is off the truth by about that much;
+    // the truth (the trajectory's samples) is untouched.
+    let mut fs = seat(
+        "start_pos = x=100, y=0, heading=90, speed=0\nposition_sigma = 0.3\n\
+         heading_sigma_deg = 1\ndisturbance_seed = 5",
+    );
+    let (mut ex, mut eh) = (Vec::new(), Vec::new());
+    let mut t = T0;
+    for _ in 0..1000 {
+        t = run(&mut fs, t, 0.05, None);
+        let s = parsed(&fs.on_line(&osd(), t));
+        let (Sentence::Osi(osi), Sentence::Compass(c)) = (&s[0], &s[1]) else {
+            panic!("{s:?}")
+        };
+        let (x, _) = g.latlon_to_local_utm(osi.lat_deg, osi.lon_deg).unwrap();
+        ex.push(x - 100.0);
+        // $OSI and the compass line of one answer carry the same heading
+        assert!(
+            (osi.true_heading_deg - c.heading_deg).abs() < 0.051,
+            "{osi:?} {c:?}"
+        );
+        eh.push(c.heading_deg - 90.0);
+    }
+    assert!(
+        fs.take_samples()
+            .iter()
+            .all(|s| s.state.position == dcf::Vec2::new(100.0, 0.0))
+    );
+    let sd = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (
+            m,
+            (v.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / v.len() as f64).sqrt(),
+        )
+    };
+    let ((mx, sx), (mh, sh)) = (sd(&ex), sd(&eh));
+    assert!(mx.abs() < 0.05 && (sx - 0.3).abs() < 0.04, "x {mx} ± {sx}");
+    assert!(
+        mh.abs() < 0.15 && (sh - 1.0).abs() < 0.12,
+        "heading {mh} ± {sh}"
+    );
+}

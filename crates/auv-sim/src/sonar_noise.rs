@@ -1,0 +1,294 @@
+//! A sonar that is wrong the ways a real one is: range noise, missed pings and false contacts,
+//! over the sonar of section V. Seeded, so a noisy run repeats sweep for sweep.
+//!
+//! Per sweep, from the true position:
+//! - **Missed pings:** each obstacle the sonar of section V senses is missed with probability
+//!   `miss_prob`, independently.
+//! - **Range noise:** each contact returned is moved along its line of sight by `N(0, σ_r)`
+//!   (`range_sigma`): nearer or farther, its bearing right.
+//! - **False contacts:** a Poisson number of them, `false_rate` a sweep on average, each a
+//!   circle of `false_radius` whose boundary lies uniformly between 0.5 m and the range, on a
+//!   uniform bearing (the sonar looks all round).
+
+use dcf::sensor::Occlusion;
+use dcf::{Circle, Obstacle, Vec2};
+
+use crate::disturbance::Rng;
+use crate::sonar::Sonar;
+
+/// The nearest a false contact's boundary comes to the vehicle \[m\].
+pub const FALSE_CONTACT_MIN_RANGE: f64 = 0.5;
+
+/// The radius of a false contact when `false_radius` is 0 \[m\].
+pub const DEFAULT_FALSE_RADIUS: f64 = 0.5;
+
+/// More false contacts than this in one sweep are not drawn (a bound on the sweep's work).
+pub const MAX_FALSE_PER_SWEEP: usize = 16;
+
+/// What the sonar gets wrong; all zero: the sonar of section V.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SonarNoise {
+    /// Range noise along each contact's line of sight, standard deviation \[m\].
+    pub range_sigma: f64,
+    /// The probability that a sweep misses an obstacle it would have sensed, in \[0, 1\].
+    pub miss_prob: f64,
+    /// False contacts per sweep, on average (Poisson).
+    pub false_rate: f64,
+    /// A false contact's radius \[m\] (0: [`DEFAULT_FALSE_RADIUS`]).
+    pub false_radius: f64,
+}
+
+impl SonarNoise {
+    /// Whether the sonar gets anything wrong.
+    pub fn is_active(&self) -> bool {
+        self.range_sigma > 0.0 || self.miss_prob > 0.0 || self.false_rate > 0.0
+    }
+
+    fn false_radius(&self) -> f64 {
+        if self.false_radius > 0.0 {
+            self.false_radius
+        } else {
+            DEFAULT_FALSE_RADIUS
+        }
+    }
+}
+
+/// Where a contact came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ContactSource {
+    /// The obstacle of this index (scenario order).
+    Obstacle(usize),
+    /// The n-th false contact of this sonar's life.
+    False(u64),
+}
+
+/// One contact of a sweep: the obstacle as the sonar reports it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SonarContact {
+    pub source: ContactSource,
+    pub obstacle: Obstacle,
+}
+
+/// The sonar of section V with [`SonarNoise`].
+#[derive(Debug, Clone)]
+pub struct NoisySonar {
+    sonar: Sonar,
+    noise: SonarNoise,
+    rng: Rng,
+    false_count: u64,
+    contacts: Vec<SonarContact>,
+}
+
+impl NoisySonar {
+    /// `stream` tells vehicles of one run apart (the same seed, other draws).
+    pub fn new(
+        range: f64,
+        occlusion: Occlusion,
+        noise: SonarNoise,
+        seed: u64,
+        stream: u64,
+    ) -> Self {
+        // Its own stream, apart from the current's and the navigation's: turning the sonar's
+        // noise on leaves the water's draws as they were.
+        let rng =
+            Rng::new(seed ^ 0x5EA5_0FA1_5E5E_0A11 ^ stream.wrapping_mul(0x9E6C_63D0_676A_9A99));
+        NoisySonar {
+            sonar: Sonar::new(range, occlusion),
+            noise,
+            rng,
+            false_count: 0,
+            contacts: Vec::new(),
+        }
+    }
+
+    pub fn noise(&self) -> &SonarNoise {
+        &self.noise
+    }
+
+    /// One sweep from the true position `x`: the contacts as the sonar reports them.
+    pub fn sweep(&mut self, x: Vec2, obstacles: &[Obstacle]) -> &[SonarContact] {
+        self.contacts.clear();
+        let range = self.sonar_range();
+        for &i in self.sonar.sense(x, obstacles) {
+            if self.noise.miss_prob > 0.0 && self.rng.uniform(0.0, 1.0) < self.noise.miss_prob {
+                continue;
+            }
+            let o = &obstacles[i];
+            let obstacle = if self.noise.range_sigma > 0.0 {
+                let line = o.location() - x;
+                let n = line.norm();
+                let along = if n > 1e-9 {
+                    line / n
+                } else {
+                    Vec2::new(1.0, 0.0)
+                };
+                o.translated(along * (self.rng.normal() * self.noise.range_sigma))
+            } else {
+                o.clone()
+            };
+            self.contacts.push(SonarContact {
+                source: ContactSource::Obstacle(i),
+                obstacle,
+            });
+        }
+        if self.noise.false_rate > 0.0 {
+            let k = self.poisson(self.noise.false_rate);
+            let r = self.noise.false_radius();
+            for _ in 0..k {
+                let d = self
+                    .rng
+                    .uniform(FALSE_CONTACT_MIN_RANGE, range.max(FALSE_CONTACT_MIN_RANGE));
+                let b = self.rng.uniform(0.0, std::f64::consts::TAU);
+                let center = x + Vec2::new(b.cos(), b.sin()) * (d + r);
+                let Ok(c) = Circle::new(center, r) else {
+                    continue;
+                };
+                self.contacts.push(SonarContact {
+                    source: ContactSource::False(self.false_count),
+                    obstacle: Obstacle::Circle(c),
+                });
+                self.false_count += 1;
+            }
+        }
+        &self.contacts
+    }
+
+    /// The last sweep's contacts.
+    pub fn last(&self) -> &[SonarContact] {
+        &self.contacts
+    }
+
+    fn sonar_range(&self) -> f64 {
+        self.sonar.range()
+    }
+
+    /// A Poisson draw of mean `lambda` (Knuth's product of uniforms), at most
+    /// [`MAX_FALSE_PER_SWEEP`].
+    fn poisson(&mut self, lambda: f64) -> usize {
+        let limit = (-lambda).exp();
+        let mut k = 0;
+        let mut p = self.rng.uniform(0.0, 1.0);
+        while p > limit && k < MAX_FALSE_PER_SWEEP {
+            k += 1;
+            p *= self.rng.uniform(0.0, 1.0);
+        }
+        k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field() -> Vec<Obstacle> {
+        // four circles round the origin, 5 m off, none hiding another
+        [(5.0, 0.0), (0.0, 5.0), (-5.0, 0.0), (0.0, -5.0)]
+            .iter()
+            .map(|&(x, y)| Obstacle::Circle(Circle::new(Vec2::new(x, y), 1.0).unwrap()))
+            .collect()
+    }
+
+    #[test]
+    fn without_noise_it_is_the_sonar_of_section_v() {
+        let obs = field();
+        let mut s = NoisySonar::new(10.0, Occlusion::Cover, SonarNoise::default(), 1, 0);
+        let c = s.sweep(Vec2::zeros(), &obs);
+        assert_eq!(c.len(), 4);
+        for (k, c) in c.iter().enumerate() {
+            assert_eq!(c.source, ContactSource::Obstacle(k));
+            assert_eq!(c.obstacle, obs[k]);
+        }
+        assert!(!SonarNoise::default().is_active());
+    }
+
+    #[test]
+    fn range_noise_moves_a_contact_along_its_line_of_sight() {
+        let obs = field();
+        let noise = SonarNoise {
+            range_sigma: 0.3,
+            ..Default::default()
+        };
+        let mut s = NoisySonar::new(10.0, Occlusion::Cover, noise, 2, 0);
+        let (mut along, mut across) = (Vec::new(), Vec::new());
+        for _ in 0..20_000 {
+            let c = &s.sweep(Vec2::zeros(), &obs)[0];
+            let p = c.obstacle.location();
+            along.push(p.x - 5.0);
+            across.push(p.y);
+            assert_eq!(c.obstacle.bounding_radius(), 1.0);
+        }
+        let n = along.len() as f64;
+        let m = along.iter().sum::<f64>() / n;
+        let sd = (along.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / n).sqrt();
+        assert!(m.abs() < 0.01 && (sd - 0.3).abs() < 0.01, "{m} {sd}");
+        assert!(across.iter().all(|&y| y.abs() < 1e-12));
+    }
+
+    #[test]
+    fn missed_pings_drop_contacts_at_their_rate() {
+        let obs = field();
+        let noise = SonarNoise {
+            miss_prob: 0.25,
+            ..Default::default()
+        };
+        let mut s = NoisySonar::new(10.0, Occlusion::Cover, noise, 3, 0);
+        let sweeps = 10_000;
+        let seen: usize = (0..sweeps)
+            .map(|_| s.sweep(Vec2::zeros(), &obs).len())
+            .sum();
+        let rate = seen as f64 / (4 * sweeps) as f64;
+        assert!((rate - 0.75).abs() < 0.01, "{rate}");
+    }
+
+    #[test]
+    fn false_contacts_come_at_their_rate_within_range_and_are_new_each_time() {
+        let noise = SonarNoise {
+            false_rate: 0.5,
+            false_radius: 0.4,
+            ..Default::default()
+        };
+        let mut s = NoisySonar::new(10.0, Occlusion::Cover, noise, 4, 0);
+        let x = Vec2::new(3.0, -2.0);
+        let sweeps = 20_000;
+        let mut total = 0;
+        let mut last_id = None;
+        for _ in 0..sweeps {
+            for c in s.sweep(x, &[]) {
+                total += 1;
+                let ContactSource::False(id) = c.source else {
+                    panic!("{c:?}")
+                };
+                assert!(last_id.is_none_or(|l| id > l), "ids grow");
+                last_id = Some(id);
+                let d = c.obstacle.signed_distance(x);
+                assert!(
+                    (FALSE_CONTACT_MIN_RANGE - 1e-9..=10.0 + 1e-9).contains(&d),
+                    "{d}"
+                );
+                assert!((c.obstacle.bounding_radius() - 0.4).abs() < 1e-12);
+            }
+        }
+        let rate = total as f64 / sweeps as f64;
+        assert!((rate - 0.5).abs() < 0.02, "{rate}");
+    }
+
+    #[test]
+    fn seeded_and_apart_per_stream() {
+        let obs = field();
+        let noise = SonarNoise {
+            range_sigma: 0.2,
+            miss_prob: 0.1,
+            false_rate: 0.3,
+            false_radius: 0.0,
+        };
+        let run = |seed, stream| {
+            let mut s = NoisySonar::new(10.0, Occlusion::Cover, noise, seed, stream);
+            (0..50)
+                .map(|_| s.sweep(Vec2::zeros(), &obs).to_vec())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(5, 0), run(5, 0));
+        assert_ne!(run(5, 0), run(5, 1));
+        assert_ne!(run(5, 0), run(6, 0));
+    }
+}
