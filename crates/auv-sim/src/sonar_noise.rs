@@ -6,7 +6,7 @@
 //!   `miss_prob`, independently.
 //! - **Range noise:** each contact returned is moved along its line of sight by `N(0, σ_r)`
 //!   (`range_sigma`): nearer or farther, its bearing right.
-//! - **False contacts:** a Poisson number of them, `false_rate` a sweep on average, each a
+//! - **False contacts:** a Poisson number of them, `false_rate` a second on average, each a
 //!   circle of `false_radius` whose boundary lies uniformly between 0.5 m and the range, on a
 //!   uniform bearing (the sonar looks all round).
 
@@ -32,7 +32,8 @@ pub struct SonarNoise {
     pub range_sigma: f64,
     /// The probability that a sweep misses an obstacle it would have sensed, in \[0, 1\].
     pub miss_prob: f64,
-    /// False contacts per sweep, on average (Poisson).
+    /// False contacts per second, on average (Poisson; a sweep of period T has
+    /// `false_rate·T` on average, so the rate does not depend on how often the sonar sweeps).
     pub false_rate: f64,
     /// A false contact's radius \[m\] (0: [`DEFAULT_FALSE_RADIUS`]).
     pub false_radius: f64,
@@ -105,8 +106,9 @@ impl NoisySonar {
         &self.noise
     }
 
-    /// One sweep from the true position `x`: the contacts as the sonar reports them.
-    pub fn sweep(&mut self, x: Vec2, obstacles: &[Obstacle]) -> &[SonarContact] {
+    /// One sweep from the true position `x`, `period` seconds after the last: the contacts as
+    /// the sonar reports them.
+    pub fn sweep(&mut self, x: Vec2, obstacles: &[Obstacle], period: f64) -> &[SonarContact] {
         self.contacts.clear();
         let range = self.sonar_range();
         for &i in self.sonar.sense(x, obstacles) {
@@ -132,7 +134,7 @@ impl NoisySonar {
             });
         }
         if self.noise.false_rate > 0.0 {
-            let k = self.poisson(self.noise.false_rate);
+            let k = self.poisson(self.noise.false_rate * period.max(0.0));
             let r = self.noise.false_radius();
             for _ in 0..k {
                 let d = self
@@ -192,7 +194,7 @@ mod tests {
     fn without_noise_it_is_the_sonar_of_section_v() {
         let obs = field();
         let mut s = NoisySonar::new(10.0, Occlusion::Cover, SonarNoise::default(), 1, 0);
-        let c = s.sweep(Vec2::zeros(), &obs);
+        let c = s.sweep(Vec2::zeros(), &obs, 1.0);
         assert_eq!(c.len(), 4);
         for (k, c) in c.iter().enumerate() {
             assert_eq!(c.source, ContactSource::Obstacle(k));
@@ -211,7 +213,7 @@ mod tests {
         let mut s = NoisySonar::new(10.0, Occlusion::Cover, noise, 2, 0);
         let (mut along, mut across) = (Vec::new(), Vec::new());
         for _ in 0..20_000 {
-            let c = &s.sweep(Vec2::zeros(), &obs)[0];
+            let c = &s.sweep(Vec2::zeros(), &obs, 1.0)[0];
             let p = c.obstacle.location();
             along.push(p.x - 5.0);
             across.push(p.y);
@@ -234,7 +236,7 @@ mod tests {
         let mut s = NoisySonar::new(10.0, Occlusion::Cover, noise, 3, 0);
         let sweeps = 10_000;
         let seen: usize = (0..sweeps)
-            .map(|_| s.sweep(Vec2::zeros(), &obs).len())
+            .map(|_| s.sweep(Vec2::zeros(), &obs, 1.0).len())
             .sum();
         let rate = seen as f64 / (4 * sweeps) as f64;
         assert!((rate - 0.75).abs() < 0.01, "{rate}");
@@ -253,7 +255,7 @@ mod tests {
         let mut total = 0;
         let mut last_id = None;
         for _ in 0..sweeps {
-            for c in s.sweep(x, &[]) {
+            for c in s.sweep(x, &[], 1.0) {
                 total += 1;
                 let ContactSource::False(id) = c.source else {
                     panic!("{c:?}")
@@ -284,7 +286,7 @@ mod tests {
         let run = |seed, stream| {
             let mut s = NoisySonar::new(10.0, Occlusion::Cover, noise, seed, stream);
             (0..50)
-                .map(|_| s.sweep(Vec2::zeros(), &obs).to_vec())
+                .map(|_| s.sweep(Vec2::zeros(), &obs, 1.0).to_vec())
                 .collect::<Vec<_>>()
         };
         assert_eq!(run(5, 0), run(5, 0));

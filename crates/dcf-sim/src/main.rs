@@ -138,7 +138,7 @@ enum Cmd {
         #[arg(long, value_delimiter = ',', value_name = "METRES,DEGREES")]
         nav_noise: Vec<f64>,
         /// Sonar noise: range sigma [m], the probability of missing an obstacle in a sweep, and
-        /// false contacts per sweep (circles of 0.5 m), e.g. --sonar-noise 0.2,0.1,0.05. The
+        /// false contacts per second (circles of 0.5 m), e.g. --sonar-noise 0.2,0.1,0.5. The
         /// guidance then holds each contact for 1 s, as pGuideDCF holds uSimAUV's.
         #[arg(long, value_delimiter = ',', value_name = "METRES,PROB,RATE")]
         sonar_noise: Vec<f64>,

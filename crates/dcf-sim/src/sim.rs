@@ -184,7 +184,7 @@ pub fn run(
             }
             let cmd = if noisy_sonar {
                 let (sonar, hold) = &mut noisy[i];
-                sonar.sweep(snapshot[i], obstacles);
+                sonar.sweep(snapshot[i], obstacles, cfg.dt);
                 hold.update(sonar, k as f64 * cfg.dt);
                 guides[i].step(&seen, hold.obstacles(), others)
             } else {

@@ -222,3 +222,37 @@ fn the_current_estimate_crabs_along_the_way() {
         "{with:?} {without:?}"
     );
 }
+
+/// The noisy sonar reaches the guidance, and the guidance holds its contacts as pGuideDCF does:
+/// an obstacle dead ahead on the way, a sonar that misses every sweep lets the vehicle drive
+/// into it; one that misses half of them (each contact held 1 s) does not; nor does range noise
+/// and false contacts, which only cost time.
+#[test]
+fn the_noisy_sonar_reaches_the_guidance() {
+    let run = |sonar: &str| {
+        let text = format!(
+            r#"{{"name": "noisy-sonar", "profile": "robust", "t_max": 80,
+              "obstacles": [{{"type": "circle", "center": [25, 0], "radius": 2}}],
+              "vehicles": [{{"start": [0, 0], "heading_deg": 90, "waypoints": [[50, 0]]}}],
+              "disturbance": {{{sonar}, "seed": 4}}}}"#
+        );
+        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
+        let opts = dcf_sim::batch::BatchOptions {
+            csv: false,
+            csv_t_max: 0.0,
+            paths: false,
+        };
+        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
+        res.summary.runs[0].vehicles[0].clone()
+    };
+    let blind = run(r#""sonar_miss_prob": 1"#);
+    assert!(blind.collided, "{blind:?}");
+    let clean = run(r#""sonar_miss_prob": 0"#);
+    let half = run(r#""sonar_miss_prob": 0.5"#);
+    let noisy = run(r#""sonar_range_sigma": 0.3, "sonar_false_rate": 1.0, "sonar_miss_prob": 0.2"#);
+    for v in [&clean, &half, &noisy] {
+        assert!(v.reached && !v.collided, "{v:?}");
+        assert!(v.min_clearance.unwrap() >= 0.9, "{v:?}");
+    }
+    assert_ne!(noisy.t_reach, clean.t_reach, "{noisy:?} {clean:?}");
+}

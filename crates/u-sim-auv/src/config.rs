@@ -89,7 +89,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
   heading_sigma_deg = 0        // deg: white noise on NAV_HEADING
   sonar_range_sigma  = 0       // m: each contact moved along its line of sight
   sonar_miss_prob    = 0       // 0..1: the chance a sweep misses an obstacle in range
-  sonar_false_rate   = 0       // false contacts per sweep, on average (label false_contact_N)
+  sonar_false_rate   = 0       // false contacts per second, on average (label false_contact_N)
   sonar_false_radius = 0.5     // m: a false contact's radius
   disturbance_seed   = 1       // the draws of all the above: the same seed repeats them
 
@@ -239,7 +239,7 @@ impl SimConfig {
 }
 
 /// The sonar's noise: `sonar_range_sigma` \[m\], `sonar_miss_prob` (0..1), `sonar_false_rate`
-/// (per sweep), `sonar_false_radius` \[m\].
+/// (per second), `sonar_false_radius` \[m\].
 fn read_sonar_noise(block: &Block) -> Result<auv_sim::SonarNoise, MissionError> {
     let miss_prob = non_negative(block, "sonar_miss_prob", 0.0)?;
     if miss_prob > 1.0 {

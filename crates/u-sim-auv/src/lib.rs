@@ -210,7 +210,11 @@ impl USimAuv {
     }
 
     fn publish_sonar(&mut self, ctx: &mut AppContext) {
-        self.sonar.sweep(self.state.position, &self.obstacle_geom);
+        self.sonar.sweep(
+            self.state.position,
+            &self.obstacle_geom,
+            self.cfg.sonar_period,
+        );
         let expires = ctx.moos_time() + self.cfg.contact_lifetime;
         if let Some(w) = self.trajectory.as_mut() {
             // At every sweep, so a killed simulator loses well under a second of its log.
@@ -359,10 +363,17 @@ impl MoosApp for USimAuv {
         let obstacle_geom: Vec<dcf::Obstacle> =
             obstacles.iter().map(|o| o.obstacle.clone()).collect();
         let d = &cfg.disturbance;
+        if cfg.mode == SimMode::SonarOnly && d.is_active() {
+            // The front seat moves the vehicle and reports its navigation: its block takes them.
+            ctx.config_warning(
+                "mode = sonar_only: the current and navigation-noise keys are ignored here \
+                 (give them to the front seat); the sonar's noise keys apply",
+            );
+        }
         if d.is_active() || d.sonar.is_active() {
             ctx.event(format!(
                 "disturbed: current ({}, {}) m/s ± {} m/s, navigation noise {} m and {} deg, \
-                 drift {} m/√s, sonar range noise {} m, miss {}, false contacts {} per sweep, seed {}",
+                 drift {} m/√s, sonar range noise {} m, miss {}, false contacts {} per second, seed {}",
                 d.current.x,
                 d.current.y,
                 d.current_sigma,

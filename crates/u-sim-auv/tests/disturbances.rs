@@ -179,7 +179,7 @@ fn the_noisy_sonar_misses_misranges_and_imagines() {
             .all(|c| c.contains("x=10,") && c.contains("label=rock_a"))
     );
 
-    let body = "sonar_range_sigma = 0.3\n sonar_miss_prob = 0.3\n sonar_false_rate = 0.5\n \
+    let body = "sonar_range_sigma = 0.3\n sonar_miss_prob = 0.3\n sonar_false_rate = 2.5\n \
                 sonar_false_radius = 0.4\n disturbance_seed = 3";
     let (mut sim, mut ctx) = start(&d, body);
     let contacts = strings(&run(&mut sim, &mut ctx, 500), "SONAR_CONTACT");
@@ -217,7 +217,7 @@ fn the_noisy_sonar_misses_misranges_and_imagines() {
         rock.iter()
             .all(|c| field(c, "y") == 0.0 && field(c, "radius") == 1.0)
     );
-    // imagined: about 50 in 100 sweeps, each within the 10 m range, of the asked radius
+    // imagined: 2.5 a second, about 50 in 100 sweeps of 0.2 s, each within the 10 m range, of the asked radius
     let rate = ghosts.len() as f64 / sweeps as f64;
     assert!(
         (0.3..=0.7).contains(&rate),
