@@ -2,7 +2,8 @@
 //!
 //! Every variable that passes the patterns is a channel `/KEY` carrying pLogMCAP's JSON
 //! records ([`moos_mcap::record`]), advertised when the variable first comes and closed when
-//! the DB no longer lists it (`DB_VARSUMMARY`, after a DB restart). The derived channels are
+//! the DB no longer lists it and it has had no mail for a summary's period (`DB_VARSUMMARY`,
+//! after a DB restart). The derived channels are
 //! [`moos_mcap::derive`]'s, the same code as the log's. A client may post to the allow-list
 //! only ([`crate::publish`]).
 //!
@@ -138,6 +139,9 @@ struct Servers {
 struct VarChannel {
     channel: Arc<RawChannel>,
     data_type: u8,
+    /// Mail came since the last `DB_VARSUMMARY`: a summary the DB wrote before that mail does
+    /// not list the variable yet, and must not close its channel.
+    fresh: bool,
 }
 
 pub struct Foxglove {
@@ -286,26 +290,33 @@ impl Foxglove {
             }
         }
         let fctx = self.fctx.clone();
-        &self
-            .vars
-            .entry(m.key.clone())
-            .or_insert_with(|| {
-                let key = String::from_utf8_lossy(&m.key);
-                VarChannel {
-                    channel: json_channel(&fctx, &format!("/{key}"), record::schema(DataType(t))),
-                    data_type: t,
-                }
-            })
-            .channel
+        let v = self.vars.entry(m.key.clone()).or_insert_with(|| {
+            let key = String::from_utf8_lossy(&m.key);
+            VarChannel {
+                channel: json_channel(&fctx, &format!("/{key}"), record::schema(DataType(t))),
+                data_type: t,
+                fresh: true,
+            }
+        });
+        v.fresh = true;
+        &v.channel
     }
 
-    /// Closes the channels of variables the DB no longer has.
+    /// Closes the channels of variables the DB no longer has: absent from this summary and
+    /// without mail since the one before (a variable that first came just now may be missing
+    /// from a summary the DB wrote before it; closing its channel then would leave a viewer
+    /// that subscribed to it with nothing).
     fn prune(&mut self, summary: &str) {
         for k in forgotten(summary, self.vars.keys()) {
-            if let Some(v) = self.vars.remove(&k) {
+            if self.vars.get(&k).is_some_and(|v| !v.fresh)
+                && let Some(v) = self.vars.remove(&k)
+            {
                 v.channel.close();
                 self.closed += 1;
             }
+        }
+        for v in self.vars.values_mut() {
+            v.fresh = false;
         }
     }
 

@@ -29,6 +29,8 @@ const ws = new WebSocket(url, ["foxglove.sdk.v1"]);
 ws.on("open", () => { out.subprotocol = ws.protocol; });
 const client = new FoxgloveClient({ ws });
 const topics = new Map(); // subscription id -> topic
+const subOf = new Map(); // channel id -> subscription id
+let posted = false;
 const wanted = ["/NAV_X", "/scene", "/nav/pose"];
 let clientChannels = {};
 const dec = new TextDecoder();
@@ -43,11 +45,23 @@ client.on("advertise", (channels) => {
     out.channels.push({ topic: c.topic, encoding: c.encoding, schemaName: c.schemaName,
                         schemaEncoding: c.schemaEncoding, schema_parses: parses(c.schema) });
     if (wanted.includes(c.topic) && ![...topics.values()].includes(c.topic)) {
-      topics.set(client.subscribe(c.id), c.topic);
-      if (topics.size === wanted.length) {
+      const sub = client.subscribe(c.id);
+      topics.set(sub, c.topic);
+      subOf.set(c.id, sub);
+      if (topics.size === wanted.length && !posted) {
+        posted = true;
         console.error("subscribed");
         post();
       }
+    }
+  }
+});
+// A closed channel's topic is subscribed again when it is advertised again, as a viewer does.
+client.on("unadvertise", (ids) => {
+  for (const id of ids) {
+    if (subOf.has(id)) {
+      topics.delete(subOf.get(id));
+      subOf.delete(id);
     }
   }
 });
