@@ -35,6 +35,15 @@ GUIDANCES = {
 }
 
 
+def floats(n):
+    def parse(text):
+        v = tuple(float(x) for x in text.split(","))
+        if len(v) != n:
+            raise argparse.ArgumentTypeError(f"{n} comma-separated numbers, got {text!r}")
+        return v
+    return parse
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -47,7 +56,22 @@ def circle_polygon(x, y, r, n=16):
     return [(x + R * math.cos(2 * math.pi * k / n), y + R * math.sin(2 * math.pi * k / n)) for k in range(n)]
 
 
-def sim_block(f, heading_control):
+def disturbance_lines(args, field):
+    """uSimAUV's keys for the water, the navigation and the sonar asked for (none: perfect)."""
+    e, n = args.current
+    pos, hdg = args.nav_noise
+    r, miss, false = args.sonar_noise
+    keys = {"current_east": e, "current_north": n, "current_sigma": args.current_sigma,
+            "position_sigma": pos, "heading_sigma_deg": hdg, "sonar_range_sigma": r,
+            "sonar_miss_prob": miss, "sonar_false_rate": false}
+    lines = [f"  {k} = {v}" for k, v in keys.items() if v]
+    if lines:
+        # each field its own draws, the same for every guidance
+        lines.append(f"  disturbance_seed = {args.seed * 1000003 + field}")
+    return "".join(l + "\n" for l in lines)
+
+
+def sim_block(f, heading_control, disturbance=""):
     sx, sy = f["start"]
     return f"""ProcessConfig = uSimAUV
 {{
@@ -61,7 +85,7 @@ def sim_block(f, heading_control):
   heading_control = {'true' if heading_control else 'false'}
   heading_gain    = 1.0
   trajectory_file = trajectory.csv
-}}
+{disturbance}}}
 """
 
 
@@ -83,11 +107,11 @@ ProcessConfig = ANTLER
 """
 
 
-def dcf_mission(f, port, warp, heading):
+def dcf_mission(f, port, warp, heading, disturbance=""):
     gx, gy = f["goal"]
     return (
         header(port, warp, ["uSimAUV", "pGuideDCF"])
-        + sim_block(f, heading)
+        + sim_block(f, heading, disturbance)
         + f"""
 ProcessConfig = pGuideDCF
 {{
@@ -104,7 +128,7 @@ ProcessConfig = pGuideDCF
     )
 
 
-def helm_mission(f, port, warp):
+def helm_mission(f, port, warp, disturbance=""):
     lines = []
     for k, o in enumerate(f["obstacles"]):
         pts = circle_polygon(*o["circle"]) if "circle" in o else o["polygon"]
@@ -113,7 +137,7 @@ def helm_mission(f, port, warp):
     given = "\n".join(lines)
     return (
         header(port, warp, ["uSimAUV", "pObstacleMgr", "pHelmIvP"])
-        + sim_block(f, True)
+        + sim_block(f, True, disturbance)
         + f"""
 ProcessConfig = pHelmIvP
 {{
@@ -152,6 +176,7 @@ Behavior = BHV_Waypoint
   endflag   = ARRIVED = true
   speed     = 1.5
   capture_radius = 1
+  slip_radius    = 1
   points    = {gx},{gy}
 }}
 
@@ -187,13 +212,19 @@ def measure(csv_path, goal, capture=1.0):
             rows.append([float(p[ix[k]]) for k in ("t", "x", "y", "speed", "yaw_rate_deg_s", "clearance")])
     t0 = next((r[0] for r in rows if r[3] > 0.05), None)
     t_arrive, clear, yaw_change, length = None, math.inf, 0.0, 0.0
-    prev = None
+    prev, sign, weaves = None, 0, 0
     for r in rows:
         clear = min(clear, r[5])
         if prev is not None:
             length += math.hypot(r[1] - prev[1], r[2] - prev[2])
             yaw_change += abs(r[4] - prev[4])
         prev = r
+        # the vehicle's yaw rate changing sign, beyond a 1 deg/s dead band: one weave
+        if abs(r[4]) > 1.0:
+            s = 1 if r[4] > 0 else -1
+            if sign and s != sign:
+                weaves += 1
+            sign = s
         if math.hypot(r[1] - goal[0], r[2] - goal[1]) <= capture:
             t_arrive = r[0]
             break
@@ -202,18 +233,20 @@ def measure(csv_path, goal, capture=1.0):
         "min_clearance": clear,
         "yaw_change_per_m": yaw_change / max(length, 1e-9),
         "path_length": length,
+        "yaw_sign_changes": weaves,
     }
 
 
-def run_one(args, guidance, f, run_dir):
+def run_one(args, guidance, i, f, run_dir):
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "obstacles.txt").write_text(f["obstacle_file"])
     port = free_port()
+    water = disturbance_lines(args, i)
     if guidance == "helm":
         (run_dir / "helm.bhv").write_text(helm_behaviors(f))
-        text, until = helm_mission(f, port, args.warp), "ARRIVED=true"
+        text, until = helm_mission(f, port, args.warp, water), "ARRIVED=true"
     else:
-        text, until = dcf_mission(f, port, args.warp, guidance == "dcf-heading"), "DCF_COMPLETE=true"
+        text, until = dcf_mission(f, port, args.warp, guidance == "dcf-heading", water), "DCF_COMPLETE=true"
     mission = run_dir / "mission.moos"
     mission.write_text(text)
     traj = run_dir / "trajectory.csv"
@@ -241,12 +274,15 @@ def summarise(results, lower_bounds):
         return r.get("t_reach") is not None and r["min_clearance"] >= 0
 
     both = [i for i in fields if all(i in results[g] and all(ok(r) for r in results[g][i]) for g in names)]
+    # every guidance reached it cleanly at least once: each one's mean over its clean runs
+    once = [i for i in fields if all(any(ok(r) for r in results[g].get(i, [])) for g in names)]
     table = []
     for g in names:
         runs = [r for i in fields for r in results[g].get(i, [])]
         reached = sum(1 for r in runs if ok(r))
         collided = sum(1 for r in runs if r.get("min_clearance", 1) < 0)
         t_both = [statistics.mean(r["t_reach"] for r in results[g][i]) for i in both]
+        t_once = [statistics.mean(r["t_reach"] for r in results[g][i] if ok(r)) for i in once]
         ratio = [statistics.mean(r["t_reach"] for r in results[g][i]) / lower_bounds[i]
                  for i in both if lower_bounds.get(i)]
         table.append({
@@ -258,8 +294,11 @@ def summarise(results, lower_bounds):
             "least_clearance": min((r["min_clearance"] for r in runs), default=None),
             "fields_all_reached": len(both),
             "mean_t_reach_on_those": statistics.mean(t_both) if t_both else None,
+            "fields_each_reached_once": len(once),
+            "mean_t_reach_on_clean_runs_of_those": statistics.mean(t_once) if t_once else None,
             "mean_t_over_lower_bound": statistics.mean(ratio) if ratio else None,
             "mean_yaw_change_per_m": statistics.mean(r["yaw_change_per_m"] for r in runs if ok(r)) if reached else None,
+            "mean_yaw_sign_changes": statistics.mean(r["yaw_sign_changes"] for r in runs if ok(r)) if reached else None,
         })
     return table
 
@@ -277,6 +316,14 @@ def main():
     ap.add_argument("--ivp-bin", type=Path, default=None, help="MOOS-IvP's bin directory (pHelmIvP, pObstacleMgr)")
     ap.add_argument("--bin-dir", type=Path, default=ROOT / "target" / "release")
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "compare")
+    ap.add_argument("--current", type=floats(2), default=(0.0, 0.0), metavar="EAST,NORTH",
+                    help="a water current in uSimAUV [m/s], e.g. 0.2,0")
+    ap.add_argument("--current-sigma", type=float, default=0.0, help="its slow variation per axis [m/s]")
+    ap.add_argument("--nav-noise", type=floats(2), default=(0.0, 0.0), metavar="METRES,DEGREES",
+                    help="navigation noise on NAV_X/NAV_Y and NAV_HEADING, e.g. 0.3,1")
+    ap.add_argument("--sonar-noise", type=floats(3), default=(0.0, 0.0, 0.0), metavar="METRES,PROB,RATE",
+                    help="sonar range sigma, miss probability, false contacts per second (pGuideDCF only: "
+                         "the helm is given every obstacle)")
     args = ap.parse_args()
     guidances = args.guidance.split(",") if args.guidance else ["dcf", "dcf-heading"] + (["helm"] if args.ivp_bin else [])
     for g in guidances:
@@ -312,7 +359,7 @@ def main():
         for p in range(args.passes):
             for i, f in fields.items():
                 for g in guidances:
-                    r = run_one(args, g, f, args.out / g / f"{args.family}-{i}-pass{p}")
+                    r = run_one(args, g, i, f, args.out / g / f"{args.family}-{i}-pass{p}")
                     done += 1
                     if "error" in r:
                         print(f"field {i} {g}: {r['error']}", file=sys.stderr)
@@ -327,16 +374,21 @@ def main():
     lbs = {i: f["t_lower_bound"] for i, f in fields.items()}
     table = summarise(results, lbs)
     (args.out / "summary.json").write_text(json.dumps(table, indent=2) + "\n")
+    water = "; ".join(l.strip() for l in disturbance_lines(args, 0).splitlines() if "seed" not in l)
     print(f"\n{args.family} fields 0..{args.count - 1} of seed {args.seed}, {args.passes} passes each; "
-          f"times over the fields every guidance reached on every pass\n")
-    print("| guidance | reached | collisions | median least clearance | least clearance | mean arrival time | t / t_lower_bound | yaw-rate change per m |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+          f"times over the fields every guidance reached on every pass, and over its clean runs of the "
+          f"fields every guidance reached at least once; "
+          f"{'uSimAUV disturbed: ' + water if water else 'no disturbance'}\n")
+    print("| guidance | reached | collisions | median least clearance | least clearance | mean arrival time | mean arrival time, clean runs | t / t_lower_bound | yaw-rate change per m | yaw-rate sign changes |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     fmt = lambda x, f="{:.2f}": "–" if x is None else f.format(x)
     for row in table:
         print(f"| {row['guidance']} | {row['reached']}/{row['runs']} | {row['collided']} | "
               f"{fmt(row['median_min_clearance'])} m | {fmt(row['least_clearance'])} m | "
               f"{fmt(row['mean_t_reach_on_those'], '{:.1f}')} s ({row['fields_all_reached']} fields) | "
-              f"{fmt(row['mean_t_over_lower_bound'], '{:.3f}')} | {fmt(row['mean_yaw_change_per_m'])} °/s |")
+              f"{fmt(row['mean_t_reach_on_clean_runs_of_those'], '{:.1f}')} s ({row['fields_each_reached_once']} fields) | "
+              f"{fmt(row['mean_t_over_lower_bound'], '{:.3f}')} | {fmt(row['mean_yaw_change_per_m'])} °/s | "
+              f"{fmt(row['mean_yaw_sign_changes'], '{:.1f}')} |")
     print(f"\nruns: {jsonl}; summary: {args.out / 'summary.json'}")
 
 
