@@ -4,7 +4,7 @@
 test:
     bash scripts/test.sh
 
-# What CI runs: the suite, then 5 s of each fuzz target
+# What CI runs: the suite, from a clean clone, without incremental compilation (the fuzz smoke run is `just fuzz-smoke`)
 ci:
     bash .ci/run
 

@@ -31,6 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 GUIDANCES = {
     "dcf": "pGuideDCF, yaw-rate commands (DESIRED_YAWRATE)",
     "dcf-heading": "pGuideDCF, DESIRED_HEADING through uSimAUV's heading loop",
+    "dcf-paper": "pGuideDCF with the paper's profile (eqs 6-21 as published), yaw-rate commands",
     "helm": "pHelmIvP (BHV_Waypoint + BHV_AvoidObstacleV24, pObstacleMgr), DESIRED_HEADING",
 }
 
@@ -107,7 +108,7 @@ ProcessConfig = ANTLER
 """
 
 
-def dcf_mission(f, port, warp, heading, disturbance=""):
+def dcf_mission(f, port, warp, heading, disturbance="", profile="robust"):
     gx, gy = f["goal"]
     return (
         header(port, warp, ["uSimAUV", "pGuideDCF"])
@@ -117,7 +118,7 @@ ProcessConfig = pGuideDCF
 {{
   AppTick           = 10
   waypoints         = pts={{{gx},{gy}}}
-  profile           = robust
+  profile           = {profile}
   active_at_start   = true
   resume            = false
   capture_radius    = 1.0
@@ -246,7 +247,9 @@ def run_one(args, guidance, i, f, run_dir):
         (run_dir / "helm.bhv").write_text(helm_behaviors(f))
         text, until = helm_mission(f, port, args.warp, water), "ARRIVED=true"
     else:
-        text, until = dcf_mission(f, port, args.warp, guidance == "dcf-heading", water), "DCF_COMPLETE=true"
+        profile = "paper" if guidance == "dcf-paper" else "robust"
+        text = dcf_mission(f, port, args.warp, guidance == "dcf-heading", water, profile)
+        until = "DCF_COMPLETE=true"
     mission = run_dir / "mission.moos"
     mission.write_text(text)
     traj = run_dir / "trajectory.csv"
