@@ -203,14 +203,7 @@ fn the_current_estimate_crabs_along_the_way() {
               "guidance": {{"estimate_current": {estimate}}},
               "disturbance": {{"current_north": -0.4}}}}"#
         );
-        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
-        let opts = dcf_sim::batch::BatchOptions {
-            csv: false,
-            csv_t_max: 0.0,
-            paths: false,
-        };
-        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
-        res.summary.runs[0].vehicles[0].clone()
+        first_vehicle(&text)
     };
     let (with, without) = (run(true), run(false));
     assert!(with.reached && !with.collided, "{with:?}");
@@ -236,14 +229,7 @@ fn the_noisy_sonar_reaches_the_guidance() {
               "vehicles": [{{"start": [0, 0], "heading_deg": 90, "waypoints": [[50, 0]]}}],
               "disturbance": {{{sonar}, "seed": 4}}}}"#
         );
-        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
-        let opts = dcf_sim::batch::BatchOptions {
-            csv: false,
-            csv_t_max: 0.0,
-            paths: false,
-        };
-        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
-        res.summary.runs[0].vehicles[0].clone()
+        first_vehicle(&text)
     };
     let blind = run(r#""sonar_miss_prob": 1"#);
     assert!(blind.collided, "{blind:?}");
@@ -255,4 +241,16 @@ fn the_noisy_sonar_reaches_the_guidance() {
         assert!(v.min_clearance.unwrap() >= 0.9, "{v:?}");
     }
     assert_ne!(noisy.t_reach, clean.t_reach, "{noisy:?} {clean:?}");
+}
+
+/// The outcome of a scenario's first vehicle (a one-vehicle scenario in JSON), robust profile.
+fn first_vehicle(text: &str) -> dcf_sim::sim::VehicleOutcome {
+    let scn = dcf_sim::scenario::Scenario::from_json(text).unwrap();
+    let opts = dcf_sim::batch::BatchOptions {
+        csv: false,
+        csv_t_max: 0.0,
+        paths: false,
+    };
+    let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
+    res.summary.runs[0].vehicles[0].clone()
 }
