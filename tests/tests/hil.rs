@@ -122,12 +122,16 @@ fn commands(recs: &[Rec]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// IVER_STATE changes in order, with their times.
+/// IVER_STATE changes in order, with their times. A repeated state is not a change: the
+/// recorder may see the DB's current value on registering and then the same value posted again.
 fn states(recs: &[Rec]) -> Vec<(f64, String)> {
-    recs.iter()
-        .filter(|r| r.key == "IVER_STATE")
-        .map(|r| (r.t, r.s.clone()))
-        .collect()
+    let mut out: Vec<(f64, String)> = Vec::new();
+    for r in recs.iter().filter(|r| r.key == "IVER_STATE") {
+        if out.last().is_none_or(|(_, s)| *s != r.s) {
+            out.push((r.t, r.s.clone()));
+        }
+    }
+    out
 }
 
 fn assert_arrived(mission: &Path, dir: &Path) -> serde_json::Value {
@@ -208,12 +212,18 @@ async fn garbled_sentences_silence_and_a_dropped_link_and_still_it_arrives() {
 
     // the silence: the data went stale, pGuideDCF's stop reached the front seat as $OMS with
     // speed 0, and the data came back
+    // (the link starts before the front seat speaks, so the silence is the first stale state
+    // after the first accepting_commands)
     let st = states(&recs);
-    let stale = st
+    let first_up = st
+        .iter()
+        .position(|(_, s)| s == "accepting_commands")
+        .unwrap_or_else(|| panic!("never accepting commands: {st:?}"));
+    let stale = st[first_up..]
         .iter()
         .position(|(_, s)| s == "not_providing_data")
-        .filter(|&i| i > 0)
-        .unwrap_or_else(|| panic!("{st:?}"));
+        .map(|i| first_up + i)
+        .unwrap_or_else(|| panic!("the silence is not seen: {st:?}"));
     let (t_stale, _) = st[stale];
     let (t_back, _) = st[stale + 1..]
         .iter()
