@@ -374,6 +374,53 @@ pub struct FieldOptions {
     pub no_feedforward: bool,
 }
 
+/// Field `i` of `seed` in `opts.family`, with the options' settings (interface, margin,
+/// disturbances) applied to its scenario.
+fn field_with(opts: &FieldOptions, seed: u64, i: usize) -> Scenario {
+    let mut scn = field_of(opts.family, seed, i);
+    if let Some(k) = opts.heading_gain {
+        scn.settings.push((
+            "dynamics.heading_gain".into(),
+            crate::scenario::Setting::Number(k),
+        ));
+        if opts.no_feedforward {
+            scn.settings.push((
+                "guidance.heading_feedforward".into(),
+                crate::scenario::Setting::Bool(false),
+            ));
+        }
+    }
+    if let Some(m) = opts.margin {
+        scn.settings.push((
+            "guidance.margin".into(),
+            crate::scenario::Setting::Number(m),
+        ));
+    }
+    if opts.disturbance.is_active() || opts.disturbance.sonar.is_active() {
+        let d = &opts.disturbance;
+        for (k, v) in [
+            ("current_east", d.current.x),
+            ("current_north", d.current.y),
+            ("current_sigma", d.current_sigma),
+            ("current_tau", d.current_tau),
+            ("position_sigma", d.position_sigma),
+            ("drift_rate", d.drift_rate),
+            ("heading_sigma_deg", d.heading_sigma_deg),
+            ("sonar_range_sigma", d.sonar.range_sigma),
+            ("sonar_miss_prob", d.sonar.miss_prob),
+            ("sonar_false_rate", d.sonar.false_rate),
+            ("sonar_false_radius", d.sonar.false_radius),
+            ("seed", (d.seed + i as u64) as f64),
+        ] {
+            scn.settings.push((
+                format!("disturbance.{k}"),
+                crate::scenario::Setting::Number(v),
+            ));
+        }
+    }
+    scn
+}
+
 /// [`evaluate`] with [`FieldOptions`].
 pub fn evaluate_with(
     count: usize,
@@ -389,47 +436,7 @@ pub fn evaluate_with(
         paths: false,
     };
     let one = |i: usize| -> anyhow::Result<Option<FieldOutcome>> {
-        let mut scn = field_of(opts_in.family, seed, i);
-        if let Some(k) = opts_in.heading_gain {
-            scn.settings.push((
-                "dynamics.heading_gain".into(),
-                crate::scenario::Setting::Number(k),
-            ));
-            if opts_in.no_feedforward {
-                scn.settings.push((
-                    "guidance.heading_feedforward".into(),
-                    crate::scenario::Setting::Bool(false),
-                ));
-            }
-        }
-        if let Some(m) = margin {
-            scn.settings.push((
-                "guidance.margin".into(),
-                crate::scenario::Setting::Number(m),
-            ));
-        }
-        if opts_in.disturbance.is_active() || opts_in.disturbance.sonar.is_active() {
-            let d = &opts_in.disturbance;
-            for (k, v) in [
-                ("current_east", d.current.x),
-                ("current_north", d.current.y),
-                ("current_sigma", d.current_sigma),
-                ("current_tau", d.current_tau),
-                ("position_sigma", d.position_sigma),
-                ("drift_rate", d.drift_rate),
-                ("heading_sigma_deg", d.heading_sigma_deg),
-                ("sonar_range_sigma", d.sonar.range_sigma),
-                ("sonar_miss_prob", d.sonar.miss_prob),
-                ("sonar_false_rate", d.sonar.false_rate),
-                ("sonar_false_radius", d.sonar.false_radius),
-                ("seed", (d.seed + i as u64) as f64),
-            ] {
-                scn.settings.push((
-                    format!("disturbance.{k}"),
-                    crate::scenario::Setting::Number(v),
-                ));
-            }
-        }
+        let scn = field_with(&opts_in, seed, i);
         let at = margin.unwrap_or(SOLVABLE_CLEARANCE - 0.5) + 0.5;
         if !solvable_at(&scn, at) {
             return Ok(None);
@@ -548,17 +555,18 @@ pub fn evaluate_with(
     Ok(st)
 }
 
-/// Writes `field-I.svg` maps with the profile's path for the first `count` fields.
+/// Writes `field-I.svg` and `field-I.png` maps of the profile's path on the fields `indices`, run with
+/// the same options (interface, margin, disturbances) as [`evaluate_with`].
 pub fn plot_fields(
     dir: &Path,
     indices: &[usize],
     seed: u64,
     profile: Profile,
-    family: Family,
+    opts: &FieldOptions,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
     for &i in indices {
-        let scn = field_of(family, seed, i);
+        let scn = field_with(opts, seed, i);
         let res = run_batch(
             &scn,
             profile,
@@ -575,7 +583,7 @@ pub fn plot_fields(
             profile_name(profile),
             v.reached,
             v.collided,
-            solvable(&scn)
+            solvable_at(&scn, opts.margin.unwrap_or(SOLVABLE_CLEARANCE - 0.5) + 0.5)
         );
         std::fs::write(
             dir.join(format!("field-{i}.svg")),

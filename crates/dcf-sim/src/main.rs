@@ -343,7 +343,7 @@ fn main() -> Result<()> {
                 } else {
                     plot
                 };
-                dcf_sim::fields::plot_fields(&dir, &which, seed, profile.into(), family.into())?;
+                dcf_sim::fields::plot_fields(&dir, &which, seed, profile.into(), &opts)?;
             }
             Ok(())
         }
