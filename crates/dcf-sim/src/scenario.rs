@@ -112,6 +112,8 @@ const GUIDANCE_NUMBERS: &[&str] = &[
     "a_cap",
     "agent_radius",
     "margin",
+    "drift_time",
+    "nav_filter_gain",
 ];
 /// Keys of the `disturbance` section (auv_sim::DisturbanceParams).
 const DISTURBANCE_NUMBERS: &[&str] = &[
@@ -374,6 +376,8 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.a_cap", Setting::Number(x)) => g.guard.a_cap = positive(*x, key)?,
         ("guidance.agent_radius", Setting::Number(x)) => g.agent_radius = *x,
         ("guidance.margin", Setting::Number(x)) => g.robust.margin = *x,
+        ("guidance.drift_time", Setting::Number(x)) => g.robust.drift_time = *x,
+        ("guidance.nav_filter_gain", Setting::Number(x)) => g.robust.nav_filter_gain = *x,
         ("guidance.occlusion", Setting::Occlusion(o)) => g.occlusion = *o,
         ("guidance.yaw_law", Setting::YawLaw(y)) => g.yaw_law = *y,
         ("guidance.speed_cmd", Setting::SpeedCmd(c)) => g.speed_cmd = *c,

@@ -254,3 +254,48 @@ fn first_vehicle(text: &str) -> dcf_sim::sim::VehicleOutcome {
     let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
     res.summary.runs[0].vehicles[0].clone()
 }
+
+/// Position noise of 0.3 m through a 3.6 m gap between two rocks: with the navigation filter
+/// (`nav_filter_gain = 0.1`, the default) the law steers through with a steadier yaw command
+/// (less than half the change per metre) and fewer heading-error sign changes than with every
+/// fix taken as it is (`nav_filter_gain = 1`), and keeps its margin.
+#[test]
+fn the_navigation_filter_steadies_the_law_under_noise() {
+    let run = |gain: f64| {
+        let text = format!(
+            r#"{{"name": "noisy-gap", "profile": "robust", "t_max": 80,
+              "obstacles": [{{"type": "circle", "center": [25, 3.8], "radius": 2}},
+                            {{"type": "circle", "center": [25, -3.8], "radius": 2}}],
+              "vehicles": [{{"start": [0, 0.5], "heading_deg": 90, "waypoints": [[50, 0]]}}],
+              "guidance": {{"nav_filter_gain": {gain}}},
+              "disturbance": {{"position_sigma": 0.3, "seed": 3}}}}"#
+        );
+        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
+        let opts = dcf_sim::batch::BatchOptions {
+            csv: false,
+            csv_t_max: 0.0,
+            paths: false,
+        };
+        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
+        (res.summary.runs[0].vehicles[0].clone(), res.stats[0])
+    };
+    let ((filtered, fs), (raw, rs)) = (run(0.1), run(1.0));
+    let per_m = |s: &dcf_sim::sim::RunStats, v: &dcf_sim::sim::VehicleOutcome| {
+        s.yaw_cmd_change_deg_s / v.path_length
+    };
+    eprintln!(
+        "figures: filtered {:.2} deg/s per m, {} sign changes, clearance {:.2} m; raw {:.2} deg/s per m, {} sign changes, clearance {:.2} m",
+        per_m(&fs, &filtered),
+        fs.heading_error_sign_changes,
+        filtered.min_clearance.unwrap(),
+        per_m(&rs, &raw),
+        rs.heading_error_sign_changes,
+        raw.min_clearance.unwrap()
+    );
+    for v in [&filtered, &raw] {
+        assert!(v.reached && !v.collided, "{v:?}");
+    }
+    assert!(filtered.min_clearance.unwrap() >= 1.0, "{filtered:?}");
+    assert!(per_m(&fs, &filtered) < 0.5 * per_m(&rs, &raw));
+    assert!(fs.heading_error_sign_changes < rs.heading_error_sign_changes);
+}

@@ -8,6 +8,9 @@
 //!
 //! `ĉ = (x(k) − x(k−N+1)) / ((N−1)·T) − mean(v·h over those N−1 intervals)`,
 //!
+//! each interval's `v·h` the mean of its two ends (the trapezoidal rule: exact for a vehicle
+//! that integrates its motion so, and without a bias while it accelerates or turns),
+//!
 //! a difference over a long baseline, so that white position noise of σ costs
 //! `√2·σ / ((N−1)·T)` (0.07 m/s at σ = 0.3 m, 64 samples of 0.1 s; the first estimates, from a
 //! quarter of the window on, are noisier). A slow position drift reads
@@ -35,6 +38,9 @@ pub struct CurrentEstimator {
     len: usize,
     /// Index of the newest sample.
     newest: usize,
+    /// The sum of the water velocities held, kept as samples come and go (and summed afresh
+    /// once a window, so that rounding does not pile up).
+    water_sum: Vec2,
     /// The largest current believed \[m/s\]: the estimate is clamped to it.
     max_current: f64,
 }
@@ -47,6 +53,7 @@ impl CurrentEstimator {
             water: [Vec2::zeros(); WINDOW],
             len: 0,
             newest: WINDOW - 1,
+            water_sum: Vec2::zeros(),
             max_current,
         }
     }
@@ -54,6 +61,7 @@ impl CurrentEstimator {
     /// Forgets every sample.
     pub fn reset(&mut self) {
         self.len = 0;
+        self.water_sum = Vec2::zeros();
     }
 
     /// Takes the sample's navigated position and velocity through the water (`v·h`) and returns
@@ -69,9 +77,21 @@ impl CurrentEstimator {
             self.reset();
         }
         self.newest = (self.newest + 1) % WINDOW;
+        if self.len == WINDOW {
+            // the oldest sample leaves the window
+            self.water_sum -= self.water[self.newest];
+        }
         self.positions[self.newest] = position;
         self.water[self.newest] = water_velocity;
         self.len = (self.len + 1).min(WINDOW);
+        self.water_sum = if self.newest == 0 {
+            let oldest = (self.newest + WINDOW + 1 - self.len) % WINDOW;
+            (0..self.len)
+                .map(|k| self.water[(oldest + k) % WINDOW])
+                .sum()
+        } else {
+            self.water_sum + water_velocity
+        };
         self.estimate(dt)
     }
 
@@ -85,11 +105,9 @@ impl CurrentEstimator {
         let oldest = (self.newest + WINDOW + 1 - n) % WINDOW;
         let span = (n - 1) as f64 * dt;
         let over_ground = (self.positions[self.newest] - self.positions[oldest]) / span;
-        // the water velocities of the n−1 intervals: every sample but the newest
-        let mut through_water = Vec2::zeros();
-        for k in 0..n - 1 {
-            through_water += self.water[(oldest + k) % WINDOW];
-        }
+        // the water velocities of the n−1 intervals, each the mean of its two ends (the
+        // trapezoidal rule, as the vehicle moves): every sample, the two ends at half weight
+        let through_water = self.water_sum - (self.water[oldest] + self.water[self.newest]) * 0.5;
         let c = over_ground - through_water / (n - 1) as f64;
         let m = c.norm();
         if !m.is_finite() {
@@ -106,24 +124,29 @@ impl CurrentEstimator {
 mod tests {
     use super::*;
 
-    /// A vehicle at 1.5 m/s east in a current of (0.1, −0.3): the estimate is the current once
-    /// a quarter of the window is full, zero before, and a navigation jump starts it again.
+    /// A vehicle at 1.5 m/s, turning and speeding up, in a current of (0.1, −0.3), moving as
+    /// the simulators integrate (the mean of the velocities at the interval's ends): the
+    /// estimate is the current once a quarter of the window is full, zero before, and a
+    /// navigation jump starts it again.
     #[test]
     fn finds_a_steady_current_and_restarts_after_a_jump() {
         let dt = 0.1;
         let c = Vec2::new(0.1, -0.3);
         let mut e = CurrentEstimator::new(2.0);
         let mut x = Vec2::new(3.0, 4.0);
+        let water = |k: usize| {
+            let phi = 0.05 * k as f64; // turning
+            Vec2::new(phi.cos(), phi.sin()) * (1.0 + 0.005 * k as f64)
+        };
         for k in 0..200 {
-            let phi = 0.01 * k as f64; // turning slowly
-            let w = Vec2::new(phi.cos(), phi.sin()) * 1.5;
+            let w = water(k);
             let got = e.update(x, w, dt);
             if k < MIN_SAMPLES - 1 {
                 assert_eq!(got, Vec2::zeros(), "sample {k}");
             } else {
-                assert!((got - c).norm() < 1e-3, "sample {k}: {got:?}");
+                assert!((got - c).norm() < 1e-9, "sample {k}: {got:?}");
             }
-            x += (w + c) * dt;
+            x += ((w + water(k + 1)) * 0.5 + c) * dt;
         }
         // a jump of 10 m: the window starts again
         x += Vec2::new(10.0, 0.0);

@@ -11,6 +11,7 @@ use crate::current::CurrentEstimator;
 use crate::error::ParamError;
 use crate::features::Obstacle;
 use crate::frames::heading_vector;
+use crate::nav_filter::NavFilter;
 use crate::params::{GuidanceParams, Law, SpeedCmd, YawLaw};
 use crate::robust::{self, RobustState};
 
@@ -49,6 +50,7 @@ pub struct Guidance {
     memory: Memory,
     robust: RobustState,
     current: CurrentEstimator,
+    nav: NavFilter,
 }
 
 impl Guidance {
@@ -89,6 +91,7 @@ impl Guidance {
             },
             robust: RobustState::default(),
             current: CurrentEstimator::new(params.limits.v_max),
+            nav: NavFilter::default(),
         })
     }
 
@@ -199,10 +202,22 @@ impl Guidance {
                 } else {
                     Vec2::zeros()
                 };
+                let position = if p.robust.nav_filter_gain < 1.0 {
+                    self.nav.update(
+                        state.position,
+                        state.heading,
+                        state.speed,
+                        current,
+                        p.dt,
+                        p.robust.nav_filter_gain,
+                    )
+                } else {
+                    state.position
+                };
                 robust::step(
                     p,
                     &mut self.robust,
-                    state.position,
+                    position,
                     state.heading,
                     state.speed,
                     x_wp,

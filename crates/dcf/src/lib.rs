@@ -17,6 +17,8 @@
 //! - [`sensor`]: sensor range and occlusion (section V);
 //! - [`command`]: the command law (eqs 19-21);
 //! - [`robust`]: the `robust` profile's command law;
+//! - [`current`]: the water current estimated from the navigated track;
+//! - [`nav_filter`]: the navigated position, dead-reckoned and corrected toward each fix;
 //! - [`params`]: parameters and their profile defaults;
 //! - [`guidance`]: the stateful [`Guidance`] (way-points, the (k-1) memory).
 #![forbid(unsafe_code)]
@@ -31,6 +33,7 @@ pub mod error;
 pub mod features;
 pub mod frames;
 pub mod guidance;
+pub mod nav_filter;
 pub mod params;
 pub mod robust;
 pub mod rotor;

@@ -112,6 +112,12 @@ pub struct RobustParams {
     /// Estimate the water current from the navigated track (crate::current) and steer and check
     /// rays along the ground track it gives.
     pub estimate_current: bool,
+    /// In a current ĉ, the rays keep obstacles down-current `ĉ·drift_time` farther \[s\] (the
+    /// drift while the vehicle slows and turns), and a heading reached by a slow turn is
+    /// checked from where the drift over that turn leaves the vehicle. 0: neither.
+    pub drift_time: f64,
+    /// The navigation filter's gain in (0, 1] (crate::nav_filter): 1 takes every fix as it is.
+    pub nav_filter_gain: f64,
 }
 
 impl Default for RobustParams {
@@ -133,6 +139,8 @@ impl Default for RobustParams {
             clearance_buffer: 0.15,
             side_hysteresis: 15f64.to_radians(),
             estimate_current: true,
+            drift_time: 1.0,
+            nav_filter_gain: 0.1,
         }
     }
 }
@@ -285,6 +293,14 @@ impl GuidanceParams {
         pos("robust.repulsion_length", rp.repulsion_length)?;
         nonneg("robust.clearance_buffer", rp.clearance_buffer)?;
         nonneg("robust.side_hysteresis", rp.side_hysteresis)?;
+        nonneg("robust.drift_time", rp.drift_time)?;
+        if !(rp.nav_filter_gain > 0.0 && rp.nav_filter_gain <= 1.0) {
+            return Err(ParamError::Invalid {
+                name: "robust.nav_filter_gain",
+                value: rp.nav_filter_gain,
+                why: "must be in (0, 1]",
+            });
+        }
         Ok(())
     }
 }

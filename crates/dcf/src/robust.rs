@@ -14,6 +14,13 @@ use crate::params::GuidanceParams;
 /// Most obstacles near enough to stop a ray that the rays visit alone (more: they visit all).
 pub const NEAR_MAX: usize = 128;
 
+/// A turn larger than this \[rad\] is made slowly (the speed law's `cos(e)^turn_exponent` is half
+/// the speed limit here): in a current, the vehicle drifts over the rest of it.
+const TURN_IN_PLACE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// A current estimate below this \[m/s\] is still water: no crabbing and no drift in the rays.
+const STILL_WATER: f64 = 1e-3;
+
 /// Memory of the robust law between samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState {
@@ -111,15 +118,53 @@ pub fn clearance<'a>(
     d
 }
 
+/// The least of [`clearance`] at `x` and at `x + drift`, in one pass over the obstacles: each
+/// is visited at either point only while its cheap lower bound there is below the least found.
+#[inline]
+fn clearance_drifted<'a>(
+    x: Vec2,
+    drift: Vec2,
+    obstacles: impl Iterator<Item = &'a Obstacle>,
+    others: impl Iterator<Item = Vec2>,
+    agent_radius: f64,
+    cap: f64,
+) -> f64 {
+    let y = x + drift;
+    let mut d = cap;
+    for o in obstacles {
+        if o.distance_lower_bound(x) < d {
+            d = d.min(o.signed_distance(x));
+        }
+        if o.distance_lower_bound(y) < d {
+            d = d.min(o.signed_distance(y));
+        }
+    }
+    for q in others {
+        d = d
+            .min(circle_contact(q, agent_radius, x).d)
+            .min(circle_contact(q, agent_radius, y).d);
+    }
+    d
+}
+
 /// Free distance (eq 3 along a ray) along the unit direction `u` from `x` before the clearance
 /// drops below `keep`, up to `max_len` (sphere tracing of the clearance field:
 /// each step advances by the clearance left, so no obstacle is jumped over).
+///
+/// With a `drift` (the displacement a current gives the vehicle over [`RobustParams::drift_time`]),
+/// a point of the ray is also `keep` clear once drifted: obstacles down-current of the ray keep
+/// `|drift|` more. The least of two distance fields is a distance field, so the tracing stays
+/// exact.
+///
+/// [`RobustParams::drift_time`]: crate::params::RobustParams::drift_time
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn free_distance<'a, I, J>(
     x: Vec2,
     u: Vec2,
     keep: f64,
     max_len: f64,
+    drift: Vec2,
     obstacles: I,
     others: J,
     agent_radius: f64,
@@ -128,16 +173,23 @@ where
     I: Iterator<Item = &'a Obstacle> + Clone,
     J: Iterator<Item = Vec2> + Clone,
 {
+    let drifting = drift.norm_squared() > 0.0;
     let mut t = 0.0;
     for _ in 0..48 {
         let cap = max_len - t + keep + 1.0;
-        let c = clearance(
-            x + u * t,
-            obstacles.clone(),
-            others.clone(),
-            agent_radius,
-            cap,
-        ) - keep;
+        let p = x + u * t;
+        let c = if drifting {
+            clearance_drifted(
+                p,
+                drift,
+                obstacles.clone(),
+                others.clone(),
+                agent_radius,
+                cap,
+            )
+        } else {
+            clearance(p, obstacles.clone(), others.clone(), agent_radius, cap)
+        } - keep;
         if !(c > 0.02) {
             return t;
         }
@@ -279,7 +331,7 @@ where
     // preferred heading is crabbed so that the ground track, not the bow, points along the
     // preferred direction, and every ray below follows a ground track.
     let v_ref = speed.max(0.5 * p.limits.v_max);
-    let drift = current.norm_squared() > 0.0;
+    let drift = current.norm() > STILL_WATER;
     let phi_p = if drift {
         let u = heading_vector(phi_p);
         let across = (u.x * current.y - u.y * current.x) / v_ref;
@@ -299,7 +351,25 @@ where
 
     // Admissible heading nearest the preferred one. Inside the margin already,
     // a heading is admissible when it does not lose clearance.
+    // Down-current obstacles keep the drift over `drift_time` more (see free_distance): where
+    // the vehicle slows or turns in place, the current carries it toward them.
+    let drift_ahead = if drift {
+        current * rp.drift_time
+    } else {
+        Vec2::zeros()
+    };
     let here = nearest.map_or(f64::INFINITY, |c| c.d);
+    let here = if drift && rp.drift_time > 0.0 {
+        here.min(clearance(
+            x + drift_ahead,
+            obstacles.clone(),
+            others.clone(),
+            p.agent_radius,
+            here,
+        ))
+    } else {
+        here
+    };
     let keep = (rp.margin + rp.clearance_buffer).min(here - 0.05);
     // Escaping, look twice as far: a pocket shorter than that is not entered.
     let look = if st.escape_side.is_some() {
@@ -326,28 +396,48 @@ where
         }
     }
     let near = &near[..n_near];
-    let free = |a: f64| {
+    let ray = |x0: Vec2, u: Vec2, len: f64| {
         if crowded {
             free_distance(
-                x,
-                track(a),
+                x0,
+                u,
                 keep,
-                look,
+                len,
+                drift_ahead,
                 obstacles.clone(),
                 others.clone(),
                 p.agent_radius,
             )
         } else {
             free_distance(
-                x,
-                track(a),
+                x0,
+                u,
                 keep,
-                look,
+                len,
+                drift_ahead,
                 near.iter().filter_map(|o| *o),
                 others.clone(),
                 p.agent_radius,
             )
         }
+    };
+    // A heading that needs a large turn is reached slowly, while the current carries the
+    // vehicle: its ray starts where the drift over the turn leaves the vehicle, and the drift
+    // itself must stay clear (with `drift_time` > 0: 0 sets both drift checks aside).
+    let free = |a: f64| {
+        if drift && rp.drift_time > 0.0 {
+            let slow_turn = (wrap(a - phi).abs() - TURN_IN_PLACE).max(0.0) / p.limits.w_max;
+            if slow_turn > 0.0 {
+                let d = current * slow_turn;
+                let n = d.norm();
+                // (the clearance here, less the drift, bounds it along the drift)
+                if here - n < keep + 0.02 && ray(x, d / n, n) < n {
+                    return 0.0;
+                }
+                return ray(x + d, track(a), look);
+            }
+        }
+        ray(x, track(a), look)
     };
     let mut chosen = phi_p;
     let mut best_free = free(phi_p);
@@ -436,5 +526,88 @@ where
         a_sigma: a_sig,
         waypoint: None,
         escaping: st.escape_side.is_some(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::features::Circle;
+
+    fn rock(x: f64, y: f64, r: f64) -> Obstacle {
+        Obstacle::Circle(Circle {
+            center: Vec2::new(x, y),
+            radius: r,
+        })
+    }
+
+    /// A ray east past a rock 2 m to the side of it: free for its whole length at a keep of
+    /// 1.5 m; drifted 1 m toward the rock (the current's displacement over `drift_time`), the
+    /// ray stops where the drifted point comes within 1.5 m of it, and a drift away changes
+    /// nothing.
+    #[test]
+    fn a_drift_toward_an_obstacle_shortens_the_ray() {
+        let rocks = [rock(10.0, -3.0, 1.0)];
+        let free = |drift: Vec2| {
+            free_distance(
+                Vec2::zeros(),
+                Vec2::new(1.0, 0.0),
+                1.5,
+                20.0,
+                drift,
+                rocks.iter(),
+                std::iter::empty(),
+                1.0,
+            )
+        };
+        assert_eq!(free(Vec2::zeros()), 20.0);
+        assert_eq!(free(Vec2::new(0.0, 1.0)), 20.0);
+        let toward = free(Vec2::new(0.0, -1.0));
+        // the drifted point (t, −1) is 2.5 m from the rock's centre at t = 10 − √(2.5² − 2²)
+        let expected = 10.0 - (2.5f64.powi(2) - 2.0f64.powi(2)).sqrt();
+        assert!(
+            (toward - expected).abs() < 0.05,
+            "{toward} against {expected}"
+        );
+    }
+
+    /// A vehicle at rest pointing north, a rock 2.2 m east of it, its way-point due south, in a
+    /// current of 0.4 m/s east, toward the rock. Turning round to the south takes some 3.5 s at
+    /// low speed, over which the current carries it 1.4 m east, within the margin of the rock:
+    /// the law takes a heading it can reach with a shorter turn (west-south-west, up-current of
+    /// the rock, 104°). With the drift checks set aside (`drift_time = 0`) it turns 143°, to the
+    /// heading that crabs toward the way-point.
+    #[test]
+    fn a_slow_turn_is_checked_from_where_the_drift_leaves_the_vehicle() {
+        let mut p = GuidanceParams::robust();
+        let rocks = [rock(3.2, 0.0, 1.0)];
+        let north = std::f64::consts::FRAC_PI_2;
+        let chosen = |p: &GuidanceParams| {
+            let mut st = RobustState::default();
+            let cmd = step(
+                p,
+                &mut st,
+                Vec2::zeros(),
+                north,
+                0.0,
+                Vec2::new(0.0, -30.0),
+                Vec2::new(0.4, 0.0),
+                rocks.iter(),
+                std::iter::empty(),
+            );
+            assert!(cmd.speed.is_finite() && cmd.yaw_rate.is_finite());
+            cmd.heading
+        };
+        let aware = chosen(&p);
+        p.robust.drift_time = 0.0;
+        let blind = chosen(&p);
+        let turn = |a: f64| wrap(a - north).abs().to_degrees();
+        assert!(turn(blind) > 130.0, "blind: {}°", blind.to_degrees());
+        assert!(
+            turn(aware) < turn(blind) - 20.0,
+            "aware {}°, blind {}°",
+            aware.to_degrees(),
+            blind.to_degrees()
+        );
     }
 }

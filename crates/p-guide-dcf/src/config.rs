@@ -54,6 +54,8 @@ pub const KEYS: &[&str] = &[
     "clearance_buffer",
     "side_hysteresis",
     "estimate_current",
+    "drift_time",
+    "nav_filter_gain",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -119,6 +121,10 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   clearance_buffer = 0.15         // m the heading filter keeps beyond margin, for the turn's overshoot
   side_hysteresis = 15            // deg nearer the preferred heading the other side of an obstacle must be
   estimate_current = true         // estimate the water current from the navigated track; steer and check along the ground track
+  drift_time = 1.0                // s: in a current, obstacles down-current keep current x drift_time more, and a heading
+                                  //   reached by a slow turn is checked from where the drift over the turn leaves the vehicle
+  nav_filter_gain = 0.1           // (0, 1]: the position the law uses is dead-reckoned and moved this fraction toward
+                                  //   each new fix (white noise of 0.3 m -> 0.07 m); 1 takes NAV_X/NAV_Y as they are
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -330,6 +336,14 @@ impl GuideConfig {
             "side_hysteresis",
             rp.side_hysteresis.to_degrees(),
         )?);
+        rp.drift_time = nonneg(block, "drift_time", rp.drift_time)?;
+        rp.nav_filter_gain = num(
+            block,
+            "nav_filter_gain",
+            rp.nav_filter_gain,
+            |v| v > 0.0 && v <= 1.0,
+            "a number in (0, 1] (1 takes every fix as it is)",
+        )?;
         if let Err(e) = p.validate() {
             return Err(MissionError::BadValue {
                 at: block.at.clone(),

@@ -1,0 +1,211 @@
+//! A navigation filter for the robust law: the navigated position, dead-reckoned between samples
+//! and corrected toward each fix by a fraction `K` (an α filter).
+//!
+//! Between samples the vehicle moves by `(v·h(φ) + ĉ)·T`: its velocity through the water (the
+//! mean of the two samples') and the estimated current (crate::current). The estimate is
+//!
+//! `x̂(k) = p + K·(x(k) − p)`, with the prediction `p = x̂(k−1) + (v·h(φ) + ĉ)·T`,
+//!
+//! which passes the vehicle's own motion without lag and divides white position noise of σ to
+//! `σ·√(K / (2 − K))` (0.08 m at σ = 0.3 m, K = 0.1). The robust law's rays start at the
+//! vehicle: a position that jumps by σ every sample moves every ray with it, and the admissible
+//! heading (the side of an obstacle) flips from sample to sample. The same fix again (a
+//! navigation slower than the guidance's sample rate) is not news: the filter only predicts,
+//! for at most [`MAX_REPEATS`] samples in a row.
+//! Like the current estimate, the filter takes the samples to be `T` apart. A fix farther than
+//! [`RESET_JUMP`] from the prediction is a navigation reset (a GPS fix after a dive, a new
+//! origin): the filter takes it as it is. `K = 1` passes the fixes through. Pure and
+//! allocation-free.
+
+use crate::Vec2;
+use crate::frames::heading_vector;
+
+/// A fix farther than this from the prediction is taken as it is \[m\].
+pub const RESET_JUMP: f64 = 5.0;
+
+/// Samples the same fix may repeat before it is news again: a navigation that stopped moving
+/// is believed over dead reckoning after this many.
+pub const MAX_REPEATS: u32 = 20;
+
+/// The filter's memory: the last estimate, none before the first fix.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NavFilter {
+    estimate: Option<Vec2>,
+    /// The velocity through the water at the previous sample.
+    water_velocity: Vec2,
+    /// The previous fix: the same fix again (navigation slower than the guidance) is no news.
+    last_fix: Option<Vec2>,
+    /// How many samples in a row brought `last_fix` again.
+    repeats: u32,
+}
+
+impl NavFilter {
+    /// The estimated position after the fix `position`, for a vehicle on heading φ (`heading`,
+    /// rad) at `speed` through the water in the current `current`, `dt` after the previous
+    /// sample, with the gain `gain` in (0, 1]. A fix that is not finite leaves the estimate as
+    /// predicted.
+    pub fn update(
+        &mut self,
+        position: Vec2,
+        heading: f64,
+        speed: f64,
+        current: Vec2,
+        dt: f64,
+        gain: f64,
+    ) -> Vec2 {
+        let fix_ok = position.x.is_finite() && position.y.is_finite();
+        let water = heading_vector(heading) * speed;
+        let water = if water.x.is_finite() && water.y.is_finite() {
+            water
+        } else {
+            self.water_velocity
+        };
+        // the interval's motion: the mean of the velocities at its two ends (trapezoidal)
+        let motion = (water + self.water_velocity) * 0.5 + current;
+        self.water_velocity = water;
+        let next = match self.estimate {
+            None => position,
+            Some(prev) => {
+                let predicted = if motion.x.is_finite() && motion.y.is_finite() {
+                    prev + motion * dt
+                } else {
+                    prev
+                };
+                let repeated = self.last_fix == Some(position);
+                self.repeats = if repeated { self.repeats + 1 } else { 0 };
+                if !fix_ok || (repeated && self.repeats <= MAX_REPEATS) {
+                    predicted
+                } else if (position - predicted).norm() > RESET_JUMP || gain >= 1.0 {
+                    position
+                } else {
+                    predicted + (position - predicted) * gain
+                }
+            }
+        };
+        if fix_ok {
+            self.last_fix = Some(position);
+        }
+        if next.x.is_finite() && next.y.is_finite() {
+            self.estimate = Some(next);
+        }
+        self.estimate.unwrap_or(position)
+    }
+
+    /// Forgets the estimate: the next fix is taken as it is.
+    pub fn reset(&mut self) {
+        *self = NavFilter::default();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn normal(state: &mut u64) -> f64 {
+        // Box-Muller on a 64-bit LCG: enough for a test of the noise figure
+        let mut u = || {
+            *state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let (a, b) = (u(), u());
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    }
+
+    #[test]
+    fn follows_the_motion_without_lag() {
+        // steady motion at 1.5 m/s north-east in a 0.2 m/s current east, exact fixes
+        let (phi, v, c, dt) = (0.8, 1.5, Vec2::new(0.2, 0.0), 0.1);
+        let mut f = NavFilter::default();
+        let mut x = Vec2::new(3.0, -2.0);
+        for _ in 0..200 {
+            let e = f.update(x, phi, v, c, dt, 0.1);
+            assert!((e - x).norm() < 1e-9, "{e} against {x}");
+            x += (heading_vector(phi) * v + c) * dt;
+        }
+    }
+
+    #[test]
+    fn divides_white_noise_as_the_formula_says() {
+        let (phi, v, dt, k, sigma) = (0.3, 1.0, 0.1, 0.1, 0.3);
+        let mut f = NavFilter::default();
+        let mut s = 7u64;
+        let mut x = Vec2::zeros();
+        let (mut sum2, mut n) = (0.0, 0);
+        for i in 0..20_000 {
+            let fix = x + Vec2::new(normal(&mut s), normal(&mut s)) * sigma;
+            let e = f.update(fix, phi, v, Vec2::zeros(), dt, k);
+            if i > 200 {
+                sum2 += (e - x).norm_squared() / 2.0;
+                n += 1;
+            }
+            x += heading_vector(phi) * v * dt;
+        }
+        let measured = (sum2 / n as f64).sqrt();
+        let expected = sigma * (k / (2.0 - k)).sqrt();
+        assert!(
+            (measured / expected - 1.0).abs() < 0.05,
+            "{measured} against {expected}"
+        );
+    }
+
+    #[test]
+    fn a_repeated_fix_is_not_news() {
+        // the navigation updates at half the guidance's rate: every fix comes twice
+        let (phi, v, dt) = (0.0, 1.0, 0.1);
+        let mut f = NavFilter::default();
+        let mut x = Vec2::zeros();
+        let mut fix = x;
+        for k in 0..100 {
+            if k % 2 == 0 {
+                fix = x;
+            }
+            let e = f.update(fix, phi, v, Vec2::zeros(), dt, 0.1);
+            assert!((e - x).norm() < 1e-9, "sample {k}: {e} against {x}");
+            x += heading_vector(phi) * v * dt;
+        }
+    }
+
+    #[test]
+    fn a_fix_that_stops_moving_is_believed_in_the_end() {
+        // the navigation says the vehicle stopped; speed and heading say it goes on at 1 m/s
+        let mut f = NavFilter::default();
+        let fix = Vec2::new(2.0, 3.0);
+        let mut e = f.update(fix, 0.0, 1.0, Vec2::zeros(), 0.1, 0.1);
+        for _ in 0..MAX_REPEATS {
+            e = f.update(fix, 0.0, 1.0, Vec2::zeros(), 0.1, 0.1);
+        }
+        assert!((e - fix - Vec2::new(2.0, 0.0)).norm() < 1e-9, "{e}");
+        for _ in 0..200 {
+            e = f.update(fix, 0.0, 1.0, Vec2::zeros(), 0.1, 0.1);
+        }
+        // held 0.9 m ahead of the fix: the prediction's 0.1 m per sample against the pull of 10 %
+        assert!((e - fix).norm() < 1.0, "{e}");
+    }
+
+    #[test]
+    fn a_jump_resets_and_bad_fixes_are_predicted_over() {
+        let mut f = NavFilter::default();
+        let z = Vec2::zeros();
+        assert_eq!(
+            f.update(Vec2::new(1.0, 1.0), 0.0, 0.0, z, 0.1, 0.1),
+            Vec2::new(1.0, 1.0)
+        );
+        // a fix 10 m away is a reset
+        assert_eq!(
+            f.update(Vec2::new(11.0, 1.0), 0.0, 0.0, z, 0.1, 0.1),
+            Vec2::new(11.0, 1.0)
+        );
+        // a NaN fix: the prediction (from rest to 1 m/s east: 0.5 m/s on average for 0.1 s)
+        let e = f.update(Vec2::new(f64::NAN, 1.0), 0.0, 1.0, z, 0.1, 0.1);
+        assert!((e - Vec2::new(11.05, 1.0)).norm() < 1e-12, "{e}");
+        // gain 1 passes the fix through
+        assert_eq!(
+            f.update(Vec2::new(11.5, 1.2), 0.0, 1.0, z, 0.1, 1.0),
+            Vec2::new(11.5, 1.2)
+        );
+        f.reset();
+        assert_eq!(f.update(Vec2::new(0.0, 0.0), 0.0, 1.0, z, 0.1, 0.1), z);
+    }
+}
