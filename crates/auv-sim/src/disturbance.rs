@@ -11,6 +11,7 @@
 //!   white noise of `heading_sigma_deg`.
 //! - **Sonar:** range noise, missed pings and false contacts, in [`crate::sonar_noise`].
 
+use crate::vehicle::{Vehicle, VehicleState};
 use dcf::Vec2;
 
 /// SplitMix64: a tiny, well-mixed, seeded generator.
@@ -124,6 +125,21 @@ impl Disturbance {
             let n = Vec2::new(self.rng.normal(), self.rng.normal());
             self.drift += n * (self.p.drift_rate * dt.sqrt());
         }
+    }
+
+    /// One sample of `vehicle` in this water: the current now carries it
+    /// ([`Vehicle::step_in_current`]), then the current's variation and the drift advance by the
+    /// vehicle's sample time.
+    pub fn step(
+        &mut self,
+        vehicle: &Vehicle,
+        s: &VehicleState,
+        speed_cmd: f64,
+        yaw_rate_cmd: f64,
+    ) -> VehicleState {
+        let c = self.current();
+        self.advance(vehicle.dt);
+        vehicle.step_in_current(s, speed_cmd, yaw_rate_cmd, c)
     }
 
     /// The navigated position and heading (rad) for the true ones.

@@ -240,9 +240,7 @@ pub fn run(
                 None => cmd.yaw_rate,
             };
             let next = if disturbed {
-                let c = water[i].current();
-                water[i].advance(cfg.dt);
-                model.step_in_current(&states[i], cmd.speed, yaw_rate, c)
+                water[i].step(&model, &states[i], cmd.speed, yaw_rate)
             } else {
                 model.step(&states[i], cmd.speed, yaw_rate)
             };

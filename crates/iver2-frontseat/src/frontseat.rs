@@ -592,10 +592,8 @@ impl FrontSeat {
             None => (0.0, 0.0, 0.0),
         };
         self.state = if self.cfg.disturbance.is_active() {
-            let c = self.water.current();
-            self.water.advance(dt);
-            self.vehicle
-                .step_in_current(&self.state, speed_cmd, yaw_rate_cmd, c)
+            self.water
+                .step(&self.vehicle, &self.state, speed_cmd, yaw_rate_cmd)
         } else {
             self.vehicle.step(&self.state, speed_cmd, yaw_rate_cmd)
         };

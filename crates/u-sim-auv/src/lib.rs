@@ -124,10 +124,8 @@ impl USimAuv {
             (false, _) => self.yaw_rate_cmd,
         };
         let next = if self.cfg.disturbance.is_active() {
-            let c = self.water.current();
-            self.water.advance(self.cfg.sample_time);
-            self.vehicle
-                .step_in_current(&self.state, self.speed_cmd, omega_cmd, c)
+            self.water
+                .step(&self.vehicle, &self.state, self.speed_cmd, omega_cmd)
         } else {
             self.vehicle.step(&self.state, self.speed_cmd, omega_cmd)
         };
