@@ -30,6 +30,7 @@ ws.on("open", () => { out.subprotocol = ws.protocol; });
 const client = new FoxgloveClient({ ws });
 const topics = new Map(); // subscription id -> topic
 const subOf = new Map(); // channel id -> subscription id
+const gone = new Set(); // channel ids unadvertised
 let posted = false;
 const wanted = ["/NAV_X", "/scene", "/nav/pose"];
 let clientChannels = {};
@@ -39,7 +40,26 @@ client.on("serverInfo", (info) => {
   out.server_name = info.name;
   out.capabilities = info.capabilities;
 });
-client.on("status", (s) => out.statuses.push({ level: s.level, message: s.message }));
+client.on("status", (s) => {
+  out.statuses.push({ level: s.level, message: s.message });
+  // The SDK (foxglove 0.30) sends an advertisement before it records the channel for the
+  // client, so a subscription sent at once can be refused as unknown; ask again, as a viewer
+  // that retries would.
+  const m = /^Unknown channel ID: (\d+)$/.exec(s.message);
+  const id = m && Number(m[1]);
+  if (m && subOf.has(id)) {
+    const topic = topics.get(subOf.get(id));
+    topics.delete(subOf.get(id));
+    subOf.delete(id);
+    setTimeout(() => {
+      if (!gone.has(id) && ![...topics.values()].includes(topic)) {
+        const sub = client.subscribe(id);
+        topics.set(sub, topic);
+        subOf.set(id, sub);
+      }
+    }, 50);
+  }
+});
 client.on("advertise", (channels) => {
   for (const c of channels) {
     out.channels.push({ topic: c.topic, encoding: c.encoding, schemaName: c.schemaName,
@@ -59,6 +79,7 @@ client.on("advertise", (channels) => {
 // A closed channel's topic is subscribed again when it is advertised again, as a viewer does.
 client.on("unadvertise", (ids) => {
   for (const id of ids) {
+    gone.add(id);
     if (subOf.has(id)) {
       topics.delete(subOf.get(id));
       subOf.delete(id);
