@@ -106,20 +106,10 @@ pub fn clearance<'a>(
     agent_radius: f64,
     cap: f64,
 ) -> f64 {
-    let mut d = cap;
-    for o in obstacles {
-        if o.distance_lower_bound(x) < d {
-            d = d.min(o.signed_distance(x));
-        }
-    }
-    for q in others {
-        d = d.min(circle_contact(q, agent_radius, x).d);
-    }
-    d
+    clearance_at([x], obstacles, others, agent_radius, cap)
 }
 
-/// The least of [`clearance`] at `x` and at `x + drift`, in one pass over the obstacles: each
-/// is visited at either point only while its cheap lower bound there is below the least found.
+/// The least of [`clearance`] at `x` and at `x + drift`, in one pass over the obstacles.
 #[inline]
 fn clearance_drifted<'a>(
     x: Vec2,
@@ -129,20 +119,31 @@ fn clearance_drifted<'a>(
     agent_radius: f64,
     cap: f64,
 ) -> f64 {
-    let y = x + drift;
+    clearance_at([x, x + drift], obstacles, others, agent_radius, cap)
+}
+
+/// The least clearance at any of the points `xs`: each obstacle is visited at a point only
+/// while its cheap lower bound there is below the least found.
+#[inline]
+fn clearance_at<'a, const N: usize>(
+    xs: [Vec2; N],
+    obstacles: impl Iterator<Item = &'a Obstacle>,
+    others: impl Iterator<Item = Vec2>,
+    agent_radius: f64,
+    cap: f64,
+) -> f64 {
     let mut d = cap;
     for o in obstacles {
-        if o.distance_lower_bound(x) < d {
-            d = d.min(o.signed_distance(x));
-        }
-        if o.distance_lower_bound(y) < d {
-            d = d.min(o.signed_distance(y));
+        for x in xs {
+            if o.distance_lower_bound(x) < d {
+                d = d.min(o.signed_distance(x));
+            }
         }
     }
     for q in others {
-        d = d
-            .min(circle_contact(q, agent_radius, x).d)
-            .min(circle_contact(q, agent_radius, y).d);
+        for x in xs {
+            d = d.min(circle_contact(q, agent_radius, x).d);
+        }
     }
     d
 }
