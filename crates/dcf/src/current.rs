@@ -4,15 +4,19 @@
 //! The paper's eq 19 integrates the measured acceleration into a velocity through the water; a
 //! current adds a velocity over the ground that no term of the law knows, and the robust law's
 //! rays (which assume the vehicle goes where it points) would lead it sideways onto the
-//! obstacles it passes. Over a window of `N` samples,
+//! obstacles it passes. Over a window of `N` samples, the intervals between them `T_i` long,
 //!
-//! `ĉ = (x(k) − x(k−N+1)) / ((N−1)·T) − mean(v·h over those N−1 intervals)`,
+//! `ĉ = (x(k) − x(k−N+1)) / ΣT_i − Σ(v·h)_i·T_i / ΣT_i`,
 //!
 //! each interval's `v·h` the mean of its two ends (the trapezoidal rule: exact for a vehicle
-//! that integrates its motion so, and without a bias while it accelerates or turns),
+//! that integrates its motion so, and without a bias while it accelerates or turns). Each
+//! interval counts for the time it lasted: an app's ticks are `1/AppTick` apart only on
+//! average, and a late tick read as a regular one would read the vehicle's own motion as
+//! current. A gap longer than [`MAX_GAP`] (the bus or the navigation was away) starts the
+//! window again: what the vehicle did meanwhile is not known.
 //!
-//! a difference over a long baseline, so that white position noise of σ costs
-//! `√2·σ / ((N−1)·T)` (0.07 m/s at σ = 0.3 m, 64 samples of 0.1 s; the first estimates, from a
+//! The estimate is a difference over a long baseline, so that white position noise of σ costs
+//! `√2·σ / ΣT_i` (0.07 m/s at σ = 0.3 m, 64 samples of 0.1 s; the first estimates, from a
 //! quarter of the window on, are noisier). A slow position drift reads
 //! as a current too, which is what the rays need: it is where the navigation says the vehicle is
 //! going. Pure and allocation-free.
@@ -29,18 +33,28 @@ pub const MIN_SAMPLES: usize = WINDOW / 4;
 /// fix after a dive, a new origin): the window starts again \[m\].
 pub const RESET_JUMP: f64 = 5.0;
 
+/// An interval between samples longer than this starts the window again \[s\].
+pub const MAX_GAP: f64 = 2.0;
+
 /// The current estimator's memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurrentEstimator {
     positions: [Vec2; WINDOW],
+    /// The velocity through the water at each sample.
     water: [Vec2; WINDOW],
+    /// The length of the interval that ends at each sample (0 for the first one held) \[s\].
+    interval: [f64; WINDOW],
+    /// The water displacement over that interval, `(v·h)` at its two ends averaged, times its
+    /// length \[m\].
+    displacement: [Vec2; WINDOW],
     /// Samples held (≤ WINDOW).
     len: usize,
     /// Index of the newest sample.
     newest: usize,
-    /// The sum of the water velocities held, kept as samples come and go (and summed afresh
-    /// once a window, so that rounding does not pile up).
-    water_sum: Vec2,
+    /// The sums of `interval` and `displacement` over the samples held, kept as samples come
+    /// and go (and summed afresh once a window, so that rounding does not pile up).
+    interval_sum: f64,
+    displacement_sum: Vec2,
     /// The largest current believed \[m/s\]: the estimate is clamped to it.
     max_current: f64,
 }
@@ -51,9 +65,12 @@ impl CurrentEstimator {
         CurrentEstimator {
             positions: [Vec2::zeros(); WINDOW],
             water: [Vec2::zeros(); WINDOW],
+            interval: [0.0; WINDOW],
+            displacement: [Vec2::zeros(); WINDOW],
             len: 0,
             newest: WINDOW - 1,
-            water_sum: Vec2::zeros(),
+            interval_sum: 0.0,
+            displacement_sum: Vec2::zeros(),
             max_current,
         }
     }
@@ -61,54 +78,72 @@ impl CurrentEstimator {
     /// Forgets every sample.
     pub fn reset(&mut self) {
         self.len = 0;
-        self.water_sum = Vec2::zeros();
+        self.interval_sum = 0.0;
+        self.displacement_sum = Vec2::zeros();
     }
 
-    /// Takes the sample's navigated position and velocity through the water (`v·h`) and returns
-    /// the estimate ([`Self::estimate`]); a sample whose input is not finite is skipped.
-    pub fn update(&mut self, position: Vec2, water_velocity: Vec2, dt: f64) -> Vec2 {
+    /// Takes the sample's navigated position and velocity through the water (`v·h`), `elapsed`
+    /// seconds after the previous sample, and returns the estimate ([`Self::estimate`]). A
+    /// sample whose input is not finite, or that is no later than the previous one, is
+    /// skipped.
+    pub fn update(&mut self, position: Vec2, water_velocity: Vec2, elapsed: f64) -> Vec2 {
         if !(position.iter().all(|v| v.is_finite())
             && water_velocity.iter().all(|v| v.is_finite())
-            && dt > 0.0)
+            && elapsed > 0.0
+            && elapsed.is_finite())
         {
-            return self.estimate(dt);
+            return self.estimate();
         }
-        if self.len > 0 && (position - self.positions[self.newest]).norm() > RESET_JUMP {
+        if self.len > 0
+            && ((position - self.positions[self.newest]).norm() > RESET_JUMP || elapsed > MAX_GAP)
+        {
             self.reset();
         }
+        let (interval, displacement) = if self.len == 0 {
+            (0.0, Vec2::zeros())
+        } else {
+            let w0 = self.water[self.newest];
+            (elapsed, (w0 + water_velocity) * (0.5 * elapsed))
+        };
         self.newest = (self.newest + 1) % WINDOW;
         if self.len == WINDOW {
             // the oldest sample leaves the window
-            self.water_sum -= self.water[self.newest];
+            self.interval_sum -= self.interval[self.newest];
+            self.displacement_sum -= self.displacement[self.newest];
         }
         self.positions[self.newest] = position;
         self.water[self.newest] = water_velocity;
+        self.interval[self.newest] = interval;
+        self.displacement[self.newest] = displacement;
         self.len = (self.len + 1).min(WINDOW);
-        self.water_sum = if self.newest == 0 {
+        if self.newest == 0 {
             let oldest = (self.newest + WINDOW + 1 - self.len) % WINDOW;
-            (0..self.len)
-                .map(|k| self.water[(oldest + k) % WINDOW])
-                .sum()
+            let held = (0..self.len).map(|k| (oldest + k) % WINDOW);
+            self.interval_sum = held.clone().map(|i| self.interval[i]).sum();
+            self.displacement_sum = held.map(|i| self.displacement[i]).sum();
         } else {
-            self.water_sum + water_velocity
-        };
-        self.estimate(dt)
+            self.interval_sum += interval;
+            self.displacement_sum += displacement;
+        }
+        self.estimate()
     }
 
     /// The current estimate \[m/s\]: over the samples held, zero until a quarter of the window
     /// is (the baseline, and so the noise, of the first estimates is that of a shorter window).
-    pub fn estimate(&self, dt: f64) -> Vec2 {
+    pub fn estimate(&self) -> Vec2 {
         let n = self.len;
-        if n < MIN_SAMPLES || !(dt > 0.0) {
+        if n < MIN_SAMPLES {
             return Vec2::zeros();
         }
         let oldest = (self.newest + WINDOW + 1 - n) % WINDOW;
-        let span = (n - 1) as f64 * dt;
-        let over_ground = (self.positions[self.newest] - self.positions[oldest]) / span;
-        // the water velocities of the n−1 intervals, each the mean of its two ends (the
-        // trapezoidal rule, as the vehicle moves): every sample, the two ends at half weight
-        let through_water = self.water_sum - (self.water[oldest] + self.water[self.newest]) * 0.5;
-        let c = over_ground - through_water / (n - 1) as f64;
+        // the oldest sample's own interval began before the window
+        let span = self.interval_sum - self.interval[oldest];
+        if !(span > 0.0) {
+            return Vec2::zeros();
+        }
+        let over_ground = self.positions[self.newest] - self.positions[oldest];
+        let through_water = self.displacement_sum - self.displacement[oldest];
+        let c = (over_ground - through_water) / span;
         let m = c.norm();
         if !m.is_finite() {
             Vec2::zeros()
@@ -156,6 +191,38 @@ mod tests {
             e.update(Vec2::new(f64::NAN, 0.0), Vec2::zeros(), dt),
             Vec2::zeros()
         );
+    }
+
+    /// Ticks that come irregularly (0.05 to 0.2 s apart, as an app's ticks do on a busy
+    /// machine): each interval counts for its own length, and the estimate is still the
+    /// current. Read as regular 0.1 s ticks, the same samples would make the vehicle's own
+    /// motion a current. A gap over `MAX_GAP` starts the window again.
+    #[test]
+    fn irregular_ticks_count_for_their_own_length() {
+        let c = Vec2::new(-0.2, 0.15);
+        let mut e = CurrentEstimator::new(2.0);
+        let mut regular = CurrentEstimator::new(2.0);
+        let mut x = Vec2::new(-7.0, 2.0);
+        let water = |t: f64| Vec2::new((0.3 * t).cos(), (0.3 * t).sin()) * 1.4;
+        let (mut t, mut dt) = (0.0, 0.1);
+        let mut seed = 12345u64;
+        let mut naive = Vec2::zeros();
+        for k in 0..300 {
+            let got = e.update(x, water(t), dt);
+            naive = regular.update(x, water(t), 0.1);
+            if k >= MIN_SAMPLES {
+                assert!((got - c).norm() < 1e-9, "sample {k}: {got:?}");
+            }
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            dt = 0.05 + 0.15 * ((seed >> 11) as f64 / (1u64 << 53) as f64);
+            x += ((water(t) + water(t + dt)) * 0.5 + c) * dt;
+            t += dt;
+        }
+        assert!((naive - c).norm() > 0.1, "regular reading {naive:?}");
+        // a gap of 3 s: the window starts again
+        x += (water(t) + c) * 3.0;
+        assert_eq!(e.update(x, water(t + 3.0), 3.0), Vec2::zeros());
+        assert_eq!(e.estimate(), Vec2::zeros());
     }
 
     #[test]

@@ -130,7 +130,8 @@ impl Guidance {
     /// vehicles (circles of `agent_radius`), then the command law — eqs 19-21
     /// (`Law::Paper`) or [`robust::step`] (`Law::Robust`). Records the (k−1)
     /// memory from `state`. Returns a stop command once all way-points are
-    /// reached. Output is finite for finite input.
+    /// reached. Output is finite for finite input. The samples are taken to be the sample
+    /// time `dt` apart; [`Guidance::step_after`] says how far apart they were.
     pub fn step<'a, I, J>(&mut self, state: &MeasuredState, obstacles: I, others: J) -> Command
     where
         I: IntoIterator<Item = &'a Obstacle>,
@@ -138,6 +139,33 @@ impl Guidance {
         J: IntoIterator<Item = Vec2>,
         J::IntoIter: Clone,
     {
+        self.step_after(self.params.dt, state, obstacles, others)
+    }
+
+    /// [`Guidance::step`], `elapsed` seconds after the previous sample (an app's ticks are
+    /// `dt` apart only on average). The robust law's navigation filter, current estimate and
+    /// progress monitor count the time that passed; the paper's law (eqs 19-21) is a
+    /// discrete-time law of sample time `dt` and is unchanged. An `elapsed` that is not a
+    /// positive number is taken as `dt`; one longer than [`crate::current::MAX_GAP`] (the bus
+    /// or the navigation was away) restarts the current estimate and the navigation filter.
+    pub fn step_after<'a, I, J>(
+        &mut self,
+        elapsed: f64,
+        state: &MeasuredState,
+        obstacles: I,
+        others: J,
+    ) -> Command
+    where
+        I: IntoIterator<Item = &'a Obstacle>,
+        I::IntoIter: Clone,
+        J: IntoIterator<Item = Vec2>,
+        J::IntoIter: Clone,
+    {
+        let elapsed = if elapsed > 0.0 && elapsed.is_finite() {
+            elapsed
+        } else {
+            self.params.dt
+        };
         let Some(x_wp) = self.active_waypoint() else {
             return Command::stop(state.heading);
         };
@@ -197,7 +225,7 @@ impl Guidance {
                     self.current.update(
                         state.position,
                         heading_vector(state.heading) * state.speed,
-                        p.dt,
+                        elapsed,
                     )
                 } else {
                     Vec2::zeros()
@@ -208,7 +236,7 @@ impl Guidance {
                         state.heading,
                         state.speed,
                         current,
-                        p.dt,
+                        elapsed,
                         p.robust.nav_filter_gain,
                     )
                 } else {
@@ -217,6 +245,7 @@ impl Guidance {
                 robust::step(
                     p,
                     &mut self.robust,
+                    elapsed,
                     position,
                     state.heading,
                     state.speed,

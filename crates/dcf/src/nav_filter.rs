@@ -12,10 +12,12 @@
 //! heading (the side of an obstacle) flips from sample to sample. The same fix again (a
 //! navigation slower than the guidance's sample rate) is not news: the filter only predicts,
 //! for at most [`MAX_REPEATS`] samples in a row.
-//! Like the current estimate, the filter takes the samples to be `T` apart. A fix farther than
-//! [`RESET_JUMP`] from the prediction is a navigation reset (a GPS fix after a dive, a new
-//! origin): the filter takes it as it is. `K = 1` passes the fixes through. Pure and
-//! allocation-free.
+//! `T` is the time since the previous sample, as measured, not as the tick rate promises: a
+//! late tick predicted as a regular one would leave the estimate behind the vehicle. A fix
+//! farther than [`RESET_JUMP`] from the prediction is a navigation reset (a GPS fix after a
+//! dive, a new origin), and a fix after a gap longer than [`MAX_GAP`] finds the prediction
+//! stale (the bus or the navigation was away): the filter takes either as it is. `K = 1`
+//! passes the fixes through. Pure and allocation-free.
 
 use crate::Vec2;
 use crate::frames::heading_vector;
@@ -26,6 +28,9 @@ pub const RESET_JUMP: f64 = 5.0;
 /// Samples the same fix may repeat before it is news again: a navigation that stopped moving
 /// is believed over dead reckoning after this many.
 pub const MAX_REPEATS: u32 = 20;
+
+/// A sample longer than this after the previous one takes the fix as it is \[s\].
+pub const MAX_GAP: f64 = crate::current::MAX_GAP;
 
 /// The filter's memory: the last estimate, none before the first fix.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -41,8 +46,8 @@ pub struct NavFilter {
 
 impl NavFilter {
     /// The estimated position after the fix `position`, for a vehicle on heading φ (`heading`,
-    /// rad) at `speed` through the water in the current `current`, `dt` after the previous
-    /// sample, with the gain `gain` in (0, 1]. A fix that is not finite leaves the estimate as
+    /// rad) at `speed` through the water in the current `current`, `dt` seconds after the
+    /// previous sample, with the gain `gain` in (0, 1]. A fix that is not finite leaves the estimate as
     /// predicted.
     pub fn update(
         &mut self,
@@ -66,16 +71,18 @@ impl NavFilter {
         let next = match self.estimate {
             None => position,
             Some(prev) => {
-                let predicted = if motion.x.is_finite() && motion.y.is_finite() {
+                let dt = if dt > 0.0 { dt } else { 0.0 };
+                let predicted = if motion.x.is_finite() && motion.y.is_finite() && dt.is_finite() {
                     prev + motion * dt
                 } else {
                     prev
                 };
                 let repeated = self.last_fix == Some(position);
                 self.repeats = if repeated { self.repeats + 1 } else { 0 };
-                if !fix_ok || (repeated && self.repeats <= MAX_REPEATS) {
+                let stale = !(dt <= MAX_GAP);
+                if !fix_ok || (repeated && self.repeats <= MAX_REPEATS && !stale) {
                     predicted
-                } else if (position - predicted).norm() > RESET_JUMP || gain >= 1.0 {
+                } else if stale || (position - predicted).norm() > RESET_JUMP || gain >= 1.0 {
                     position
                 } else {
                     predicted + (position - predicted) * gain
@@ -148,6 +155,30 @@ mod tests {
             (measured / expected - 1.0).abs() < 0.05,
             "{measured} against {expected}"
         );
+    }
+
+    /// Ticks 0.05 to 0.2 s apart: predicted over each interval's own length, the estimate
+    /// keeps up with the vehicle; predicted over the nominal 0.1 s, it falls behind. After a
+    /// gap of 3 s the fix is taken as it is.
+    #[test]
+    fn irregular_ticks_are_predicted_over_their_own_length() {
+        let (phi, v, c) = (1.1, 1.5, Vec2::new(0.1, -0.2));
+        let (mut f, mut nominal) = (NavFilter::default(), NavFilter::default());
+        let mut x = Vec2::new(4.0, -3.0);
+        let (mut dt, mut seed) = (0.1, 99u64);
+        let mut lag = 0.0_f64;
+        for k in 0..300 {
+            let e = f.update(x, phi, v, c, dt, 0.1);
+            assert!((e - x).norm() < 1e-9, "sample {k}: {e} against {x}");
+            lag = lag.max((nominal.update(x, phi, v, c, 0.1, 0.1) - x).norm());
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            dt = 0.05 + 0.15 * ((seed >> 11) as f64 / (1u64 << 53) as f64);
+            x += (heading_vector(phi) * v + c) * dt;
+        }
+        assert!(lag > 0.3, "nominal ticks lag {lag} m");
+        // a 3 s gap, and a fix 1 m off the prediction: taken as it is
+        let fix = x + (heading_vector(phi) * v + c) * 3.0 + Vec2::new(1.0, 0.0);
+        assert_eq!(f.update(fix, phi, v, c, 3.0, 0.1), fix);
     }
 
     #[test]

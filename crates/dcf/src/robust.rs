@@ -208,11 +208,13 @@ where
 /// bearing; (2) the admissible heading nearest to it whose ray stays
 /// `margin` clear for `look_ahead`; (3) [`yaw_command`]; (4) a speed that can
 /// brake within the free distance ahead and drops while turning (turn in place
-/// when the wanted heading is behind).
+/// when the wanted heading is behind). `elapsed` is the time since the previous sample \[s\],
+/// which the progress monitor counts.
 #[allow(clippy::too_many_arguments)]
 pub fn step<'a, I, J>(
     p: &GuidanceParams,
     st: &mut RobustState,
+    elapsed: f64,
     x: Vec2,
     phi: f64,
     speed: f64,
@@ -284,7 +286,7 @@ where
                 st.best = dist;
                 st.since_progress = 0.0;
             } else {
-                st.since_progress += p.dt;
+                st.since_progress += elapsed;
             }
             if st.since_progress > rp.stall_time {
                 if let Some(c) = nearest {
@@ -301,7 +303,7 @@ where
             }
         }
         Some(side) => {
-            st.escape_elapsed += p.dt;
+            st.escape_elapsed += elapsed;
             if dist < st.escape_entry - rp.progress_min {
                 st.escape_side = None;
                 st.best = dist;
@@ -588,6 +590,7 @@ mod tests {
             let cmd = step(
                 p,
                 &mut st,
+                p.dt,
                 Vec2::zeros(),
                 north,
                 0.0,

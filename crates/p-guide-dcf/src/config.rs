@@ -123,9 +123,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   estimate_current = true         // estimate the water current from the navigated track; steer and check along the ground track
   drift_time = 1.0                // s: in a current, obstacles down-current keep current x drift_time more, and a heading
                                   //   reached by a slow turn is checked from where the drift over the turn leaves the vehicle
-  nav_filter_gain = 1.0           // (0, 1]: 1 takes NAV_X/NAV_Y as they are; below 1 the position the law uses is
-                                  //   dead-reckoned and moved this fraction toward each new fix (0.1: white noise of
-                                  //   0.3 m -> 0.07 m). It takes the ticks to be 1/AppTick apart: not after a gap
+  nav_filter_gain = 0.1           // (0, 1]: the position the law uses is dead-reckoned over the time between ticks and
+                                  //   moved this fraction toward each new fix (white noise of 0.3 m -> 0.07 m); 1 takes
+                                  //   NAV_X/NAV_Y as they are
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -338,12 +338,10 @@ impl GuideConfig {
             rp.side_hysteresis.to_degrees(),
         )?);
         rp.drift_time = nonneg(block, "drift_time", rp.drift_time)?;
-        // Off unless asked: the filter takes the ticks to be T apart, and after a MOOSDB restart
-        // (a gap in the samples) it misled the law on the bus, which orbited its way-point.
         rp.nav_filter_gain = num(
             block,
             "nav_filter_gain",
-            1.0,
+            rp.nav_filter_gain,
             |v| v > 0.0 && v <= 1.0,
             "a number in (0, 1] (1 takes every fix as it is)",
         )?;

@@ -182,6 +182,9 @@ pub struct GuideCore {
     nav: Nav,
     phi: Option<f64>,
     prev_tick: Option<(f64, f64, f64)>, // (time, phi, speed)
+    /// When the guidance last stepped (MOOS time): the law is told the time between its
+    /// samples, which ticks keep only on average.
+    last_step: Option<f64>,
     accel: f64,
     contacts: BTreeMap<String, (Obstacle, f64)>,
     given: BTreeMap<String, Obstacle>,
@@ -234,6 +237,7 @@ impl GuideCore {
             nav: Nav::default(),
             phi: None,
             prev_tick: None,
+            last_step: None,
             accel: 0.0,
             contacts: BTreeMap::new(),
             given: BTreeMap::new(),
@@ -808,7 +812,9 @@ impl GuideCore {
         // Other vehicles are not sensed: each is where its last report put it, give or take
         // how far it can have gone since (docs/fleet.md, "When reports stop").
         let sensed = self.sensed.iter().map(|&i| &self.scratch[i]);
-        let cmd = g.step(&state, sensed.chain(self.regions.iter()), points);
+        let elapsed = self.last_step.map_or(self.cfg.params.dt, |t| now - t);
+        self.last_step = Some(now);
+        let cmd = g.step_after(elapsed, &state, sensed.chain(self.regions.iter()), points);
         let dist = g.active_waypoint().map(|w| (w - state.position).norm());
         if !(cmd.speed.is_finite() && cmd.yaw_rate.is_finite() && cmd.heading.is_finite()) {
             ctx.run_warning("guidance gave a non-finite command: commanding speed 0");
