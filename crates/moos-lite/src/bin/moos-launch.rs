@@ -95,7 +95,13 @@ struct Running {
     plan: usize,
     /// Whether it has exited (and been reported).
     exited: bool,
+    /// The tasks that copy its stdout and stderr, line by line, to the launcher's.
+    output: Vec<tokio::task::JoinHandle<()>>,
 }
+
+/// How long the launcher waits, once a process has exited, for the last lines it wrote (a
+/// process it started and left running could hold the pipes open for ever).
+const OUTPUT_DRAIN: Duration = Duration::from_secs(2);
 
 fn find_exe(app: &str, bin_dir: Option<&Path>) -> Option<PathBuf> {
     if app.contains('/') {
@@ -130,6 +136,7 @@ fn spawn(spec_name: &str, exe: &Path, args: &[String]) -> Result<Running> {
     let mut child = cmd
         .spawn()
         .with_context(|| format!("cannot start {}", exe.display()))?;
+    let mut output = Vec::with_capacity(2);
     for (pipe, is_err) in [
         (
             child
@@ -148,7 +155,7 @@ fn spawn(spec_name: &str, exe: &Path, args: &[String]) -> Result<Running> {
     ] {
         let Some(pipe) = pipe else { continue };
         let prefix = format!("[{spec_name}]");
-        tokio::spawn(async move {
+        output.push(tokio::spawn(async move {
             let mut lines = BufReader::new(pipe).lines();
             while let Ok(Some(line)) = lines.next_line().await {
                 if is_err {
@@ -157,7 +164,7 @@ fn spawn(spec_name: &str, exe: &Path, args: &[String]) -> Result<Running> {
                     println!("{prefix} {line}")
                 }
             }
-        });
+        }));
     }
     Ok(Running {
         name: spec_name.to_string(),
@@ -166,6 +173,7 @@ fn spawn(spec_name: &str, exe: &Path, args: &[String]) -> Result<Running> {
         started: Instant::now(),
         plan: 0,
         exited: false,
+        output,
     })
 }
 
@@ -271,6 +279,11 @@ async fn stop_all(children: &mut Vec<Running>, comms: &[Community], grace: Durat
                     grace.as_secs_f64()
                 );
                 let _ = r.child.kill().await;
+            }
+            // its last lines (a DB's "shutting down") are still in the pipe: copy them before
+            // the launcher says every process stopped
+            for task in r.output.drain(..) {
+                let _ = tokio::time::timeout(OUTPUT_DRAIN, task).await;
             }
         }
     }
