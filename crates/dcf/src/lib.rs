@@ -35,6 +35,7 @@ pub mod frames;
 pub mod guidance;
 pub mod nav_filter;
 pub mod params;
+pub mod ray;
 pub mod robust;
 pub mod rotor;
 pub mod sensor;

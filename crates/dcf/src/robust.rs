@@ -10,6 +10,7 @@ use crate::command::Command;
 use crate::features::{Contact, Obstacle, circle_contact};
 use crate::frames::{bearing, heading_vector, wrap};
 use crate::params::GuidanceParams;
+use crate::ray;
 
 /// Most obstacles near enough to stop a ray that the rays visit alone (more: they visit all).
 pub const NEAR_MAX: usize = 128;
@@ -106,56 +107,30 @@ pub fn clearance<'a>(
     agent_radius: f64,
     cap: f64,
 ) -> f64 {
-    clearance_at([x], obstacles, others, agent_radius, cap)
-}
-
-/// The least of [`clearance`] at `x` and at `x + drift`, in one pass over the obstacles.
-#[inline]
-fn clearance_drifted<'a>(
-    x: Vec2,
-    drift: Vec2,
-    obstacles: impl Iterator<Item = &'a Obstacle>,
-    others: impl Iterator<Item = Vec2>,
-    agent_radius: f64,
-    cap: f64,
-) -> f64 {
-    clearance_at([x, x + drift], obstacles, others, agent_radius, cap)
-}
-
-/// The least clearance at any of the points `xs`: each obstacle is visited at a point only
-/// while its cheap lower bound there is below the least found.
-#[inline]
-fn clearance_at<'a, const N: usize>(
-    xs: [Vec2; N],
-    obstacles: impl Iterator<Item = &'a Obstacle>,
-    others: impl Iterator<Item = Vec2>,
-    agent_radius: f64,
-    cap: f64,
-) -> f64 {
     let mut d = cap;
     for o in obstacles {
-        for x in xs {
-            if o.distance_lower_bound(x) < d {
-                d = d.min(o.signed_distance(x));
-            }
+        // each obstacle is visited only while its cheap lower bound is below the least found
+        if o.distance_lower_bound(x) < d {
+            d = d.min(o.signed_distance(x));
         }
     }
     for q in others {
-        for x in xs {
-            d = d.min(circle_contact(q, agent_radius, x).d);
-        }
+        d = d.min(circle_contact(q, agent_radius, x).d);
     }
     d
 }
 
+/// How much nearer than `keep` a ray may come before it is stopped \[m\].
+pub const RAY_TOLERANCE: f64 = 0.02;
+
 /// Free distance (eq 3 along a ray) along the unit direction `u` from `x` before the clearance
-/// drops below `keep`, up to `max_len` (sphere tracing of the clearance field:
-/// each step advances by the clearance left, so no obstacle is jumped over).
+/// drops to `keep` + [`RAY_TOLERANCE`], up to `max_len`: the least entry of the ray into any
+/// obstacle grown by that much, in closed form (crate::ray).
 ///
 /// With a `drift` (the displacement a current gives the vehicle over [`RobustParams::drift_time`]),
 /// a point of the ray is also `keep` clear once drifted: obstacles down-current of the ray keep
-/// `|drift|` more. The least of two distance fields is a distance field, so the tracing stays
-/// exact.
+/// `|drift|` more. A drifted point of the ray is a point of the same ray from `x + drift`, so
+/// each obstacle is entered from both starts.
 ///
 /// [`RobustParams::drift_time`]: crate::params::RobustParams::drift_time
 #[inline]
@@ -174,32 +149,28 @@ where
     I: Iterator<Item = &'a Obstacle> + Clone,
     J: Iterator<Item = Vec2> + Clone,
 {
-    let drifting = drift.norm_squared() > 0.0;
-    let mut t = 0.0;
-    for _ in 0..48 {
-        let cap = max_len - t + keep + 1.0;
-        let p = x + u * t;
-        let c = if drifting {
-            clearance_drifted(
-                p,
-                drift,
-                obstacles.clone(),
-                others.clone(),
-                agent_radius,
-                cap,
-            )
-        } else {
-            clearance(p, obstacles.clone(), others.clone(), agent_radius, cap)
-        } - keep;
-        if !(c > 0.02) {
-            return t;
-        }
-        t += c;
-        if t >= max_len {
-            return max_len;
+    let k = keep + RAY_TOLERANCE;
+    let starts = [x, x + drift];
+    let starts = if drift.norm_squared() > 0.0 {
+        &starts[..]
+    } else {
+        &starts[..1]
+    };
+    let mut t = max_len;
+    for o in obstacles {
+        for &x0 in starts {
+            // an obstacle farther than the ray reaches (by its cheap lower bound) cannot stop it
+            if o.distance_lower_bound(x0) <= t + k {
+                t = t.min(ray::entry(o, k, x0, u));
+            }
         }
     }
-    t.min(max_len)
+    for q in others {
+        for &x0 in starts {
+            t = t.min(ray::grown_circle_entry(q, agent_radius + k, x0, u));
+        }
+    }
+    if t > 0.0 { t.min(max_len) } else { 0.0 }
 }
 
 /// One sample of the robust law toward `x_wp`: (1) a_Σ of eq 16 with
@@ -542,6 +513,90 @@ mod tests {
             center: Vec2::new(x, y),
             radius: r,
         })
+    }
+
+    /// Sphere tracing of the clearance field (each step the clearance left, so no obstacle is
+    /// jumped over): how the free distance was found before the closed form.
+    fn sphere_traced(
+        x: Vec2,
+        u: Vec2,
+        keep: f64,
+        max_len: f64,
+        drift: Vec2,
+        obs: &[Obstacle],
+    ) -> f64 {
+        let mut t = 0.0;
+        for _ in 0..20_000 {
+            let p = x + u * t;
+            let c =
+                clearance(p, obs.iter(), std::iter::empty(), 0.0, f64::INFINITY).min(clearance(
+                    p + drift,
+                    obs.iter(),
+                    std::iter::empty(),
+                    0.0,
+                    f64::INFINITY,
+                )) - keep;
+            if !(c > RAY_TOLERANCE) {
+                return t;
+            }
+            t += c;
+            if t >= max_len {
+                return max_len;
+            }
+        }
+        t
+    }
+
+    /// The closed-form free distance against sphere tracing run to convergence, on rays in
+    /// every direction through a cluttered patch of circles and hexagons, with and without a
+    /// drift, at keeps from inside an obstacle's edge to 2 m: never longer (the ray stops where
+    /// the clearance reaches keep + RAY_TOLERANCE, which the tracing's last step may pass by
+    /// up to the tolerance), and shorter only by what the tracing overshoots.
+    #[test]
+    fn the_free_distance_is_the_sphere_traced_one() {
+        let mut obs = vec![];
+        for i in 0..12 {
+            let c = Vec2::new((i % 4) as f64 * 4.5 - 6.0, (i / 4) as f64 * 4.5 - 4.0);
+            obs.push(if i % 3 == 1 {
+                let vs = (0..6)
+                    .map(|k| {
+                        let a = 0.2 * i as f64 + k as f64 * std::f64::consts::FRAC_PI_3;
+                        c + Vec2::new(a.cos(), a.sin()) * 1.4
+                    })
+                    .collect();
+                Obstacle::Polygon(crate::features::Polygon::new(vs).unwrap())
+            } else {
+                rock(c.x, c.y, 0.6 + 0.1 * i as f64)
+            });
+        }
+        let mut compared = 0;
+        for (x, keep) in [
+            (Vec2::new(-3.7, -1.8), Some(0.3)),
+            (Vec2::new(0.8, 3.3), Some(1.0)),
+            (Vec2::new(5.6, -6.5), Some(2.0)),
+            // inside the hexagon at (-6, 0.5): do not go deeper, as the law asks there
+            (Vec2::new(-5.3, 0.5), None),
+        ] {
+            let here = clearance(x, obs.iter(), std::iter::empty(), 0.0, f64::INFINITY);
+            let keep = keep.unwrap_or(here - 0.05);
+            assert!(here > keep + RAY_TOLERANCE, "{x}: {here}");
+            assert!(keep > -1.0, "{x}: {here}");
+            for drift in [Vec2::zeros(), Vec2::new(0.3, -0.2)] {
+                for j in 0..72 {
+                    let a = j as f64 * 5f64.to_radians() + 0.01;
+                    let u = heading_vector(a);
+                    let got =
+                        free_distance(x, u, keep, 25.0, drift, obs.iter(), std::iter::empty(), 0.0);
+                    let want = sphere_traced(x, u, keep, 25.0, drift, &obs);
+                    assert!(
+                        got <= want + 1e-9 && got > want - 0.05,
+                        "from {x} at {a:.3} keep {keep} drift {drift}: {got} against {want}"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        assert_eq!(compared, 576);
     }
 
     /// A ray east past a rock 2 m to the side of it: free for its whole length at a keep of
