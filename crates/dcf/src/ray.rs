@@ -104,9 +104,25 @@ pub fn polygon_entry(p: &Polygon, k: f64, x: Vec2, u: Vec2) -> f64 {
 /// when the ray never comes so near.
 #[inline]
 pub fn entry(o: &Obstacle, k: f64, x: Vec2, u: Vec2) -> f64 {
+    entry_before(o, k, x, u, f64::INFINITY)
+}
+
+/// [`entry`] where it comes before `t_max`; otherwise some value of at least `t_max` (the
+/// entry itself or `t_max`). A polygon grown by `k` lies within its bounding circle grown by
+/// `k`, so a ray that enters that circle at `t_max` or later is not followed further: a ray
+/// that passes a polygon wide costs one quadratic, not an edge test per side.
+#[inline]
+pub fn entry_before(o: &Obstacle, k: f64, x: Vec2, u: Vec2, t_max: f64) -> f64 {
     match o {
         Obstacle::Circle(c) => grown_circle_entry(c.center, c.radius + k, x, u),
-        Obstacle::Polygon(p) => polygon_entry(p, k, x, u),
+        Obstacle::Polygon(p) => {
+            let (c, r) = (p.centroid(), p.bounding_radius());
+            if grown_circle_entry(c, r + k.max(0.0), x, u) >= t_max {
+                t_max
+            } else {
+                polygon_entry(p, k, x, u)
+            }
+        }
     }
 }
 
@@ -180,6 +196,14 @@ mod tests {
                     for k in [-0.3, 0.0, 0.4, 1.5] {
                         let got = entry(o, k, x, u);
                         let want = marched(o, k, x, u, 9.0);
+                        for t_max in [0.5, 3.0, 6.0] {
+                            let before = entry_before(o, k, x, u, t_max);
+                            if got < t_max {
+                                assert_eq!(before, got, "{o:?} k {k} from {x} along {u}");
+                            } else {
+                                assert!(before >= t_max, "{o:?} k {k} from {x} along {u}");
+                            }
+                        }
                         if want.is_finite() {
                             hits += 1;
                             assert!(

@@ -161,7 +161,7 @@ where
         for &x0 in starts {
             // an obstacle farther than the ray reaches (by its cheap lower bound) cannot stop it
             if o.distance_lower_bound(x0) <= t + k {
-                t = t.min(ray::entry(o, k, x0, u));
+                t = t.min(ray::entry_before(o, k, x0, u, t));
             }
         }
     }
