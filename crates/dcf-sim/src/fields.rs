@@ -299,7 +299,7 @@ impl fmt::Display for FieldStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "profile {} ({}, {} fields): {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, t_reach / t_lower_bound mean {:.3} (from {:.3} to {:.3}; over the drive alone {:.3}), yaw-command change {:.2} deg/s per m, heading-error sign changes {:.1} per run, chatter {} of {} steps (longest run {}); margin {} m: least clearance {:.2} m, {} fields under the margin; failed fields {:?}",
+            "profile {} ({}, {} fields): {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, t_reach / t_lower_bound mean {:.3} (from {:.3} to {:.3}; over the drive alone {:.3}), yaw-command change {:.2} deg/s per m, heading-error sign changes {:.1} per run, chatter {} of {} steps (longest run {}); margin {} m: least clearance {:.2} m, {} fields under the margin{}; failed fields {:?}",
             self.profile,
             self.interface,
             self.family,
@@ -323,8 +323,24 @@ impl fmt::Display for FieldStats {
             self.margin,
             self.min_clearance,
             self.below_margin.len(),
+            FieldList(&self.below_margin),
             self.failures
         )
+    }
+}
+
+/// Field numbers after a count, so that a run can be looked at again: ` [3, 17]`, the first 20
+/// of a longer list and how many more, nothing for none.
+struct FieldList<'a>(&'a [usize]);
+
+impl fmt::Display for FieldList<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        const SHOWN: usize = 20;
+        match self.0.len() {
+            0 => Ok(()),
+            n if n <= SHOWN => write!(f, " {:?}", self.0),
+            n => write!(f, " {:?} and {} more", &self.0[..SHOWN], n - SHOWN),
+        }
     }
 }
 
