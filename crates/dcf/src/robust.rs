@@ -22,6 +22,9 @@ const TURN_IN_PLACE: f64 = std::f64::consts::FRAC_PI_4;
 /// A current estimate below this \[m/s\] is still water: no crabbing and no drift in the rays.
 const STILL_WATER: f64 = 1e-3;
 
+/// The turning arc of a large turn is checked at every this much of the turn \[rad\].
+const ARC_STEP: f64 = std::f64::consts::FRAC_PI_6;
+
 /// Memory of the robust law between samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState {
@@ -370,6 +373,11 @@ where
         }
     }
     let near = &near[..n_near];
+    let near_or_all = || {
+        near.iter()
+            .filter_map(|o| *o)
+            .chain(obstacles.clone().filter(move |_| crowded))
+    };
     let ray = |x0: Vec2, u: Vec2, len: f64| {
         if crowded {
             free_distance(
@@ -395,10 +403,46 @@ where
             )
         }
     };
+    // A large turn swings the vehicle round an arc of radius v/w_max (at most its speed now,
+    // since the speed law slows it while it turns), carried by the current meanwhile: the
+    // points of that arc every ARC_STEP of the turn must keep the margin (the buffer beyond
+    // it is what the turn eats), or as much clearance as the vehicle has now less 5 cm.
+    let arc_keep = rp.margin.min(here - 0.05);
+    // (`drift_time` = 0 sets the current aside here too, as in the drift checks below)
+    let arc_current = if drift && rp.drift_time > 0.0 {
+        current
+    } else {
+        Vec2::zeros()
+    };
+    let arc_clear = |turn: f64| {
+        let w = p.limits.w_max;
+        if !(w > 0.0) {
+            return true;
+        }
+        let radius = speed.max(0.0) / w * turn.signum();
+        let n = (turn.abs() / ARC_STEP).ceil().max(1.0);
+        (1..=n as usize).all(|k| {
+            let th = turn * k as f64 / n;
+            let t = th.abs() / w;
+            let swing = Vec2::new((phi + th).sin() - phi.sin(), phi.cos() - (phi + th).cos());
+            let q = x + swing * radius + arc_current * t;
+            clearance(
+                q,
+                near_or_all(),
+                others.clone(),
+                p.agent_radius,
+                arc_keep + 1.0,
+            ) >= arc_keep
+        })
+    };
     // A heading that needs a large turn is reached slowly, while the current carries the
     // vehicle: its ray starts where the drift over the turn leaves the vehicle, and the drift
     // itself must stay clear (with `drift_time` > 0: 0 sets both drift checks aside).
-    let free = |a: f64| {
+    let free_with = |a: f64, arc: bool| {
+        let turn = wrap(a - phi);
+        if arc && turn.abs() > TURN_IN_PLACE && !arc_clear(turn) {
+            return 0.0;
+        }
         if drift && rp.drift_time > 0.0 {
             let slow_turn = (wrap(a - phi).abs() - TURN_IN_PLACE).max(0.0) / p.limits.w_max;
             if slow_turn > 0.0 {
@@ -413,56 +457,72 @@ where
         }
         ray(x, track(a), look)
     };
-    let mut chosen = phi_p;
-    let mut best_free = free(phi_p);
-    // Hysteresis: keep the previous admissible heading rather than jump to
-    // another candidate of the search.
-    if best_free < need && st.chosen.is_finite() && free(st.chosen) >= need {
-        chosen = st.chosen;
-        best_free = need;
-    }
-    // Return to the preferred heading at most one search step per sample: a ray that grazes an
-    // obstacle's edge is free at one sample and blocked at the next, and jumping back and forth
-    // would make the yaw command chatter at the sample rate.
-    if best_free >= need && st.chosen.is_finite() {
-        let back = wrap(chosen - st.chosen);
-        if back.abs() > rp.heading_step {
-            let a = st.chosen + rp.heading_step.copysign(back);
-            if free(a) >= need {
-                chosen = a;
-            }
-        }
-    }
-    if best_free < need {
-        let n = (std::f64::consts::PI / rp.heading_step).ceil() as usize;
-        // Side hysteresis: the other side is searched `lag` steps behind the side that worked
-        // last, so that with an obstacle dead ahead the heading does not flip from one side
-        // to the other as their edges move.
-        let lag = (rp.side_hysteresis / rp.heading_step).round() as usize;
+    // The choice among the headings whose turning arcs keep the margin. When none is free so,
+    // a vehicle still clear of the margin and its buffer holds on as the speed law slows it
+    // (the arcs shrink with the speed, and a turn becomes possible); one already within them
+    // takes the choice without the arcs, as if it could turn on the spot.
+    let prev_chosen = st.chosen;
+    let choose = |arc: bool, side: &mut f64| -> (f64, bool) {
+        let free = |a: f64| free_with(a, arc);
+        let mut chosen = phi_p;
+        let mut best_free = free(phi_p);
         let mut found = false;
-        'search: for k in 1..=n + lag {
-            for (s, j) in [(st.side, k), (-st.side, k.saturating_sub(lag))] {
-                if j == 0 || j > n {
-                    continue;
-                }
-                let a = phi_p + s * j as f64 * rp.heading_step;
-                let f = free(a);
-                if f >= need {
-                    chosen = a;
-                    st.side = s;
-                    found = true;
-                    break 'search;
-                }
-                if f > best_free {
-                    best_free = f;
+        // Hysteresis: keep the previous admissible heading rather than jump to
+        // another candidate of the search.
+        if best_free < need && prev_chosen.is_finite() && free(prev_chosen) >= need {
+            chosen = prev_chosen;
+            best_free = need;
+        }
+        // Return to the preferred heading at most one search step per sample: a ray that grazes an
+        // obstacle's edge is free at one sample and blocked at the next, and jumping back and forth
+        // would make the yaw command chatter at the sample rate.
+        if best_free >= need && prev_chosen.is_finite() {
+            let back = wrap(chosen - prev_chosen);
+            if back.abs() > rp.heading_step {
+                let a = prev_chosen + rp.heading_step.copysign(back);
+                if free(a) >= need {
                     chosen = a;
                 }
             }
         }
-        if !found && wrap(chosen - phi_p) != 0.0 {
-            st.side = wrap(chosen - phi_p).signum();
+        if best_free < need {
+            let n = (std::f64::consts::PI / rp.heading_step).ceil() as usize;
+            // Side hysteresis: the other side is searched `lag` steps behind the side that worked
+            // last, so that with an obstacle dead ahead the heading does not flip from one side
+            // to the other as their edges move.
+            let lag = (rp.side_hysteresis / rp.heading_step).round() as usize;
+            'search: for k in 1..=n + lag {
+                for (s, j) in [(*side, k), (-*side, k.saturating_sub(lag))] {
+                    if j == 0 || j > n {
+                        continue;
+                    }
+                    let a = phi_p + s * j as f64 * rp.heading_step;
+                    let f = free(a);
+                    if f >= need {
+                        chosen = a;
+                        *side = s;
+                        found = true;
+                        break 'search;
+                    }
+                    if f > best_free {
+                        best_free = f;
+                        chosen = a;
+                    }
+                }
+            }
+            if !found && wrap(chosen - phi_p) != 0.0 {
+                *side = wrap(chosen - phi_p).signum();
+            }
         }
+        (chosen, best_free >= need || found)
+    };
+    let mut side = st.side;
+    let (mut chosen, admissible) = choose(true, &mut side);
+    if !admissible && here < rp.margin + rp.clearance_buffer {
+        side = st.side;
+        chosen = choose(false, &mut side).0;
     }
+    st.side = side;
     st.chosen = chosen;
     // The search's headings are quantised: as an obstacle's edge sweeps by, the chosen heading
     // moves in steps of `heading_step` every few samples, and the yaw command would ripple at
@@ -485,7 +545,7 @@ where
 
     // Speed: brake within the free distance ahead (after the lag's delay), and
     // slow while turning.
-    let ahead = free(phi);
+    let ahead = free_with(phi, false);
     let c = (ahead - speed * rp.lag_time).max(0.0);
     let v_brake = (2.0 * rp.speed_brake_frac * p.limits.a_max * c).sqrt();
     let turn = e.cos().max(0.0).powf(rp.turn_exponent);
@@ -635,6 +695,46 @@ mod tests {
     /// the law takes a heading it can reach with a shorter turn (west-south-west, up-current of
     /// the rock, 104°). With the drift checks set aside (`drift_time = 0`) it turns 143°, to the
     /// heading that crabs toward the way-point.
+    #[test]
+    fn a_turn_at_speed_is_checked_along_its_arc() {
+        let p = GuidanceParams::robust();
+        // heading north, the way-point east, a rock north-east: a right turn of 90° at 1.5 m/s
+        // swings round an arc of 2.3 m radius whose points at 60° and 90° of the turn pass
+        // 0.6-0.8 m from it, though the ray east from where the vehicle is stays 2.7 m clear
+        let rocks = [rock(1.6, 3.2, 0.5)];
+        let north = std::f64::consts::FRAC_PI_2;
+        let chosen = |speed: f64| {
+            let mut st = RobustState::default();
+            let cmd = step(
+                &p,
+                &mut st,
+                p.dt,
+                Vec2::zeros(),
+                north,
+                speed,
+                Vec2::new(30.0, 0.0),
+                Vec2::zeros(),
+                rocks.iter(),
+                std::iter::empty(),
+            );
+            assert!(cmd.speed.is_finite() && cmd.yaw_rate.is_finite());
+            (cmd.heading, cmd.yaw_rate)
+        };
+        let (still, still_turn) = chosen(0.0);
+        let (fast, fast_turn) = chosen(1.5);
+        // at rest the turn is on the spot: straight to the way-point, to the right
+        assert!(
+            wrap(still).abs() < 10f64.to_radians(),
+            "{}°",
+            still.to_degrees()
+        );
+        assert!(still_turn < 0.0, "{still_turn}");
+        // at speed no heading to the right of north is both free and reached along a clear arc:
+        // the vehicle does not turn toward the rock
+        assert!(wrap(fast - north) >= 0.0, "{}°", fast.to_degrees());
+        assert!(fast_turn >= 0.0, "{fast_turn}");
+    }
+
     #[test]
     fn a_slow_turn_is_checked_from_where_the_drift_leaves_the_vehicle() {
         let mut p = GuidanceParams::robust();
