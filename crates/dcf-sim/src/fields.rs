@@ -299,7 +299,7 @@ impl fmt::Display for FieldStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "profile {} ({}, {} fields): {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, t_reach / t_lower_bound mean {:.3} (from {:.3} to {:.3}; over the drive alone {:.3}), yaw-command change {:.2} deg/s per m, heading-error sign changes {:.1} per run, chatter {} of {} steps (longest run {}); margin {} m: least clearance {:.2} m, {} fields under the margin{}; failed fields {:?}",
+            "profile {} ({}, {} fields): {} fields, {} solvable; success {}/{} = {:.1} %, collisions {}, not reached {}, mean t_reach {:.1} s, {}, yaw-command change {:.2} deg/s per m, heading-error sign changes {:.1} per run, chatter {} of {} steps (longest run {}); margin {} m: least clearance {:.2} m, {} fields under the margin{}; failed fields {:?}",
             self.profile,
             self.interface,
             self.family,
@@ -311,10 +311,7 @@ impl fmt::Display for FieldStats {
             self.collided,
             self.not_reached,
             self.mean_t_reach,
-            self.mean_lb_ratio,
-            self.lb_ratio_range.0,
-            self.lb_ratio_range.1,
-            self.mean_drive_ratio,
+            LowerBoundRatios(self),
             self.mean_yaw_change_per_m,
             self.mean_sign_changes,
             self.chatter_steps,
@@ -326,6 +323,25 @@ impl fmt::Display for FieldStats {
             FieldList(&self.below_margin),
             self.failures
         )
+    }
+}
+
+/// The lower-bound ratios of a batch, or that they were not computed (`--no-lower-bound`, or no
+/// run reached).
+struct LowerBoundRatios<'a>(&'a FieldStats);
+
+impl fmt::Display for LowerBoundRatios<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = self.0;
+        if s.lb_ratio_range.0.is_finite() {
+            write!(
+                f,
+                "t_reach / t_lower_bound mean {:.3} (from {:.3} to {:.3}; over the drive alone {:.3})",
+                s.mean_lb_ratio, s.lb_ratio_range.0, s.lb_ratio_range.1, s.mean_drive_ratio
+            )
+        } else {
+            write!(f, "t_reach / t_lower_bound not computed")
+        }
     }
 }
 
