@@ -373,35 +373,30 @@ where
         }
     }
     let near = &near[..n_near];
-    let near_or_all = || {
+    // The obstacles the rays and arcs visit: the near ones, or all when there are too many to
+    // hold (`take(0)` stops at once, so the list not used costs nothing).
+    let visited = || {
+        let (near_n, all_n) = if crowded {
+            (0, usize::MAX)
+        } else {
+            (near.len(), 0)
+        };
         near.iter()
+            .take(near_n)
             .filter_map(|o| *o)
-            .chain(obstacles.clone().filter(move |_| crowded))
+            .chain(obstacles.clone().take(all_n))
     };
     let ray = |x0: Vec2, u: Vec2, len: f64| {
-        if crowded {
-            free_distance(
-                x0,
-                u,
-                keep,
-                len,
-                drift_ahead,
-                obstacles.clone(),
-                others.clone(),
-                p.agent_radius,
-            )
-        } else {
-            free_distance(
-                x0,
-                u,
-                keep,
-                len,
-                drift_ahead,
-                near.iter().filter_map(|o| *o),
-                others.clone(),
-                p.agent_radius,
-            )
-        }
+        free_distance(
+            x0,
+            u,
+            keep,
+            len,
+            drift_ahead,
+            visited(),
+            others.clone(),
+            p.agent_radius,
+        )
     };
     // A large turn swings the vehicle round an arc of radius v/w_max (at most its speed now,
     // since the speed law slows it while it turns), carried by the current meanwhile: the
@@ -426,13 +421,7 @@ where
             let t = th.abs() / w;
             let swing = Vec2::new((phi + th).sin() - phi.sin(), phi.cos() - (phi + th).cos());
             let q = x + swing * radius + arc_current * t;
-            clearance(
-                q,
-                near_or_all(),
-                others.clone(),
-                p.agent_radius,
-                arc_keep + 1.0,
-            ) >= arc_keep
+            clearance(q, visited(), others.clone(), p.agent_radius, arc_keep + 1.0) >= arc_keep
         })
     };
     // A heading that needs a large turn is reached slowly, while the current carries the
