@@ -222,11 +222,15 @@ pub fn run(
             }
             // The heading interface: the vehicle's own heading loop, on its true heading, follows
             // the heading command (with the planned turn's feed-forward, from the heading the
-            // guidance saw).
+            // guidance steered from: its heading filter's estimate).
             let yaw_rate = match cfg.heading_gain {
                 Some(k) => {
                     let target = if cfg.heading_feedforward {
-                        dcf::command::feedforward_heading(seen.heading, cmd.yaw_rate, k)
+                        dcf::command::feedforward_heading(
+                            guides[i].heading_used().unwrap_or(seen.heading),
+                            cmd.yaw_rate,
+                            k,
+                        )
                     } else {
                         cmd.heading
                     };

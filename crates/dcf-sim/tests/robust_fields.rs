@@ -299,3 +299,45 @@ fn the_navigation_filter_steadies_the_law_under_noise() {
     assert!(per_m(&fs, &filtered) < 0.5 * per_m(&rs, &raw));
     assert!(fs.heading_error_sign_changes < rs.heading_error_sign_changes);
 }
+
+/// Heading noise of 1° (and position noise of 0.3 m) through the same gap: with the heading
+/// filter (`heading_filter_gain = 0.2`, the default) the yaw command changes less than half as
+/// much per metre as with every heading taken as it is (`heading_filter_gain = 1`), and the law
+/// keeps its margin with either.
+#[test]
+fn the_heading_filter_steadies_the_yaw_command_under_noise() {
+    let run = |gain: f64| {
+        let text = format!(
+            r#"{{"name": "noisy-heading", "profile": "robust", "t_max": 80,
+              "obstacles": [{{"type": "circle", "center": [25, 3.8], "radius": 2}},
+                            {{"type": "circle", "center": [25, -3.8], "radius": 2}}],
+              "vehicles": [{{"start": [0, 0.5], "heading_deg": 90, "waypoints": [[50, 0]]}}],
+              "guidance": {{"heading_filter_gain": {gain}}},
+              "disturbance": {{"position_sigma": 0.3, "heading_sigma_deg": 1.0, "seed": 5}}}}"#
+        );
+        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
+        let opts = dcf_sim::batch::BatchOptions {
+            csv: false,
+            csv_t_max: 0.0,
+            paths: false,
+        };
+        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
+        (res.summary.runs[0].vehicles[0].clone(), res.stats[0])
+    };
+    let ((filtered, fs), (raw, rs)) = (run(0.2), run(1.0));
+    let per_m = |s: &dcf_sim::sim::RunStats, v: &dcf_sim::sim::VehicleOutcome| {
+        s.yaw_cmd_change_deg_s / v.path_length
+    };
+    eprintln!(
+        "figures: filtered {:.2} deg/s per m, clearance {:.2} m; raw {:.2} deg/s per m, clearance {:.2} m",
+        per_m(&fs, &filtered),
+        filtered.min_clearance.unwrap(),
+        per_m(&rs, &raw),
+        raw.min_clearance.unwrap()
+    );
+    for v in [&filtered, &raw] {
+        assert!(v.reached && !v.collided, "{v:?}");
+        assert!(v.min_clearance.unwrap() >= 1.0, "{v:?}");
+    }
+    assert!(per_m(&fs, &filtered) < 0.5 * per_m(&rs, &raw));
+}

@@ -15,9 +15,14 @@
 //! current. A gap longer than [`MAX_GAP`] (the bus or the navigation was away) starts the
 //! window again: what the vehicle did meanwhile is not known.
 //!
-//! The estimate is a difference over a long baseline, so that white position noise of σ costs
-//! `√2·σ / ΣT_i` (0.07 m/s at σ = 0.3 m, 64 samples of 0.1 s; the first estimates, from a
-//! quarter of the window on, are noisier). A slow position drift reads
+//! The window's estimate is a difference over a long baseline, so that white position noise of
+//! σ costs `√2·σ / ΣT_i` (0.07 m/s at σ = 0.3 m, 64 samples of 0.1 s). But consecutive windows
+//! share no end: the noise is new at every sample, and the law crabs by `asin(ĉ⊥ / v)`, 2.7° of
+//! heading jitter at 1.5 m/s. The estimate is therefore the windows' estimates smoothed over
+//! [`SMOOTHING_TIME`] (each sample weighted `T / (τ + T)`, the first ones averaged), which divides that noise by about
+//! `√(2τ / T)` (10 at τ = 5 s, T = 0.1 s: 0.007 m/s) and follows a current that changes over
+//! minutes, as a tide's does, some seconds late. The first estimate comes once a quarter of the
+//! window is held. A slow position drift reads
 //! as a current too, which is what the rays need: it is where the navigation says the vehicle is
 //! going. Pure and allocation-free.
 
@@ -35,6 +40,9 @@ pub const RESET_JUMP: f64 = 5.0;
 
 /// An interval between samples longer than this starts the window again \[s\].
 pub const MAX_GAP: f64 = 2.0;
+
+/// The time constant τ over which the windows' estimates are smoothed \[s\].
+pub const SMOOTHING_TIME: f64 = 5.0;
 
 /// The current estimator's memory.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +65,10 @@ pub struct CurrentEstimator {
     displacement_sum: Vec2,
     /// The largest current believed \[m/s\]: the estimate is clamped to it.
     max_current: f64,
+    /// The windows' estimates smoothed over SMOOTHING_TIME; none until the first estimate.
+    smoothed: Option<Vec2>,
+    /// The windows' estimates taken into `smoothed`.
+    smoothed_n: u32,
 }
 
 impl CurrentEstimator {
@@ -72,6 +84,8 @@ impl CurrentEstimator {
             interval_sum: 0.0,
             displacement_sum: Vec2::zeros(),
             max_current,
+            smoothed: None,
+            smoothed_n: 0,
         }
     }
 
@@ -80,6 +94,7 @@ impl CurrentEstimator {
         self.len = 0;
         self.interval_sum = 0.0;
         self.displacement_sum = Vec2::zeros();
+        self.smoothed = None;
     }
 
     /// Takes the sample's navigated position and velocity through the water (`v·h`), `elapsed`
@@ -125,32 +140,53 @@ impl CurrentEstimator {
             self.interval_sum += interval;
             self.displacement_sum += displacement;
         }
+        // the first estimates are averaged (weight 1/n) until the smoothing's own weight is the
+        // larger: the shortest windows are the noisiest, and are not held for τ
+        self.smoothed = match (self.window_estimate(), self.smoothed) {
+            (None, _) => None,
+            (Some(w), None) => {
+                self.smoothed_n = 1;
+                Some(w)
+            }
+            (Some(w), Some(s)) => {
+                self.smoothed_n = self.smoothed_n.saturating_add(1);
+                let weight =
+                    (interval / (SMOOTHING_TIME + interval)).max(1.0 / self.smoothed_n as f64);
+                Some(s + (w - s) * weight)
+            }
+        };
         self.estimate()
     }
 
-    /// The current estimate \[m/s\]: over the samples held, zero until a quarter of the window
-    /// is (the baseline, and so the noise, of the first estimates is that of a shorter window).
+    /// The current estimate \[m/s\]: the windows' estimates smoothed, zero until a quarter of
+    /// the window is held.
     pub fn estimate(&self) -> Vec2 {
+        self.smoothed.unwrap_or_else(Vec2::zeros)
+    }
+
+    /// The estimate over the samples held, `None` until a quarter of the window is (the
+    /// baseline, and so the noise, of the first estimates is that of a shorter window).
+    fn window_estimate(&self) -> Option<Vec2> {
         let n = self.len;
         if n < MIN_SAMPLES {
-            return Vec2::zeros();
+            return None;
         }
         let oldest = (self.newest + WINDOW + 1 - n) % WINDOW;
         // the oldest sample's own interval began before the window
         let span = self.interval_sum - self.interval[oldest];
         if !(span > 0.0) {
-            return Vec2::zeros();
+            return None;
         }
         let over_ground = self.positions[self.newest] - self.positions[oldest];
         let through_water = self.displacement_sum - self.displacement[oldest];
         let c = (over_ground - through_water) / span;
         let m = c.norm();
         if !m.is_finite() {
-            Vec2::zeros()
+            None
         } else if m > self.max_current {
-            c * (self.max_current / m)
+            Some(c * (self.max_current / m))
         } else {
-            c
+            Some(c)
         }
     }
 }
@@ -238,7 +274,9 @@ mod tests {
         assert!((got - Vec2::new(0.0, 0.5)).norm() < 1e-12, "{got:?}");
     }
 
-    /// White position noise of 0.3 m costs about √2·0.3/6.3 ≈ 0.07 m/s.
+    /// White position noise of 0.3 m costs a window about √2·0.3/6.3 ≈ 0.067 m/s a component
+    /// (0.095 m/s in all), new at every sample; smoothed over τ = 5 s, about an eighth of that
+    /// (0.012 m/s here: each fix enters two windows, and the first, short windows are noisier).
     #[test]
     fn position_noise_costs_little() {
         let dt = 0.1;
@@ -269,6 +307,6 @@ mod tests {
             x += Vec2::new(1.5, 0.0) * dt;
         }
         let rms = (sq / n as f64).sqrt();
-        assert!(rms > 0.05 && rms < 0.15, "rms {rms}");
+        assert!(rms > 0.006 && rms < 0.018, "rms {rms}");
     }
 }

@@ -11,6 +11,7 @@ use crate::current::CurrentEstimator;
 use crate::error::ParamError;
 use crate::features::Obstacle;
 use crate::frames::heading_vector;
+use crate::heading_filter::HeadingFilter;
 use crate::nav_filter::NavFilter;
 use crate::params::{GuidanceParams, Law, SpeedCmd, YawLaw};
 use crate::robust::{self, RobustState};
@@ -51,6 +52,9 @@ pub struct Guidance {
     robust: RobustState,
     current: CurrentEstimator,
     nav: NavFilter,
+    heading: HeadingFilter,
+    /// The heading the last step steered from (the heading filter's estimate in the robust law).
+    heading_used: Option<f64>,
 }
 
 impl Guidance {
@@ -92,6 +96,8 @@ impl Guidance {
             robust: RobustState::default(),
             current: CurrentEstimator::new(params.limits.v_max),
             nav: NavFilter::default(),
+            heading: HeadingFilter::default(),
+            heading_used: None,
         })
     }
 
@@ -118,6 +124,14 @@ impl Guidance {
     /// True once the last way-point is reached.
     pub fn is_done(&self) -> bool {
         self.active >= self.waypoints.len()
+    }
+
+    /// The heading \[rad\] the last step steered from: the measured one, or in the robust law
+    /// the heading filter's estimate (crate::heading_filter). A heading command with the turn's
+    /// feed-forward (crate::command::feedforward_heading) starts from it. `None` before the
+    /// first step.
+    pub fn heading_used(&self) -> Option<f64> {
+        self.heading_used
     }
 
     /// Whether the robust law is escaping a local minimum.
@@ -173,6 +187,7 @@ impl Guidance {
         let m = self.memory;
         let mut cmd = match p.law {
             Law::Paper => {
+                self.heading_used = Some(state.heading);
                 let terms = ObstacleTerms {
                     a_s: p.a_s,
                     a_r: p.a_r,
@@ -221,33 +236,45 @@ impl Guidance {
                 }
             }
             Law::Robust => {
-                let current = if p.robust.estimate_current {
-                    self.current.update(
-                        state.position,
-                        heading_vector(state.heading) * state.speed,
+                let phi = if p.robust.heading_filter_gain < 1.0 {
+                    self.heading.update(
+                        state.heading,
+                        state.yaw_rate,
                         elapsed,
+                        p.robust.heading_filter_gain,
                     )
+                } else {
+                    state.heading
+                };
+                self.heading_used = Some(phi);
+                let current = if p.robust.estimate_current {
+                    self.current
+                        .update(state.position, heading_vector(phi) * state.speed, elapsed)
                 } else {
                     Vec2::zeros()
                 };
-                let position = if p.robust.nav_filter_gain < 1.0 {
-                    self.nav.update(
+                // the margin is kept beyond how far the vehicle may be from its estimate
+                let (position, uncertainty) = if p.robust.nav_filter_gain < 1.0 {
+                    let x = self.nav.update(
                         state.position,
-                        state.heading,
+                        phi,
                         state.speed,
                         current,
                         elapsed,
                         p.robust.nav_filter_gain,
-                    )
+                    );
+                    let sigma = self.nav.position_sigma();
+                    (x, robust::UNCERTAINTY_SIGMAS * sigma)
                 } else {
-                    state.position
+                    (state.position, 0.0)
                 };
                 robust::step(
                     p,
                     &mut self.robust,
                     elapsed,
                     position,
-                    state.heading,
+                    uncertainty,
+                    phi,
                     state.speed,
                     x_wp,
                     current,

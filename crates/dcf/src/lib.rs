@@ -33,6 +33,7 @@ pub mod error;
 pub mod features;
 pub mod frames;
 pub mod guidance;
+pub mod heading_filter;
 pub mod nav_filter;
 pub mod params;
 pub mod ray;

@@ -18,6 +18,13 @@
 //! dive, a new origin), and a fix after a gap longer than [`MAX_GAP`] finds the prediction
 //! stale (the bus or the navigation was away): the filter takes either as it is. `K = 1`
 //! passes the fixes through. Pure and allocation-free.
+//!
+//! How far the estimate may be from the truth: for white fix noise the innovation
+//! `ν = x(k) − p` has a variance per axis of `σ² + σ_x̂²` = `2σ² / (2 − K)`, so the estimate's
+//! own error is `σ_x̂ = √(K·E[ν²]/2)` ([`NavFilter::position_sigma`], the mean square of the
+//! innovations smoothed over [`SIGMA_TIME`]). With `K = 1` that is σ itself. The robust law keeps
+//! its margin that much farther (crate::robust::step's `uncertainty`), so that the margin holds
+//! for the vehicle, not only for where it is believed to be.
 
 use crate::Vec2;
 use crate::frames::heading_vector;
@@ -32,6 +39,9 @@ pub const MAX_REPEATS: u32 = 20;
 /// A sample longer than this after the previous one takes the fix as it is \[s\].
 pub const MAX_GAP: f64 = crate::current::MAX_GAP;
 
+/// The time constant over which the innovations' mean square is smoothed \[s\].
+pub const SIGMA_TIME: f64 = 10.0;
+
 /// The filter's memory: the last estimate, none before the first fix.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct NavFilter {
@@ -42,6 +52,10 @@ pub struct NavFilter {
     last_fix: Option<Vec2>,
     /// How many samples in a row brought `last_fix` again.
     repeats: u32,
+    /// The innovations' mean square per axis \[m²\], smoothed over SIGMA_TIME.
+    innovation_ms: f64,
+    /// The gain of the last correction.
+    gain: f64,
 }
 
 impl NavFilter {
@@ -82,10 +96,19 @@ impl NavFilter {
                 let stale = !(dt <= MAX_GAP);
                 if !fix_ok || (repeated && self.repeats <= MAX_REPEATS && !stale) {
                     predicted
-                } else if stale || (position - predicted).norm() > RESET_JUMP || gain >= 1.0 {
-                    position
                 } else {
-                    predicted + (position - predicted) * gain
+                    let nu = position - predicted;
+                    let jump = nu.norm() > RESET_JUMP;
+                    if !stale && !jump {
+                        let w = dt / (SIGMA_TIME + dt);
+                        self.innovation_ms += w * (0.5 * nu.norm_squared() - self.innovation_ms);
+                        self.gain = gain.min(1.0);
+                    }
+                    if stale || jump || gain >= 1.0 {
+                        position
+                    } else {
+                        predicted + nu * gain
+                    }
                 }
             }
         };
@@ -96,6 +119,17 @@ impl NavFilter {
             self.estimate = Some(next);
         }
         self.estimate.unwrap_or(position)
+    }
+
+    /// How far the estimate may be from the true position, one standard deviation per axis
+    /// \[m\]: `√(K·E[ν²]/2)` (0 before two fixes).
+    pub fn position_sigma(&self) -> f64 {
+        let s2 = self.gain * self.innovation_ms / 2.0;
+        if s2 > 0.0 && s2.is_finite() {
+            s2.sqrt()
+        } else {
+            0.0
+        }
     }
 
     /// Forgets the estimate: the next fix is taken as it is.
@@ -155,6 +189,23 @@ mod tests {
             (measured / expected - 1.0).abs() < 0.05,
             "{measured} against {expected}"
         );
+        // and the filter knows it from its innovations
+        let told = f.position_sigma();
+        assert!(
+            (told / measured - 1.0).abs() < 0.15,
+            "{told} against {measured}"
+        );
+    }
+
+    #[test]
+    fn exact_fixes_leave_no_uncertainty() {
+        let mut f = NavFilter::default();
+        let mut x = Vec2::new(1.0, 2.0);
+        for _ in 0..300 {
+            f.update(x, 0.3, 1.2, Vec2::zeros(), 0.1, 0.1);
+            x += heading_vector(0.3) * 1.2 * 0.1;
+        }
+        assert!(f.position_sigma() < 1e-9, "{}", f.position_sigma());
     }
 
     /// Ticks 0.05 to 0.2 s apart: predicted over each interval's own length, the estimate

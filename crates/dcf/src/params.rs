@@ -118,6 +118,9 @@ pub struct RobustParams {
     pub drift_time: f64,
     /// The navigation filter's gain in (0, 1] (crate::nav_filter): 1 takes every fix as it is.
     pub nav_filter_gain: f64,
+    /// The heading filter's gain in (0, 1] (crate::heading_filter): 1 takes every heading as
+    /// it is.
+    pub heading_filter_gain: f64,
 }
 
 impl Default for RobustParams {
@@ -141,6 +144,7 @@ impl Default for RobustParams {
             estimate_current: true,
             drift_time: 1.0,
             nav_filter_gain: 0.1,
+            heading_filter_gain: 0.2,
         }
     }
 }
@@ -298,6 +302,13 @@ impl GuidanceParams {
             return Err(ParamError::Invalid {
                 name: "robust.nav_filter_gain",
                 value: rp.nav_filter_gain,
+                why: "must be in (0, 1]",
+            });
+        }
+        if !(rp.heading_filter_gain > 0.0 && rp.heading_filter_gain <= 1.0) {
+            return Err(ParamError::Invalid {
+                name: "robust.heading_filter_gain",
+                value: rp.heading_filter_gain,
                 why: "must be in (0, 1]",
             });
         }

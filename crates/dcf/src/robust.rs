@@ -25,6 +25,10 @@ const STILL_WATER: f64 = 1e-3;
 /// The turning arc of a large turn is checked at every this much of the turn \[rad\].
 const ARC_STEP: f64 = std::f64::consts::FRAC_PI_6;
 
+/// Standard deviations of the navigation filter's error (crate::nav_filter) the margin is kept
+/// beyond: 2σ, so that of the samples a run spends along the margin about 2 % come under it.
+pub const UNCERTAINTY_SIGMAS: f64 = 1.0;
+
 /// Memory of the robust law between samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState {
@@ -183,13 +187,16 @@ where
 /// `margin` clear for `look_ahead`; (3) [`yaw_command`]; (4) a speed that can
 /// brake within the free distance ahead and drops while turning (turn in place
 /// when the wanted heading is behind). `elapsed` is the time since the previous sample \[s\],
-/// which the progress monitor counts.
+/// which the progress monitor counts. `uncertainty` \[m\] is how far the vehicle may be from
+/// `x` (crate::nav_filter's σ times [`UNCERTAINTY_SIGMAS`]): the margin is kept that much
+/// farther.
 #[allow(clippy::too_many_arguments)]
 pub fn step<'a, I, J>(
     p: &GuidanceParams,
     st: &mut RobustState,
     elapsed: f64,
     x: Vec2,
+    uncertainty: f64,
     phi: f64,
     speed: f64,
     x_wp: Vec2,
@@ -347,7 +354,13 @@ where
     } else {
         here
     };
-    let keep = (rp.margin + rp.clearance_buffer).min(here - 0.05);
+    let uncertainty = if uncertainty > 0.0 && uncertainty.is_finite() {
+        uncertainty
+    } else {
+        0.0
+    };
+    let margin = rp.margin + uncertainty;
+    let keep = (margin + rp.clearance_buffer).min(here - 0.05);
     // Escaping, look twice as far: a pocket shorter than that is not entered.
     let look = if st.escape_side.is_some() {
         2.0 * rp.look_ahead
@@ -402,7 +415,7 @@ where
     // since the speed law slows it while it turns), carried by the current meanwhile: the
     // points of that arc every ARC_STEP of the turn must keep the margin (the buffer beyond
     // it is what the turn eats), or as much clearance as the vehicle has now less 5 cm.
-    let arc_keep = rp.margin.min(here - 0.05);
+    let arc_keep = margin.min(here - 0.05);
     // (`drift_time` = 0 sets the current aside here too, as in the drift checks below)
     let arc_current = if drift && rp.drift_time > 0.0 {
         current
@@ -507,7 +520,7 @@ where
     };
     let mut side = st.side;
     let (mut chosen, admissible) = choose(true, &mut side);
-    if !admissible && here < rp.margin + rp.clearance_buffer {
+    if !admissible && here < margin + rp.clearance_buffer {
         side = st.side;
         chosen = choose(false, &mut side).0;
     }
@@ -699,6 +712,7 @@ mod tests {
                 &mut st,
                 p.dt,
                 Vec2::zeros(),
+                0.0,
                 north,
                 speed,
                 Vec2::new(30.0, 0.0),
@@ -736,6 +750,7 @@ mod tests {
                 &mut st,
                 p.dt,
                 Vec2::zeros(),
+                0.0,
                 north,
                 0.0,
                 Vec2::new(0.0, -30.0),

@@ -56,6 +56,7 @@ pub const KEYS: &[&str] = &[
     "estimate_current",
     "drift_time",
     "nav_filter_gain",
+    "heading_filter_gain",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -126,6 +127,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   nav_filter_gain = 0.1           // (0, 1]: the position the law uses is dead-reckoned over the time between ticks and
                                   //   moved this fraction toward each new fix (white noise of 0.3 m -> 0.07 m); 1 takes
                                   //   NAV_X/NAV_Y as they are
+  heading_filter_gain = 0.2       // (0, 1]: the heading the law uses is predicted by NAV_YAW_RATE between ticks and moved
+                                  //   this fraction toward each NAV_HEADING (white noise of 1 deg -> 0.33 deg); 1 takes
+                                  //   NAV_HEADING as it is
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -344,6 +348,13 @@ impl GuideConfig {
             rp.nav_filter_gain,
             |v| v > 0.0 && v <= 1.0,
             "a number in (0, 1] (1 takes every fix as it is)",
+        )?;
+        rp.heading_filter_gain = num(
+            block,
+            "heading_filter_gain",
+            rp.heading_filter_gain,
+            |v| v > 0.0 && v <= 1.0,
+            "a number in (0, 1] (1 takes every heading as it is)",
         )?;
         if let Err(e) = p.validate() {
             return Err(MissionError::BadValue {

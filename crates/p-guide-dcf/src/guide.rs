@@ -816,6 +816,7 @@ impl GuideCore {
         self.last_step = Some(now);
         let cmd = g.step_after(elapsed, &state, sensed.chain(self.regions.iter()), points);
         let dist = g.active_waypoint().map(|w| (w - state.position).norm());
+        let heading_used = g.heading_used().unwrap_or(state.heading);
         if !(cmd.speed.is_finite() && cmd.yaw_rate.is_finite() && cmd.heading.is_finite()) {
             ctx.run_warning("guidance gave a non-finite command: commanding speed 0");
             self.publish_stop(ctx, true);
@@ -827,7 +828,7 @@ impl GuideCore {
         ctx.notify("DESIRED_YAWRATE", paper_rate_to_compass_deg_s(cmd.yaw_rate));
         // A heading loop of gain k fed φ + ω_c/k turns at ω_c (the turn's feed-forward).
         let heading = match self.cfg.heading_loop_gain {
-            k if k > 0.0 => dcf::command::feedforward_heading(state.heading, cmd.yaw_rate, k),
+            k if k > 0.0 => dcf::command::feedforward_heading(heading_used, cmd.yaw_rate, k),
             _ => cmd.heading,
         };
         ctx.notify("DESIRED_HEADING", paper_to_compass_deg(heading));
