@@ -11,7 +11,10 @@ then
 
 Each run is measured on uSimAUV's trajectory file (the simulated truth): arrival time from
 the first motion to the way-point's 1 m capture circle, least clearance to the obstacles, and
-the vehicle's total |change of yaw rate| per metre. docs/guidance.md gives the figures.
+the vehicle's total |change of yaw rate| per metre. With --current, each arrival is also set
+against the least time to the way-point in that current held steady (dcf-sim field --current:
+no run in a steady current can beat it; a varying one, --current-sigma, can a little).
+docs/guidance.md gives the figures.
 Python 3 standard library only.
 """
 
@@ -129,7 +132,7 @@ ProcessConfig = pGuideDCF
     )
 
 
-def helm_mission(f, port, warp, disturbance=""):
+def helm_mission(f, port, warp, disturbance="", speed=1.5):
     lines = []
     for k, o in enumerate(f["obstacles"]):
         pts = circle_polygon(*o["circle"]) if "circle" in o else o["polygon"]
@@ -147,7 +150,7 @@ ProcessConfig = pHelmIvP
   behaviors = helm.bhv
   verbose   = false
   domain    = course:0:359:360
-  domain    = speed:0:2:21
+  domain    = speed:0:{2 * speed:.4f}:21
 }}
 
 ProcessConfig = pObstacleMgr
@@ -163,7 +166,7 @@ ProcessConfig = pObstacleMgr
     )
 
 
-def helm_behaviors(f):
+def helm_behaviors(f, speed=1.5):
     gx, gy = f["goal"]
     return f"""initialize DEPLOY = true
 initialize MOOS_MANUAL_OVERRIDE = false
@@ -175,7 +178,7 @@ Behavior = BHV_Waypoint
   pwt       = 100
   condition = DEPLOY = true
   endflag   = ARRIVED = true
-  speed     = 1.5
+  speed     = {speed:.4f}
   capture_radius = 1
   slip_radius    = 1
   points    = {gx},{gy}
@@ -244,8 +247,8 @@ def run_one(args, guidance, i, f, run_dir):
     port = free_port()
     water = disturbance_lines(args, i)
     if guidance == "helm":
-        (run_dir / "helm.bhv").write_text(helm_behaviors(f))
-        text, until = helm_mission(f, port, args.warp, water), "ARRIVED=true"
+        (run_dir / "helm.bhv").write_text(helm_behaviors(f, args.helm_speed))
+        text, until = helm_mission(f, port, args.warp, water, args.helm_speed), "ARRIVED=true"
     else:
         profile = "paper" if guidance == "dcf-paper" else "robust"
         text = dcf_mission(f, port, args.warp, guidance == "dcf-heading", water, profile)
@@ -267,7 +270,7 @@ def run_one(args, guidance, i, f, run_dir):
     return measure(traj, f["goal"])
 
 
-def summarise(results, lower_bounds):
+def summarise(results, lower_bounds, current_bounds=None):
     """Per guidance: success, collisions, clearance; arrival times over the fields every
     guidance reached (every pass)."""
     names = list(results)
@@ -288,6 +291,9 @@ def summarise(results, lower_bounds):
         t_once = [statistics.mean(r["t_reach"] for r in results[g][i] if ok(r)) for i in once]
         ratio = [statistics.mean(r["t_reach"] for r in results[g][i]) / lower_bounds[i]
                  for i in both if lower_bounds.get(i)]
+        current_bounds = current_bounds or {}
+        ratio_c = [statistics.mean(r["t_reach"] for r in results[g][i]) / current_bounds[i]
+                   for i in both if current_bounds.get(i)]
         table.append({
             "guidance": g,
             "runs": len(runs),
@@ -300,6 +306,7 @@ def summarise(results, lower_bounds):
             "fields_each_reached_once": len(once),
             "mean_t_reach_on_clean_runs_of_those": statistics.mean(t_once) if t_once else None,
             "mean_t_over_lower_bound": statistics.mean(ratio) if ratio else None,
+            "mean_t_over_current_bound": statistics.mean(ratio_c) if ratio_c else None,
             "mean_yaw_change_per_m": statistics.mean(r["yaw_change_per_m"] for r in runs if ok(r)) if reached else None,
             "mean_yaw_sign_changes": statistics.mean(r["yaw_sign_changes"] for r in runs if ok(r)) if reached else None,
         })
@@ -317,6 +324,10 @@ def main():
     ap.add_argument("--warp", type=float, default=10, help="MOOSTimeWarp (default 10)")
     ap.add_argument("--timeout", type=float, default=200, help="MOOS seconds a run may take (default 200)")
     ap.add_argument("--ivp-bin", type=Path, default=None, help="MOOS-IvP's bin directory (pHelmIvP, pObstacleMgr)")
+    ap.add_argument("--helm-speed", type=float, default=3.0 * 0.514444,
+                    help="BHV_Waypoint's speed [m/s] (default: uSimAUV's max_speed, 3 kt = 1.543 m/s, the speed "
+                         "limit pGuideDCF drives at; the helm's speed domain is 0 to twice this in 21 points, so "
+                         "that it is one of them)")
     ap.add_argument("--bin-dir", type=Path, default=ROOT / "target" / "release")
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "compare")
     ap.add_argument("--current", type=floats(2), default=(0.0, 0.0), metavar="EAST,NORTH",
@@ -341,8 +352,9 @@ def main():
             ap.error(f"no {exe} in {args.bin_dir}: run cargo build --release --workspace --bins")
 
     fields_dir = args.out / "fields"
+    current = [] if tuple(args.current) == (0.0, 0.0) else ["--current", f"{args.current[0]},{args.current[1]}"]
     subprocess.run([str(args.bin_dir / "dcf-sim"), "field", "--family", args.family, "--seed", str(args.seed),
-                    "--count", str(args.count), "--out", str(fields_dir)], check=True)
+                    "--count", str(args.count), "--out", str(fields_dir)] + current, check=True)
     fields = {}
     for i in range(args.count):
         name = f"{args.family}-{i}"
@@ -375,22 +387,24 @@ def main():
                     print(f"[{done}/{total}, {eta / 60:.0f} min left] field {i} {g}: {t}, "
                           f"clearance {r['min_clearance']:.2f} m", file=sys.stderr)
     lbs = {i: f["t_lower_bound"] for i, f in fields.items()}
-    table = summarise(results, lbs)
+    cbs = {i: f.get("t_current_bound") for i, f in fields.items()}
+    table = summarise(results, lbs, cbs)
     (args.out / "summary.json").write_text(json.dumps(table, indent=2) + "\n")
     water = "; ".join(l.strip() for l in disturbance_lines(args, 0).splitlines() if "seed" not in l)
     print(f"\n{args.family} fields 0..{args.count - 1} of seed {args.seed}, {args.passes} passes each; "
           f"times over the fields every guidance reached on every pass, and over its clean runs of the "
           f"fields every guidance reached at least once; "
           f"{'uSimAUV disturbed: ' + water if water else 'no disturbance'}\n")
-    print("| guidance | reached | collisions | median least clearance | least clearance | mean arrival time | mean arrival time, clean runs | t / t_lower_bound | yaw-rate change per m | yaw-rate sign changes |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("| guidance | reached | collisions | median least clearance | least clearance | mean arrival time | mean arrival time, clean runs | t / t_lower_bound | t / current bound | yaw-rate change per m | yaw-rate sign changes |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     fmt = lambda x, f="{:.2f}": "–" if x is None else f.format(x)
     for row in table:
         print(f"| {row['guidance']} | {row['reached']}/{row['runs']} | {row['collided']} | "
               f"{fmt(row['median_min_clearance'])} m | {fmt(row['least_clearance'])} m | "
               f"{fmt(row['mean_t_reach_on_those'], '{:.1f}')} s ({row['fields_all_reached']} fields) | "
               f"{fmt(row['mean_t_reach_on_clean_runs_of_those'], '{:.1f}')} s ({row['fields_each_reached_once']} fields) | "
-              f"{fmt(row['mean_t_over_lower_bound'], '{:.3f}')} | {fmt(row['mean_yaw_change_per_m'])} °/s | "
+              f"{fmt(row['mean_t_over_lower_bound'], '{:.3f}')} | {fmt(row['mean_t_over_current_bound'], '{:.3f}')} | "
+              f"{fmt(row['mean_yaw_change_per_m'])} °/s | "
               f"{fmt(row['mean_yaw_sign_changes'], '{:.1f}')} |")
     print(f"\nruns: {jsonl}; summary: {args.out / 'summary.json'}")
 

@@ -628,8 +628,15 @@ pub fn plot_fields(
 
 /// One generated field for a run on the bus: the obstacle file uSimAUV reads
 /// (docs/obstacles.md) and a JSON description (start, heading, way-point, obstacles, whether it
-/// is solvable at `margin + 0.5`, and its lower bound at `margin`).
-pub fn export_field(family: Family, seed: u64, index: usize, margin: f64) -> (String, String) {
+/// is solvable at `margin + 0.5`, its lower bound at `margin`, and with a steady `current` the
+/// least time in it, crate::lower_bound::current_bound).
+pub fn export_field(
+    family: Family,
+    seed: u64,
+    index: usize,
+    margin: f64,
+    current: Option<Vec2>,
+) -> (String, String) {
     use std::fmt::Write;
     let scn = field_of(family, seed, index);
     let v = &scn.vehicles[0];
@@ -671,6 +678,18 @@ pub fn export_field(family: Family, seed: u64, index: usize, margin: f64) -> (St
         &limits,
         0.25,
     );
+    let t_current = current.and_then(|c| {
+        crate::lower_bound::current_bound(
+            &scn.obstacle_list(),
+            v.start,
+            &v.waypoints,
+            margin,
+            1.0,
+            limits.v_max,
+            c,
+            0.25,
+        )
+    });
     let json = serde_json::json!({
         "family": family.name(),
         "seed": seed,
@@ -681,6 +700,8 @@ pub fn export_field(family: Family, seed: u64, index: usize, margin: f64) -> (St
         "margin": margin,
         "solvable": solvable_at(&scn, margin + 0.5),
         "t_lower_bound": lb.as_ref().map(|b| b.time),
+        "current": current.map(|c| [c.x, c.y]),
+        "t_current_bound": t_current,
         "obstacles": shapes,
     });
     (file, json.to_string())

@@ -18,6 +18,15 @@
 //! The paper's dynamics decouple surge and yaw, so a vehicle may turn while it speeds up: with
 //! a large initial turn a run can come under `time` (down to 0.94 of it on the generated
 //! fields). `t_drive` alone is a strict bound. Turns after the first one are not counted.
+//!
+//! **In a steady current** `c` ([`current_bound`]) the vehicle's velocity over the ground is
+//! `c` plus its velocity through the water, at most `v` long: along a unit direction `d` it can
+//! make at best `c·d + √(v² − (c×d)²)` (crabbing so that its track is `d`). Those speeds make a
+//! norm of the plane (while `|c| < v`), in which straight lines are still the shortest ways, so
+//! the same grid search with each move costing its time, pulled straight, gives the least time
+//! to the last way-point's capture circle at full speed from the start: no acceleration and no
+//! turn are counted, so no run in that current can beat it (but by the grid's error). A current
+//! that varies (`--current-sigma`) can.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -107,9 +116,26 @@ const MOVES: [(i32, i32); 16] = [
     (-1, -2),
 ];
 
-/// The shortest grid path from `a` to `b` in the free cells, pulled straight; `None` when the
-/// way is closed.
-fn leg(g: &Grid, a: Vec2, b: Vec2, keep: f64, obstacles: &[Obstacle]) -> Option<Vec<Vec2>> {
+/// The ground speed along the unit direction `d` of a vehicle at `v` through the water in the
+/// current `c`, crabbing so that its track is `d`: `c·d + √(v² − (c×d)²)`; `None` where the
+/// current across `d` is stronger than `v` or carries it back faster than it can go.
+pub fn ground_speed(d: Vec2, v: f64, c: Vec2) -> Option<f64> {
+    let across = c.x * d.y - c.y * d.x;
+    let rest = v * v - across * across;
+    let s = c.dot(&d) + rest.max(0.0).sqrt();
+    (rest >= 0.0 && s > 1e-9).then_some(s)
+}
+
+/// The shortest grid path from `a` to `b` in the free cells, each move costing `cost(di, dj)`,
+/// pulled straight; `None` when the way is closed.
+fn leg(
+    g: &Grid,
+    a: Vec2,
+    b: Vec2,
+    keep: f64,
+    obstacles: &[Obstacle],
+    cost: &dyn Fn(i32, i32) -> f64,
+) -> Option<Vec<Vec2>> {
     let (si, sj) = g.index(a)?;
     let (gi, gj) = g.index(b)?;
     let id = |i: usize, j: usize| j * g.nx + i;
@@ -152,7 +178,10 @@ fn leg(g: &Grid, a: Vec2, b: Vec2, keep: f64, obstacles: &[Obstacle]) -> Option<
                     continue;
                 }
             }
-            let step = g.cell * ((di * di + dj * dj) as f64).sqrt();
+            let step = cost(di, dj);
+            if !step.is_finite() {
+                continue;
+            }
             let nd = dist[c] + step;
             if nd < dist[n] {
                 dist[n] = nd;
@@ -201,6 +230,91 @@ pub fn lower_bound(
     limits: &Limits,
     cell: f64,
 ) -> Option<LowerBound> {
+    let (g, keep) = grid(obstacles, start, waypoints, margin, cell);
+    let euclid = |di: i32, dj: i32| cell * ((di * di + dj * dj) as f64).sqrt();
+    let mut path = vec![start];
+    let mut from = start;
+    for &w in waypoints {
+        let l = leg(&g, from, w, keep, obstacles, &euclid)?;
+        path.extend_from_slice(&l[1..]);
+        from = w;
+    }
+    let full: f64 = path.windows(2).map(|s| (s[1] - s[0]).norm()).sum();
+    let length = (full - capture_radius).max(0.0);
+    let t_turn = match path.get(1) {
+        Some(&p) => {
+            let d = p - start;
+            // compass bearing of the first leg against the start heading
+            let bearing = d.x.atan2(d.y);
+            let delta = dcf::frames::wrap(bearing - heading_deg.to_radians());
+            turn_time(delta, limits.w_max, limits.alpha_max)
+        }
+        None => 0.0,
+    };
+    let t_drive = drive_time(length, limits.v_max, limits.a_max);
+    Some(LowerBound {
+        path,
+        length,
+        t_turn,
+        t_drive,
+        time: t_turn + t_drive,
+    })
+}
+
+/// The least time from `start` through `waypoints` to the last one's capture circle at `v`
+/// through the water in the steady current `current` (x east, y north, m/s), keeping `margin`
+/// (see the module's text); `None` when no path keeps it or the current is as fast as `v`.
+#[allow(clippy::too_many_arguments)]
+pub fn current_bound(
+    obstacles: &[Obstacle],
+    start: Vec2,
+    waypoints: &[Vec2],
+    margin: f64,
+    capture_radius: f64,
+    v: f64,
+    current: Vec2,
+    cell: f64,
+) -> Option<f64> {
+    if !(current.norm() < v) {
+        return None;
+    }
+    let (g, keep) = grid(obstacles, start, waypoints, margin, cell);
+    let time = |s: Vec2| {
+        let n = s.norm();
+        if n == 0.0 {
+            return 0.0;
+        }
+        ground_speed(s / n, v, current).map_or(f64::INFINITY, |u| n / u)
+    };
+    let cost = |di: i32, dj: i32| time(Vec2::new(di as f64, dj as f64) * cell);
+    let mut path = vec![start];
+    let mut from = start;
+    for &w in waypoints {
+        let l = leg(&g, from, w, keep, obstacles, &cost)?;
+        path.extend_from_slice(&l[1..]);
+        from = w;
+    }
+    let mut t: f64 = path.windows(2).map(|s| time(s[1] - s[0])).sum();
+    // the capture circle is entered capture_radius before the way-point, on the last leg
+    if let [.., a, b] = path[..] {
+        let last = b - a;
+        let n = last.norm();
+        if n > 0.0 {
+            t -= time(last * (capture_radius.min(n) / n));
+        }
+    }
+    t.is_finite().then_some(t.max(0.0))
+}
+
+/// The search grid over the field, its free cells at least `keep` = `margin − cell/√2` from
+/// every obstacle.
+fn grid(
+    obstacles: &[Obstacle],
+    start: Vec2,
+    waypoints: &[Vec2],
+    margin: f64,
+    cell: f64,
+) -> (Grid, f64) {
     let keep = margin - cell * std::f64::consts::FRAC_1_SQRT_2;
     let mut lo = start;
     let mut hi = start;
@@ -240,33 +354,7 @@ pub fn lower_bound(
             }
         }
     }
-    let mut path = vec![start];
-    let mut from = start;
-    for &w in waypoints {
-        let l = leg(&g, from, w, keep, obstacles)?;
-        path.extend_from_slice(&l[1..]);
-        from = w;
-    }
-    let full: f64 = path.windows(2).map(|s| (s[1] - s[0]).norm()).sum();
-    let length = (full - capture_radius).max(0.0);
-    let t_turn = match path.get(1) {
-        Some(&p) => {
-            let d = p - start;
-            // compass bearing of the first leg against the start heading
-            let bearing = d.x.atan2(d.y);
-            let delta = dcf::frames::wrap(bearing - heading_deg.to_radians());
-            turn_time(delta, limits.w_max, limits.alpha_max)
-        }
-        None => 0.0,
-    };
-    let t_drive = drive_time(length, limits.v_max, limits.a_max);
-    Some(LowerBound {
-        path,
-        length,
-        t_turn,
-        t_drive,
-        time: t_turn + t_drive,
-    })
+    (g, keep)
 }
 
 #[cfg(test)]
@@ -276,6 +364,67 @@ mod tests {
 
     fn circle(x: f64, y: f64, r: f64) -> Obstacle {
         Obstacle::Circle(Circle::new(Vec2::new(x, y), r).unwrap())
+    }
+
+    /// Open water, a current along the way and across it: the time at the crabbed ground
+    /// speed, `29/(v + c)` and `29/√(v² − c²)`; the current at the vehicle's own speed across
+    /// the way closes it.
+    #[test]
+    fn a_steady_current_speeds_or_slows_the_straight_line() {
+        let (v, goal) = (1.5, [Vec2::new(30.0, 0.0)]);
+        let at = |c: Vec2| current_bound(&[], Vec2::zeros(), &goal, 1.0, 1.0, v, c, 0.25);
+        let along = at(Vec2::new(0.2, 0.0)).unwrap();
+        assert!((along - 29.0 / 1.7).abs() < 1e-9, "{along}");
+        let across = at(Vec2::new(0.0, 0.4)).unwrap();
+        assert!(
+            (across - 29.0 / (v * v - 0.16f64).sqrt()).abs() < 1e-9,
+            "{across}"
+        );
+        let still = at(Vec2::zeros()).unwrap();
+        assert!((still - 29.0 / v).abs() < 1e-9, "{still}");
+        assert_eq!(at(Vec2::new(0.0, 1.5)), None);
+    }
+
+    /// A wall across the way, open at both ends, in a current across and against the way: the
+    /// bound goes round the wall (longer than the straight line's time in that current), and
+    /// is no longer than the still-water shortest path driven in that current (the search
+    /// weighs each way by its time, within the grid's error).
+    #[test]
+    fn round_a_wall_in_a_current_the_bound_is_the_quickest_way() {
+        let wall: Vec<Obstacle> = (0..13)
+            .map(|k| circle(15.0, -9.0 + 1.5 * k as f64, 0.9))
+            .collect();
+        let (start, goal) = (Vec2::new(0.0, 2.0), [Vec2::new(30.0, 2.0)]);
+        let (v, c) = (1.5, Vec2::new(-0.3, -0.6));
+        let still = lower_bound(
+            &wall,
+            start,
+            90.0,
+            &goal,
+            1.0,
+            1.0,
+            &Limits::default(),
+            0.25,
+        )
+        .unwrap();
+        let t = current_bound(&wall, start, &goal, 1.0, 1.0, v, c, 0.25).unwrap();
+        let along = |pts: &[Vec2]| {
+            let mut t = 0.0;
+            for w in pts.windows(2) {
+                let d = w[1] - w[0];
+                t += d.norm() / ground_speed(d / d.norm(), v, c).unwrap();
+            }
+            t
+        };
+        let straight = along(&[start, goal[0]]) - 1.0 / ground_speed(Vec2::x(), v, c).unwrap();
+        let last = *still.path.last().unwrap() - still.path[still.path.len() - 2];
+        let still_in_current =
+            along(&still.path) - 1.0 / ground_speed(last / last.norm(), v, c).unwrap();
+        assert!(t > straight + 1.0, "{t} against {straight}");
+        assert!(
+            t <= still_in_current * 1.01,
+            "{t} against {still_in_current}"
+        );
     }
 
     #[test]

@@ -89,7 +89,8 @@ enum Cmd {
         seed: u64,
     },
     /// Writes generated fields for runs on the bus: FIELD-I.txt (uSimAUV's obstacle file) and
-    /// FIELD-I.json (start, heading, way-point, obstacles, solvability, lower bound).
+    /// FIELD-I.json (start, heading, way-point, obstacles, solvability, lower bound, and with
+    /// --current the least time in that steady current).
     Field {
         #[arg(long, value_enum, default_value = "classic")]
         family: FamilyArg,
@@ -103,6 +104,10 @@ enum Cmd {
         /// The margin of the solvability test (at margin + 0.5 m) and the lower bound [m].
         #[arg(long, default_value_t = 1.0)]
         margin: f64,
+        /// A steady water current, east and north [m/s]: each field's JSON also gives the least
+        /// time to its way-point in it (t_current_bound).
+        #[arg(long, value_delimiter = ',', value_name = "EAST,NORTH")]
+        current: Vec<f64>,
         #[arg(long)]
         out: PathBuf,
     },
@@ -262,11 +267,17 @@ fn main() -> Result<()> {
             first,
             count,
             margin,
+            current,
             out,
         } => {
+            let current = match current[..] {
+                [] => None,
+                [e, n] if e.is_finite() && n.is_finite() => Some(dcf::Vec2::new(e, n)),
+                _ => anyhow::bail!("--current EAST,NORTH takes two numbers, got {current:?}"),
+            };
             for i in first..first + count {
                 let family: dcf_sim::fields::Family = family.into();
-                let (file, json) = dcf_sim::fields::export_field(family, seed, i, margin);
+                let (file, json) = dcf_sim::fields::export_field(family, seed, i, margin, current);
                 let name = format!("{}-{i}", family.name());
                 write(&out.join(format!("{name}.txt")), &file)?;
                 write(&out.join(format!("{name}.json")), &(json + "\n"))?;

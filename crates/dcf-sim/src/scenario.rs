@@ -115,6 +115,7 @@ const GUIDANCE_NUMBERS: &[&str] = &[
     "drift_time",
     "nav_filter_gain",
     "heading_filter_gain",
+    "margin_sigmas",
 ];
 /// Keys of the `disturbance` section (auv_sim::DisturbanceParams).
 const DISTURBANCE_NUMBERS: &[&str] = &[
@@ -380,6 +381,7 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.drift_time", Setting::Number(x)) => g.robust.drift_time = *x,
         ("guidance.nav_filter_gain", Setting::Number(x)) => g.robust.nav_filter_gain = *x,
         ("guidance.heading_filter_gain", Setting::Number(x)) => g.robust.heading_filter_gain = *x,
+        ("guidance.margin_sigmas", Setting::Number(x)) => g.robust.margin_sigmas = *x,
         ("guidance.occlusion", Setting::Occlusion(o)) => g.occlusion = *o,
         ("guidance.yaw_law", Setting::YawLaw(y)) => g.yaw_law = *y,
         ("guidance.speed_cmd", Setting::SpeedCmd(c)) => g.speed_cmd = *c,

@@ -308,5 +308,51 @@ fn field_exports_obstacle_files_for_the_bus() {
             dcf_sim::fields::solvable_at(&scn, 1.5)
         );
         assert!(j["t_lower_bound"].as_f64().unwrap() > 70.0 / 1.6);
+        assert!(
+            j["t_current_bound"].is_null(),
+            "no current, no current bound"
+        );
     }
+    // with a steady current along the way (the fields run west to east): the least time in
+    // it, below the still-water bound and above the straight line at the ground speed 1.7 m/s
+    let st = bin()
+        .args([
+            "field",
+            "--seed",
+            "2",
+            "--count",
+            "1",
+            "--current",
+            "0.2,0",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("classic-0.json")).unwrap())
+            .unwrap();
+    let (s, g) = (&j["start"], &j["goal"]);
+    let straight = (s[0].as_f64().unwrap() - g[0].as_f64().unwrap())
+        .hypot(s[1].as_f64().unwrap() - g[1].as_f64().unwrap());
+    let t = j["t_current_bound"].as_f64().unwrap();
+    assert!(t < j["t_lower_bound"].as_f64().unwrap(), "{j}");
+    assert!(
+        t > (straight - 1.0) / (1.5 + 0.2) * 0.99,
+        "{t} against {straight} m"
+    );
+    assert_eq!(j["current"][0].as_f64().unwrap(), 0.2);
+    // a current given by halves is an error that says so
+    let bad = bin()
+        .args(["field", "--current", "0.2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--current EAST,NORTH"));
 }

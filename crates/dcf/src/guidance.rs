@@ -264,7 +264,7 @@ impl Guidance {
                         p.robust.nav_filter_gain,
                     );
                     let sigma = self.nav.position_sigma();
-                    (x, robust::UNCERTAINTY_SIGMAS * sigma)
+                    (x, p.robust.margin_sigmas * sigma)
                 } else {
                     (state.position, 0.0)
                 };

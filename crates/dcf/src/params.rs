@@ -118,6 +118,10 @@ pub struct RobustParams {
     pub drift_time: f64,
     /// The navigation filter's gain in (0, 1] (crate::nav_filter): 1 takes every fix as it is.
     pub nav_filter_gain: f64,
+    /// Standard deviations of the navigation filter's own error (crate::nav_filter, estimated
+    /// from its innovations) the margin is kept beyond: the margin holds for the vehicle, not
+    /// only for where it is believed to be, at this many σ. 0: the margin from the estimate.
+    pub margin_sigmas: f64,
     /// The heading filter's gain in (0, 1] (crate::heading_filter): 1 takes every heading as
     /// it is.
     pub heading_filter_gain: f64,
@@ -144,6 +148,7 @@ impl Default for RobustParams {
             estimate_current: true,
             drift_time: 1.0,
             nav_filter_gain: 0.1,
+            margin_sigmas: 1.0,
             heading_filter_gain: 0.2,
         }
     }
@@ -298,6 +303,7 @@ impl GuidanceParams {
         nonneg("robust.clearance_buffer", rp.clearance_buffer)?;
         nonneg("robust.side_hysteresis", rp.side_hysteresis)?;
         nonneg("robust.drift_time", rp.drift_time)?;
+        nonneg("robust.margin_sigmas", rp.margin_sigmas)?;
         if !(rp.nav_filter_gain > 0.0 && rp.nav_filter_gain <= 1.0) {
             return Err(ParamError::Invalid {
                 name: "robust.nav_filter_gain",

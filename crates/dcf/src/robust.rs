@@ -25,10 +25,6 @@ const STILL_WATER: f64 = 1e-3;
 /// The turning arc of a large turn is checked at every this much of the turn \[rad\].
 const ARC_STEP: f64 = std::f64::consts::FRAC_PI_6;
 
-/// Standard deviations of the navigation filter's error (crate::nav_filter) the margin is kept
-/// beyond: 2σ, so that of the samples a run spends along the margin about 2 % come under it.
-pub const UNCERTAINTY_SIGMAS: f64 = 1.0;
-
 /// Memory of the robust law between samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState {
@@ -188,8 +184,7 @@ where
 /// brake within the free distance ahead and drops while turning (turn in place
 /// when the wanted heading is behind). `elapsed` is the time since the previous sample \[s\],
 /// which the progress monitor counts. `uncertainty` \[m\] is how far the vehicle may be from
-/// `x` (crate::nav_filter's σ times [`UNCERTAINTY_SIGMAS`]): the margin is kept that much
-/// farther.
+/// `x` (crate::nav_filter's σ times `margin_sigmas`): the margin is kept that much farther.
 #[allow(clippy::too_many_arguments)]
 pub fn step<'a, I, J>(
     p: &GuidanceParams,

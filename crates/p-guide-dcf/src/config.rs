@@ -57,6 +57,7 @@ pub const KEYS: &[&str] = &[
     "drift_time",
     "nav_filter_gain",
     "heading_filter_gain",
+    "margin_sigmas",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -130,6 +131,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   heading_filter_gain = 0.2       // (0, 1]: the heading the law uses is predicted by NAV_YAW_RATE between ticks and moved
                                   //   this fraction toward each NAV_HEADING (white noise of 1 deg -> 0.33 deg); 1 takes
                                   //   NAV_HEADING as it is
+  margin_sigmas = 1.0             // the margin is kept this many sigma of the navigation filter's own error farther
+                                  //   (estimated from NAV_X/NAV_Y's scatter about the dead reckoning): 0.07 m at 0.3 m of noise
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -356,6 +359,7 @@ impl GuideConfig {
             |v| v > 0.0 && v <= 1.0,
             "a number in (0, 1] (1 takes every heading as it is)",
         )?;
+        rp.margin_sigmas = nonneg(block, "margin_sigmas", rp.margin_sigmas)?;
         if let Err(e) = p.validate() {
             return Err(MissionError::BadValue {
                 at: block.at.clone(),
