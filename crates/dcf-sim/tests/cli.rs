@@ -314,7 +314,7 @@ fn field_exports_obstacle_files_for_the_bus() {
         );
     }
     // with a steady current along the way (the fields run west to east): the least time in
-    // it, below the still-water bound and above the straight line at the ground speed 1.7 m/s
+    // it, below the still-water bound and above the straight line at the ground speed v + 0.2
     let st = bin()
         .args([
             "field",
@@ -342,8 +342,9 @@ fn field_exports_obstacle_files_for_the_bus() {
         .hypot(s[1].as_f64().unwrap() - g[1].as_f64().unwrap());
     let t = j["t_current_bound"].as_f64().unwrap();
     assert!(t < j["t_lower_bound"].as_f64().unwrap(), "{j}");
+    let v = dcf::GuidanceParams::robust().limits.v_max;
     assert!(
-        t > (straight - 1.0) / (1.5 + 0.2) * 0.99,
+        t > (straight - 1.0) / (v + 0.2) * 0.99,
         "{t} against {straight} m"
     );
     assert_eq!(j["current"][0].as_f64().unwrap(), 0.2);
