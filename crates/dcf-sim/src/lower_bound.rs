@@ -230,15 +230,8 @@ pub fn lower_bound(
     limits: &Limits,
     cell: f64,
 ) -> Option<LowerBound> {
-    let (g, keep) = grid(obstacles, start, waypoints, margin, cell);
     let euclid = |di: i32, dj: i32| cell * ((di * di + dj * dj) as f64).sqrt();
-    let mut path = vec![start];
-    let mut from = start;
-    for &w in waypoints {
-        let l = leg(&g, from, w, keep, obstacles, &euclid)?;
-        path.extend_from_slice(&l[1..]);
-        from = w;
-    }
+    let path = route(obstacles, start, waypoints, margin, cell, &euclid)?;
     let full: f64 = path.windows(2).map(|s| (s[1] - s[0]).norm()).sum();
     let length = (full - capture_radius).max(0.0);
     let t_turn = match path.get(1) {
@@ -278,7 +271,6 @@ pub fn current_bound(
     if !(current.norm() < v) {
         return None;
     }
-    let (g, keep) = grid(obstacles, start, waypoints, margin, cell);
     let time = |s: Vec2| {
         let n = s.norm();
         if n == 0.0 {
@@ -287,13 +279,7 @@ pub fn current_bound(
         ground_speed(s / n, v, current).map_or(f64::INFINITY, |u| n / u)
     };
     let cost = |di: i32, dj: i32| time(Vec2::new(di as f64, dj as f64) * cell);
-    let mut path = vec![start];
-    let mut from = start;
-    for &w in waypoints {
-        let l = leg(&g, from, w, keep, obstacles, &cost)?;
-        path.extend_from_slice(&l[1..]);
-        from = w;
-    }
+    let path = route(obstacles, start, waypoints, margin, cell, &cost)?;
     let mut t: f64 = path.windows(2).map(|s| time(s[1] - s[0])).sum();
     // the capture circle is entered capture_radius before the way-point, on the last leg
     if let [.., a, b] = path[..] {
@@ -304,6 +290,27 @@ pub fn current_bound(
         }
     }
     t.is_finite().then_some(t.max(0.0))
+}
+
+/// The path from `start` through `waypoints` on the field's grid (see [`grid`]), each move
+/// costing `cost(di, dj)`, every leg pulled straight; `None` when a leg is closed.
+fn route(
+    obstacles: &[Obstacle],
+    start: Vec2,
+    waypoints: &[Vec2],
+    margin: f64,
+    cell: f64,
+    cost: &dyn Fn(i32, i32) -> f64,
+) -> Option<Vec<Vec2>> {
+    let (g, keep) = grid(obstacles, start, waypoints, margin, cell);
+    let mut path = vec![start];
+    let mut from = start;
+    for &w in waypoints {
+        let l = leg(&g, from, w, keep, obstacles, cost)?;
+        path.extend_from_slice(&l[1..]);
+        from = w;
+    }
+    Some(path)
 }
 
 /// The search grid over the field, its free cells at least `keep` = `margin − cell/√2` from

@@ -255,6 +255,30 @@ fn first_vehicle(text: &str) -> dcf_sim::sim::VehicleOutcome {
     res.summary.runs[0].vehicles[0].clone()
 }
 
+/// One robust run through a 3.6 m gap between two rocks, with the `guidance` and `disturbance`
+/// keys given (the inside of their JSON objects): the vehicle's outcome and the run's figures.
+fn noisy_gap(
+    guidance: &str,
+    disturbance: &str,
+) -> (dcf_sim::sim::VehicleOutcome, dcf_sim::sim::RunStats) {
+    let text = format!(
+        r#"{{"name": "noisy-gap", "profile": "robust", "t_max": 80,
+          "obstacles": [{{"type": "circle", "center": [25, 3.8], "radius": 2}},
+                        {{"type": "circle", "center": [25, -3.8], "radius": 2}}],
+          "vehicles": [{{"start": [0, 0.5], "heading_deg": 90, "waypoints": [[50, 0]]}}],
+          "guidance": {{{guidance}}},
+          "disturbance": {{{disturbance}}}}}"#
+    );
+    let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
+    let opts = dcf_sim::batch::BatchOptions {
+        csv: false,
+        csv_t_max: 0.0,
+        paths: false,
+    };
+    let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
+    (res.summary.runs[0].vehicles[0].clone(), res.stats[0])
+}
+
 /// Position noise of 0.3 m through a 3.6 m gap between two rocks: with the navigation filter
 /// (`nav_filter_gain = 0.1`, the default) the law steers through with a steadier yaw command
 /// (less than half the change per metre) and fewer heading-error sign changes than with every
@@ -262,22 +286,10 @@ fn first_vehicle(text: &str) -> dcf_sim::sim::VehicleOutcome {
 #[test]
 fn the_navigation_filter_steadies_the_law_under_noise() {
     let run = |gain: f64| {
-        let text = format!(
-            r#"{{"name": "noisy-gap", "profile": "robust", "t_max": 80,
-              "obstacles": [{{"type": "circle", "center": [25, 3.8], "radius": 2}},
-                            {{"type": "circle", "center": [25, -3.8], "radius": 2}}],
-              "vehicles": [{{"start": [0, 0.5], "heading_deg": 90, "waypoints": [[50, 0]]}}],
-              "guidance": {{"nav_filter_gain": {gain}}},
-              "disturbance": {{"position_sigma": 0.3, "seed": 3}}}}"#
-        );
-        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
-        let opts = dcf_sim::batch::BatchOptions {
-            csv: false,
-            csv_t_max: 0.0,
-            paths: false,
-        };
-        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
-        (res.summary.runs[0].vehicles[0].clone(), res.stats[0])
+        noisy_gap(
+            &format!(r#""nav_filter_gain": {gain}"#),
+            r#""position_sigma": 0.3, "seed": 3"#,
+        )
     };
     let ((filtered, fs), (raw, rs)) = (run(0.1), run(1.0));
     let per_m = |s: &dcf_sim::sim::RunStats, v: &dcf_sim::sim::VehicleOutcome| {
@@ -307,22 +319,10 @@ fn the_navigation_filter_steadies_the_law_under_noise() {
 #[test]
 fn the_heading_filter_steadies_the_yaw_command_under_noise() {
     let run = |gain: f64| {
-        let text = format!(
-            r#"{{"name": "noisy-heading", "profile": "robust", "t_max": 80,
-              "obstacles": [{{"type": "circle", "center": [25, 3.8], "radius": 2}},
-                            {{"type": "circle", "center": [25, -3.8], "radius": 2}}],
-              "vehicles": [{{"start": [0, 0.5], "heading_deg": 90, "waypoints": [[50, 0]]}}],
-              "guidance": {{"heading_filter_gain": {gain}}},
-              "disturbance": {{"position_sigma": 0.3, "heading_sigma_deg": 1.0, "seed": 5}}}}"#
-        );
-        let scn = dcf_sim::scenario::Scenario::from_json(&text).unwrap();
-        let opts = dcf_sim::batch::BatchOptions {
-            csv: false,
-            csv_t_max: 0.0,
-            paths: false,
-        };
-        let res = dcf_sim::batch::run_batch(&scn, Profile::Robust, opts, |_, _| {}).unwrap();
-        (res.summary.runs[0].vehicles[0].clone(), res.stats[0])
+        noisy_gap(
+            &format!(r#""heading_filter_gain": {gain}"#),
+            r#""position_sigma": 0.3, "heading_sigma_deg": 1.0, "seed": 5"#,
+        )
     };
     let ((filtered, fs), (raw, rs)) = (run(0.2), run(1.0));
     let per_m = |s: &dcf_sim::sim::RunStats, v: &dcf_sim::sim::VehicleOutcome| {

@@ -101,17 +101,7 @@ impl HeadingFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn normal(state: &mut u64) -> f64 {
-        let mut u = || {
-            *state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (a, b) = (u(), u());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    }
+    use crate::nav_filter::tests::normal;
 
     #[test]
     fn a_turn_passes_without_lag() {

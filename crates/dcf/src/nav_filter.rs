@@ -139,11 +139,11 @@ impl NavFilter {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn normal(state: &mut u64) -> f64 {
-        // Box-Muller on a 64-bit LCG: enough for a test of the noise figure
+    /// A standard normal draw (Box-Muller on a 64-bit LCG): enough for a test of a noise figure.
+    pub(crate) fn normal(state: &mut u64) -> f64 {
         let mut u = || {
             *state = state
                 .wrapping_mul(6364136223846793005)
