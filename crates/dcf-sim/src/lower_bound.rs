@@ -2,14 +2,10 @@
 //! run is from the physical optimum: `t_reach / t_lower_bound`.
 //!
 //! - **The path:** the shortest path from the start through the way-points that keeps `margin`
-//!   from every obstacle. Found on a grid of `cell` metres (16-connected Dijkstra over the cells
-//!   whose centre is at least `margin - cell/√2` from every obstacle, so that no cell a path at
-//!   `margin` crosses is blocked), then pulled straight: from each point, the farthest later
-//!   point it sees with `margin - cell/√2` of clearance along the segment (checked every 5 cm
-//!   on the exact distances). The corridor is wider than `margin` by at most `cell/√2`, which
-//!   can only shorten the path; the pulled grid path is longer than the shortest path in that
-//!   corridor by the any-angle error of the pulling (under 1 % on the generated fields, see the
-//!   test at two cell sizes). It is the last way-point's capture radius shorter at the end.
+//!   from every obstacle, by `dcf::route::shortest_path` (a grid search of `cell` metres pulled
+//!   straight: the corridor is wider than `margin` by at most `cell/√2`, which can only shorten
+//!   the path; the pulling's any-angle error is under 1 % on the generated fields, see the test
+//!   at two cell sizes). It is the last way-point's capture radius shorter at the end.
 //! - **The drive:** that length at the speed limit, accelerating from rest at the surge lag's
 //!   acceleration limit: `L/v + v/(2a)` (or `√(2L/a)` when the speed limit is not reached).
 //! - **The initial turn:** from the start heading to the first leg's bearing at the yaw limits
@@ -28,12 +24,8 @@
 //! turn are counted, so no run in that current can beat it (but by the grid's error). A current
 //! that varies (`--current-sigma`) can.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
+use dcf::route::{euclidean, shortest_path};
 use dcf::{Limits, Obstacle, Vec2};
-
-use crate::sim::clearance;
 
 /// The bound and its parts.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,53 +61,6 @@ pub fn turn_time(angle: f64, w: f64, alpha: f64) -> f64 {
     }
 }
 
-/// The grid of the search: cells, and which are free.
-struct Grid {
-    origin: Vec2,
-    cell: f64,
-    nx: usize,
-    ny: usize,
-    free: Vec<bool>,
-}
-
-impl Grid {
-    fn centre(&self, i: usize, j: usize) -> Vec2 {
-        self.origin + Vec2::new((i as f64 + 0.5) * self.cell, (j as f64 + 0.5) * self.cell)
-    }
-
-    fn index(&self, p: Vec2) -> Option<(usize, usize)> {
-        let q = (p - self.origin) / self.cell;
-        (q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < self.nx && (q.y as usize) < self.ny)
-            .then(|| (q.x as usize, q.y as usize))
-    }
-}
-
-/// Whether the segment keeps `keep` from every obstacle (checked every 5 cm).
-fn sees(a: Vec2, b: Vec2, keep: f64, obstacles: &[Obstacle]) -> bool {
-    let n = ((b - a).norm() / 0.05).ceil().max(1.0) as usize;
-    (0..=n).all(|k| clearance(a + (b - a) * (k as f64 / n as f64), obstacles) >= keep)
-}
-
-/// The 16 moves of the search: (di, dj) and the cells a knight move passes.
-const MOVES: [(i32, i32); 16] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-    (2, 1),
-    (2, -1),
-    (-2, 1),
-    (-2, -1),
-    (1, 2),
-    (1, -2),
-    (-1, 2),
-    (-1, -2),
-];
-
 /// The ground speed along the unit direction `d` of a vehicle at `v` through the water in the
 /// current `c`, crabbing so that its track is `d`: `c·d + √(v² − (c×d)²)`; `None` where the
 /// current across `d` is stronger than `v` or carries it back faster than it can go.
@@ -124,98 +69,6 @@ pub fn ground_speed(d: Vec2, v: f64, c: Vec2) -> Option<f64> {
     let rest = v * v - across * across;
     let s = c.dot(&d) + rest.max(0.0).sqrt();
     (rest >= 0.0 && s > 1e-9).then_some(s)
-}
-
-/// The shortest grid path from `a` to `b` in the free cells, each move costing `cost(di, dj)`,
-/// pulled straight; `None` when the way is closed.
-fn leg(
-    g: &Grid,
-    a: Vec2,
-    b: Vec2,
-    keep: f64,
-    obstacles: &[Obstacle],
-    cost: &dyn Fn(i32, i32) -> f64,
-) -> Option<Vec<Vec2>> {
-    let (si, sj) = g.index(a)?;
-    let (gi, gj) = g.index(b)?;
-    let id = |i: usize, j: usize| j * g.nx + i;
-    let (s, goal) = (id(si, sj), id(gi, gj));
-    if !g.free[s] || !g.free[goal] {
-        return None;
-    }
-    let mut dist = vec![f64::INFINITY; g.nx * g.ny];
-    let mut prev = vec![usize::MAX; g.nx * g.ny];
-    let mut heap = BinaryHeap::new();
-    dist[s] = 0.0;
-    // distances as whole micrometres, for the heap's order
-    heap.push(Reverse((0u64, s)));
-    while let Some(Reverse((_, c))) = heap.pop() {
-        if c == goal {
-            break;
-        }
-        let (ci, cj) = ((c % g.nx) as i32, (c / g.nx) as i32);
-        for (di, dj) in MOVES {
-            let (ni, nj) = (ci + di, cj + dj);
-            if ni < 0 || nj < 0 || ni >= g.nx as i32 || nj >= g.ny as i32 {
-                continue;
-            }
-            let n = id(ni as usize, nj as usize);
-            if !g.free[n] {
-                continue;
-            }
-            // no corner cutting: the cells the move passes must be free too
-            let passed = match (di.abs(), dj.abs()) {
-                (1, 1) => Some([(ci + di, cj), (ci, cj + dj)]),
-                (2, 1) => Some([(ci + di / 2, cj), (ci + di / 2, cj + dj)]),
-                (1, 2) => Some([(ci, cj + dj / 2), (ci + di, cj + dj / 2)]),
-                _ => None,
-            };
-            if let Some(cells) = passed {
-                if cells
-                    .iter()
-                    .any(|&(i, j)| !g.free[id(i as usize, j as usize)])
-                {
-                    continue;
-                }
-            }
-            let step = cost(di, dj);
-            if !step.is_finite() {
-                continue;
-            }
-            let nd = dist[c] + step;
-            if nd < dist[n] {
-                dist[n] = nd;
-                prev[n] = c;
-                heap.push(Reverse(((nd * 1e6) as u64, n)));
-            }
-        }
-    }
-    if !dist[goal].is_finite() {
-        return None;
-    }
-    let mut cells = vec![goal];
-    while *cells.last().unwrap() != s {
-        cells.push(prev[*cells.last().unwrap()]);
-    }
-    cells.reverse();
-    let mut pts: Vec<Vec2> = cells
-        .iter()
-        .map(|&c| g.centre(c % g.nx, c / g.nx))
-        .collect();
-    pts[0] = a;
-    *pts.last_mut().unwrap() = b;
-    // pull straight: from each anchor, the farthest point still seen
-    let mut out = vec![a];
-    let mut i = 0;
-    while i + 1 < pts.len() {
-        let mut j = i + 1;
-        while j + 1 < pts.len() && sees(pts[i], pts[j + 1], keep, obstacles) {
-            j += 1;
-        }
-        out.push(pts[j]);
-        i = j;
-    }
-    Some(out)
 }
 
 /// The lower bound for a vehicle starting at `start` with compass heading `heading_deg`
@@ -230,8 +83,7 @@ pub fn lower_bound(
     limits: &Limits,
     cell: f64,
 ) -> Option<LowerBound> {
-    let euclid = |di: i32, dj: i32| cell * ((di * di + dj * dj) as f64).sqrt();
-    let path = route(obstacles, start, waypoints, margin, cell, &euclid)?;
+    let path = shortest_path(obstacles, start, waypoints, margin, cell, &euclidean)?;
     let full: f64 = path.windows(2).map(|s| (s[1] - s[0]).norm()).sum();
     let length = (full - capture_radius).max(0.0);
     let t_turn = match path.get(1) {
@@ -278,8 +130,7 @@ pub fn current_bound(
         }
         ground_speed(s / n, v, current).map_or(f64::INFINITY, |u| n / u)
     };
-    let cost = |di: i32, dj: i32| time(Vec2::new(di as f64, dj as f64) * cell);
-    let path = route(obstacles, start, waypoints, margin, cell, &cost)?;
+    let path = shortest_path(obstacles, start, waypoints, margin, cell, &time)?;
     let mut t: f64 = path.windows(2).map(|s| time(s[1] - s[0])).sum();
     // the capture circle is entered capture_radius before the way-point, on the last leg
     if let [.., a, b] = path[..] {
@@ -292,82 +143,11 @@ pub fn current_bound(
     t.is_finite().then_some(t.max(0.0))
 }
 
-/// The path from `start` through `waypoints` on the field's grid (see [`grid`]), each move
-/// costing `cost(di, dj)`, every leg pulled straight; `None` when a leg is closed.
-fn route(
-    obstacles: &[Obstacle],
-    start: Vec2,
-    waypoints: &[Vec2],
-    margin: f64,
-    cell: f64,
-    cost: &dyn Fn(i32, i32) -> f64,
-) -> Option<Vec<Vec2>> {
-    let (g, keep) = grid(obstacles, start, waypoints, margin, cell);
-    let mut path = vec![start];
-    let mut from = start;
-    for &w in waypoints {
-        let l = leg(&g, from, w, keep, obstacles, cost)?;
-        path.extend_from_slice(&l[1..]);
-        from = w;
-    }
-    Some(path)
-}
-
-/// The search grid over the field, its free cells at least `keep` = `margin − cell/√2` from
-/// every obstacle.
-fn grid(
-    obstacles: &[Obstacle],
-    start: Vec2,
-    waypoints: &[Vec2],
-    margin: f64,
-    cell: f64,
-) -> (Grid, f64) {
-    let keep = margin - cell * std::f64::consts::FRAC_1_SQRT_2;
-    let mut lo = start;
-    let mut hi = start;
-    for p in waypoints
-        .iter()
-        .copied()
-        .chain(obstacles.iter().map(|o| o.location()))
-    {
-        lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
-        hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
-    }
-    let pad = 10.0 + margin;
-    let origin = lo - Vec2::new(pad, pad);
-    let span = hi - lo + Vec2::new(2.0 * pad, 2.0 * pad);
-    let (nx, ny) = (
-        (span.x / cell).ceil() as usize,
-        (span.y / cell).ceil() as usize,
-    );
-    let mut g = Grid {
-        origin,
-        cell,
-        nx,
-        ny,
-        free: vec![true; nx * ny],
-    };
-    for o in obstacles {
-        let (c, r) = (o.location(), o.bounding_radius() + margin + cell);
-        let i0 = ((c.x - r - origin.x) / cell).floor().max(0.0) as usize;
-        let j0 = ((c.y - r - origin.y) / cell).floor().max(0.0) as usize;
-        let i1 = (((c.x + r - origin.x) / cell).ceil() as usize).min(nx - 1);
-        let j1 = (((c.y + r - origin.y) / cell).ceil() as usize).min(ny - 1);
-        for j in j0..=j1 {
-            for i in i0..=i1 {
-                if g.free[j * nx + i] && o.signed_distance(g.centre(i, j)) < keep {
-                    g.free[j * nx + i] = false;
-                }
-            }
-        }
-    }
-    (g, keep)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use dcf::Circle;
+    use dcf::route::sees;
 
     fn circle(x: f64, y: f64, r: f64) -> Obstacle {
         Obstacle::Circle(Circle::new(Vec2::new(x, y), r).unwrap())

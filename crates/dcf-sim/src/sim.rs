@@ -60,16 +60,7 @@ impl ContactHold {
 }
 
 /// Minimum signed distance from `x` to any static obstacle (+∞ without any).
-#[inline]
-pub fn clearance(x: Vec2, obstacles: &[Obstacle]) -> f64 {
-    let mut d = f64::INFINITY;
-    for o in obstacles {
-        if o.distance_lower_bound(x) < d {
-            d = d.min(o.signed_distance(x));
-        }
-    }
-    d
-}
+pub use dcf::route::clearance;
 
 /// Extra per-run figures beyond the summary.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -115,7 +106,11 @@ pub fn run(
     for v in vehicles {
         let phi0 = v.initial_heading();
         states.push(VehicleState::at_rest(v.start, phi0));
-        guides.push(Guidance::new(cfg.guidance, v.waypoints.clone(), phi0)?);
+        let mut g = Guidance::new(cfg.guidance, v.waypoints.clone(), phi0)?;
+        if cfg.given_map {
+            g.set_map(obstacles.to_vec());
+        }
+        guides.push(g);
         sonars.push(Sonar::new(
             cfg.guidance.sensor_range,
             cfg.guidance.occlusion,

@@ -17,6 +17,7 @@
 //! - [`sensor`]: sensor range and occlusion (section V);
 //! - [`command`]: the command law (eqs 19-21);
 //! - [`robust`]: the `robust` profile's command law;
+//! - [`route`]: the shortest way through known obstacles, and following it;
 //! - [`current`]: the water current estimated from the navigated track;
 //! - [`nav_filter`]: the navigated position, dead-reckoned and corrected toward each fix;
 //! - [`params`]: parameters and their profile defaults;
@@ -39,6 +40,7 @@ pub mod params;
 pub mod ray;
 pub mod robust;
 pub mod rotor;
+pub mod route;
 pub mod sensor;
 
 /// A vector in the paper's frame (x east, y north), metres or m/s or m/s².
