@@ -250,7 +250,7 @@ pub struct FieldStats {
     pub profile: String,
     /// The field family's name.
     pub family: String,
-    /// "yaw rate", or "heading (loop gain K 1/s)".
+    /// "yaw rate", or "heading (loop gain K 1/s)", and ", map given" with `given_map`.
     pub interface: String,
     pub fields: usize,
     pub solvable: usize,
@@ -404,6 +404,9 @@ pub struct FieldOptions {
     /// With the heading interface, command φ_c itself instead of the feed-forward heading
     /// (`guidance.heading_feedforward = false`).
     pub no_feedforward: bool,
+    /// The guidance is given every obstacle in advance and plans through them
+    /// (`guidance.given_map`).
+    pub given_map: bool,
 }
 
 /// Field `i` of `seed` in `opts.family`, with the options' settings (interface, margin,
@@ -421,6 +424,12 @@ fn field_with(opts: &FieldOptions, seed: u64, i: usize) -> Scenario {
                 crate::scenario::Setting::Bool(false),
             ));
         }
+    }
+    if opts.given_map {
+        scn.settings.push((
+            "guidance.given_map".into(),
+            crate::scenario::Setting::Bool(true),
+        ));
     }
     if let Some(m) = opts.margin {
         scn.settings.push((
@@ -536,7 +545,7 @@ pub fn evaluate_with(
             }
             Some(k) => format!("heading (loop gain {k} 1/s)"),
             None => "yaw rate".into(),
-        },
+        } + if opts_in.given_map { ", map given" } else { "" },
         fields: count,
         ..Default::default()
     };

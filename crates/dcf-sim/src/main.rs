@@ -159,6 +159,10 @@ enum Cmd {
         /// the planned turn.
         #[arg(long, requires = "heading_gain")]
         no_feedforward: bool,
+        /// Give the guidance every obstacle in advance (a map, as pHelmIvP is given them through
+        /// pObstacleMgr): the robust law plans its way through them and still reacts to its sonar.
+        #[arg(long)]
+        given_map: bool,
     },
 }
 
@@ -299,6 +303,7 @@ fn main() -> Result<()> {
             family,
             heading_gain,
             no_feedforward,
+            given_map,
         } => {
             if let Some(k) = heading_gain.filter(|k| !(*k > 0.0 && k.is_finite())) {
                 anyhow::bail!("--heading-gain must be a positive number of 1/s, got {k}");
@@ -345,6 +350,7 @@ fn main() -> Result<()> {
                 family: family.into(),
                 heading_gain,
                 no_feedforward,
+                given_map,
             };
             let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {})?;
             println!("{stats}");

@@ -98,6 +98,11 @@ pub struct RunConfig {
     /// (`dcf::command::feedforward_heading`, `guidance.heading_feedforward`, default true), or
     /// else the heading φ_c itself.
     pub heading_feedforward: bool,
+    /// Every obstacle of the scenario is given to the guidance in advance (a map, as
+    /// pObstacleMgr's given obstacles), and the robust law plans its way through them
+    /// (`dcf::Guidance::set_map`); it still reacts to what its sonar senses.
+    /// (`guidance.given_map`, default false.)
+    pub given_map: bool,
 }
 
 const GUIDANCE_NUMBERS: &[&str] = &[
@@ -325,7 +330,7 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                 _ => SpeedCmd::Proj,
             })
         }
-        ("guidance", "rotor_cutoff" | "heading_feedforward" | "estimate_current") => {
+        ("guidance", "rotor_cutoff" | "heading_feedforward" | "estimate_current" | "given_map") => {
             match v.as_bool() {
                 Some(b) => Setting::Bool(b),
                 None => return err(field, format!("expected true or false, got {v}")),
@@ -348,6 +353,7 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                         "rotor_cutoff",
                         "heading_feedforward",
                         "estimate_current",
+                        "given_map",
                     ])
                     .collect(),
                 "disturbance" => DISTURBANCE_NUMBERS.to_vec(),
@@ -387,6 +393,7 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.speed_cmd", Setting::SpeedCmd(c)) => g.speed_cmd = *c,
         ("guidance.rotor_cutoff", Setting::Bool(b)) => g.rotor_cutoff = *b,
         ("guidance.heading_feedforward", Setting::Bool(b)) => cfg.heading_feedforward = *b,
+        ("guidance.given_map", Setting::Bool(b)) => cfg.given_map = *b,
         ("guidance.estimate_current", Setting::Bool(b)) => g.robust.estimate_current = *b,
         ("dynamics.heading_gain", Setting::Number(x)) => {
             cfg.heading_gain = match *x {
@@ -575,6 +582,7 @@ impl Scenario {
             t_max: self.t_max.unwrap_or(150.0),
             heading_gain: None,
             heading_feedforward: true,
+            given_map: false,
         };
         for (k, s) in &self.settings {
             apply(&mut cfg, k, s)?;

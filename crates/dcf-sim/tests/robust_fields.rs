@@ -167,6 +167,40 @@ fn heading_interface_through_a_heading_loop() {
     assert_eq!(plain.succeeded, plain.solvable, "{plain}");
 }
 
+/// Every obstacle given in advance (a map, as pHelmIvP is given them): on dense fields in a
+/// current of 0.2 m/s with navigation noise, the robust law follows its planned route to the
+/// way-point, arrives sooner than with its sonar alone, and still collides nowhere.
+#[test]
+fn a_given_map_is_planned_through() {
+    use dcf_sim::fields::{Family, FieldOptions, evaluate_with};
+    let run = |given_map| {
+        let opts = FieldOptions {
+            family: Family::Dense,
+            lower_bound: true,
+            given_map,
+            disturbance: auv_sim::DisturbanceParams {
+                current: dcf::Vec2::new(0.2, 0.0),
+                current_sigma: 0.05,
+                position_sigma: 0.3,
+                heading_sigma_deg: 1.0,
+                seed: 5,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        evaluate_with(24, SEED, Profile::Robust, opts, |_| {}).unwrap()
+    };
+    let (sonar, map) = (run(false), run(true));
+    eprintln!("{sonar}\n{map}");
+    assert!(map.interface.ends_with("map given"), "{map}");
+    assert_eq!(map.collided, 0, "{map}");
+    assert_eq!(map.succeeded, map.solvable, "{map}");
+    assert!(
+        map.mean_lb_ratio < 0.97 * sonar.mean_lb_ratio,
+        "{map}\nagainst\n{sonar}"
+    );
+}
+
 /// In a current of 0.3 m/s across the way with navigation noise, the robust law estimates the
 /// current (dcf::current) and steers and checks its rays along the ground track: no collision.
 #[test]

@@ -15,6 +15,54 @@ use crate::heading_filter::HeadingFilter;
 use crate::nav_filter::NavFilter;
 use crate::params::{GuidanceParams, Law, SpeedCmd, YawLaw};
 use crate::robust::{self, RobustState};
+use crate::route::{PathFollower, euclidean, shortest_path};
+
+/// The point of a planned route the robust law steers toward, this far along it ahead of the
+/// vehicle \[m\].
+pub const ROUTE_LOOK_AHEAD: f64 = 8.0;
+/// A route is planned again when the vehicle is this far off it \[m\].
+pub const REPLAN_OFF: f64 = 1.5;
+/// A route keeps this much more than the law's rays keep (`margin` + `clearance_buffer`) where
+/// the field allows it, so that the rays along it are clear \[m\].
+pub const ROUTE_SLACK: f64 = 0.75;
+/// While a route is followed, the control functions' obstacle terms (eqs 11-16) weigh this
+/// much: the route already keeps clear of the obstacles, and the terms at full weight push the
+/// vehicle wide of it (dcf-sim, dense fields with a current and noise: 1.009 of the lower bound
+/// at 1, 0.987 at this weight, 0.993 at 0 with 20 % more runs under the margin).
+pub const ROUTE_FIELD_WEIGHT: f64 = 0.5;
+/// The route's grid \[m\].
+pub const ROUTE_CELL: f64 = 0.5;
+/// After a plan that found no way, the next is tried this much later \[s\].
+pub const ROUTE_RETRY: f64 = 1.0;
+/// Each local minimum met on a route (the law escaping) plans the way again this much wider
+/// \[m\], up to [`ROUTE_WIDEN_MAX`]: a gap the route took that the law will not pass is closed.
+pub const ROUTE_WIDEN: f64 = 0.5;
+/// The most a route is widened \[m\].
+pub const ROUTE_WIDEN_MAX: f64 = 2.0;
+
+/// A route is planned through the map's obstacles within this distance of the straight way to
+/// the way-point, or half that way's length if more \[m\] (the law still reacts to every
+/// obstacle it senses).
+pub const ROUTE_REACH: f64 = 30.0;
+
+/// Distance from `p` to the segment `a`–`b`.
+fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let d = b - a;
+    let l2 = d.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + d * t)).norm()
+}
+
+/// The route through the map to one way-point.
+#[derive(Debug, Clone)]
+struct Route {
+    waypoint: usize,
+    follower: PathFollower,
+}
 
 /// The vehicle's measured state at one sample time, paper frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,7 +90,8 @@ struct Memory {
     phi_c: f64,
 }
 
-/// DCF guidance of one vehicle. Built once; [`Guidance::step`] allocates nothing.
+/// DCF guidance of one vehicle. Built once; [`Guidance::step`] allocates nothing, but when it
+/// plans a route through a map ([`Guidance::set_map`]).
 #[derive(Debug, Clone)]
 pub struct Guidance {
     params: GuidanceParams,
@@ -55,6 +104,16 @@ pub struct Guidance {
     heading: HeadingFilter,
     /// The heading the last step steered from (the heading filter's estimate in the robust law).
     heading_used: Option<f64>,
+    /// Obstacles known in advance (the robust law plans its way through them).
+    map: Vec<Obstacle>,
+    route: Option<Route>,
+    /// Time left before a plan that found no way is tried again \[s\].
+    route_wait: f64,
+    /// How much wider than at first the route to the active way-point is planned (local minima
+    /// met on it) \[m\], and for which way-point.
+    route_widened: (usize, f64),
+    /// Whether the law was escaping at the previous sample.
+    was_escaping: bool,
 }
 
 impl Guidance {
@@ -98,6 +157,11 @@ impl Guidance {
             nav: NavFilter::default(),
             heading: HeadingFilter::default(),
             heading_used: None,
+            map: Vec::new(),
+            route: None,
+            route_wait: 0.0,
+            route_widened: (0, 0.0),
+            was_escaping: false,
         })
     }
 
@@ -132,6 +196,102 @@ impl Guidance {
     /// first step.
     pub fn heading_used(&self) -> Option<f64> {
         self.heading_used
+    }
+
+    /// Obstacles known in advance, in the paper's frame (MOOS's GIVEN_OBSTACLE): the robust law
+    /// plans the shortest way to each way-point that keeps `margin` + `clearance_buffer` +
+    /// [`ROUTE_SLACK`] (and the navigation's uncertainty) from them (crate::route), and steers
+    /// toward the point [`ROUTE_LOOK_AHEAD`] along it; it plans again when it is [`REPLAN_OFF`]
+    /// off the route, at a new way-point, or with a new map. The obstacles the law reacts to are
+    /// still the ones passed to each step (what is sensed). An empty map: no route.
+    pub fn set_map(&mut self, obstacles: Vec<Obstacle>) {
+        self.map = obstacles;
+        self.route = None;
+        self.route_wait = 0.0;
+    }
+
+    /// The route being followed to the active way-point (start, turning points, way-point).
+    pub fn route(&self) -> Option<&[Vec2]> {
+        self.route
+            .as_ref()
+            .filter(|r| r.waypoint == self.active)
+            .map(|r| r.follower.path())
+    }
+
+    /// The point the robust law steers toward from `x`: the way-point, or with a map a point
+    /// as far as the route still goes in the direction of its point [`ROUTE_LOOK_AHEAD`] ahead.
+    fn route_goal(&mut self, x: Vec2, uncertainty: f64, x_wp: Vec2, elapsed: f64) -> Vec2 {
+        if self.map.is_empty() {
+            return x_wp;
+        }
+        if self.route_widened.0 != self.active {
+            self.route_widened = (self.active, 0.0);
+        }
+        let escaping = self.robust.escape_side.is_some();
+        if escaping && !self.was_escaping && self.route.is_some() {
+            // a local minimum on the route: plan a wider one now
+            self.route_widened.1 = (self.route_widened.1 + ROUTE_WIDEN).min(ROUTE_WIDEN_MAX);
+            self.route = None;
+            self.route_wait = 0.0;
+        }
+        self.was_escaping = escaping;
+        let toward = |ahead: Vec2, to_go: f64| {
+            let u = ahead - x;
+            let n = u.norm();
+            if n > 1e-9 {
+                x + u * (to_go.max(n) / n)
+            } else {
+                x_wp
+            }
+        };
+        if let Some(r) = self.route.as_mut().filter(|r| r.waypoint == self.active) {
+            let along = r.follower.follow(x, ROUTE_LOOK_AHEAD);
+            if along.off <= REPLAN_OFF {
+                return toward(along.ahead, along.to_go);
+            }
+        }
+        self.route = None;
+        if self.route_wait > 0.0 {
+            self.route_wait -= elapsed;
+            return x_wp;
+        }
+        let rp = &self.params.robust;
+        let keep = rp.margin + uncertainty + rp.clearance_buffer + self.route_widened.1;
+        let cell = ROUTE_CELL;
+        // with the slack where the field allows it, or else as near as the law's rays go
+        // the obstacles near the way: within ROUTE_REACH, or half the way, of the straight line
+        let reach = ROUTE_REACH.max(0.5 * (x_wp - x).norm());
+        let near: Vec<Obstacle> = self
+            .map
+            .iter()
+            .filter(|o| segment_distance(o.location(), x, x_wp) - o.bounding_radius() <= reach)
+            .cloned()
+            .collect();
+        let planned = [keep + ROUTE_SLACK, keep].into_iter().find_map(|k| {
+            shortest_path(
+                &near,
+                x,
+                &[x_wp],
+                k + cell * std::f64::consts::FRAC_1_SQRT_2,
+                cell,
+                &euclidean,
+            )
+        });
+        match planned {
+            Some(path) => {
+                let mut follower = PathFollower::new(path);
+                let along = follower.follow(x, ROUTE_LOOK_AHEAD);
+                self.route = Some(Route {
+                    waypoint: self.active,
+                    follower,
+                });
+                toward(along.ahead, along.to_go)
+            }
+            None => {
+                self.route_wait = ROUTE_RETRY;
+                x_wp
+            }
+        }
     }
 
     /// Whether the robust law is escaping a local minimum.
@@ -268,6 +428,13 @@ impl Guidance {
                 } else {
                     (state.position, 0.0)
                 };
+                let goal = self.route_goal(position, uncertainty, x_wp, elapsed);
+                self.robust.field_weight = if self.route().is_some() {
+                    ROUTE_FIELD_WEIGHT
+                } else {
+                    1.0
+                };
+                let p = &self.params;
                 robust::step(
                     p,
                     &mut self.robust,
@@ -276,7 +443,7 @@ impl Guidance {
                     uncertainty,
                     phi,
                     state.speed,
-                    x_wp,
+                    goal,
                     current,
                     obstacles,
                     others,

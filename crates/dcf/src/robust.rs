@@ -52,6 +52,9 @@ pub struct RobustState {
     /// Adaptive factor on the obstacle terms: halved at each local minimum,
     /// 1 again at the next way-point.
     pub gain: f64,
+    /// A factor on the obstacle terms set by the caller (crate::guidance's weight while it
+    /// follows a route), 1 by default.
+    pub field_weight: f64,
 }
 
 impl Default for RobustState {
@@ -67,6 +70,7 @@ impl Default for RobustState {
             chosen: f64::NAN,
             target: f64::NAN,
             gain: 1.0,
+            field_weight: 1.0,
         }
     }
 }
@@ -220,7 +224,7 @@ where
     let dist = (x_wp - x).norm();
     let mut a_sig = waypoint_term(x, x_wp, p.a_minus, p.r);
     let mut nearest: Option<Contact> = None;
-    let gain = st.gain;
+    let gain = st.gain * st.field_weight;
     let mut visit = |x_i: Vec2, c: Contact, a_sig: &mut Vec2| {
         // An obstacle farther than the way-point cannot lie between them: its
         // terms fade out over ±1 m around that distance, so a way-point close
