@@ -6,7 +6,8 @@
 //! - `/nav/fix` (`foxglove.LocationFix`): when NAV_LAT and NAV_LONG are on the bus;
 //! - `/scene` (`foxglove.SceneUpdate`): the obstacles (the mission's obstacle file and
 //!   `GIVEN_OBSTACLE`), the sonar contacts (`SONAR_CONTACT`, for as long as they hold), the
-//!   way-points (`VIEW_SEGLIST` or `DCF_WAYPOINTS`), the active one (`VIEW_POINT`) and the other
+//!   way-points (`VIEW_SEGLIST` or `DCF_WAYPOINTS`), the active one (`VIEW_POINT`), pGuideDCF's
+//!   route through the given obstacles (a `VIEW_SEGLIST` labelled `<name>_route`) and the other
 //!   vehicles (`NODE_REPORT`). An update carries the entities that changed; every
 //!   `scene_period` it carries them all, so a viewer that joins late has the whole scene soon;
 //! - `/log` (`foxglove.Log`): written by the caller (run warnings, events).
@@ -163,6 +164,7 @@ pub struct Deriver {
 const OBSTACLE: [f64; 4] = [0.55, 0.55, 0.55, 1.0];
 const CONTACT: [f64; 4] = [1.0, 0.55, 0.0, 1.0];
 const WAYPOINT: [f64; 4] = [0.2, 0.6, 1.0, 1.0];
+const ROUTE: [f64; 4] = [0.1, 0.8, 0.4, 1.0];
 const ACTIVE: [f64; 4] = [0.1, 0.8, 0.2, 1.0];
 const NODE: [f64; 4] = [1.0, 0.9, 0.1, 1.0];
 
@@ -473,23 +475,33 @@ impl Deriver {
                 {
                     return Vec::new();
                 }
-                let id = "waypoints".to_string();
+                // pGuideDCF's route through the given obstacles (label `<name>_route`) is a line
+                // of its own; any other list is the way-points
+                let route = seg.label.as_deref().is_some_and(|l| l.ends_with("_route"));
+                let (id, name, c) = if route {
+                    ("route".to_string(), "route", ROUTE)
+                } else {
+                    ("waypoints".to_string(), "way-points", WAYPOINT)
+                };
                 let points: Vec<Json> = seg.pts.iter().map(|&(x, y)| point(x, y)).collect();
-                let spheres: Vec<Json> = seg
-                    .pts
-                    .iter()
-                    .map(|&(x, y)| {
-                        json!({"pose": foxglove::pose(x, y, 0.0, 90.0),
-                               "size": {"x": 0.6, "y": 0.6, "z": 0.6}, "color": colour(WAYPOINT)})
-                    })
-                    .collect();
+                let spheres: Vec<Json> = if route {
+                    Vec::new()
+                } else {
+                    seg.pts
+                        .iter()
+                        .map(|&(x, y)| {
+                            json!({"pose": foxglove::pose(x, y, 0.0, 90.0),
+                                   "size": {"x": 0.6, "y": 0.6, "z": 0.6}, "color": colour(c)})
+                        })
+                        .collect()
+                };
                 let json = json!({
                     "timestamp": foxglove::timestamp(ns), "frame_id": foxglove::FRAME, "id": id,
                     "lifetime": duration(0.0), "frame_locked": false,
-                    "metadata": [{"key": "label", "value": "way-points"}],
+                    "metadata": [{"key": "label", "value": name}],
                     "lines": [{"type": 0, "pose": identity(), "thickness": 0.08,
                                "scale_invariant": false, "points": points,
-                               "color": colour(WAYPOINT), "colors": [], "indices": []}],
+                               "color": colour(c), "colors": [], "indices": []}],
                     "spheres": spheres,
                 });
                 self.entities.insert(
@@ -655,6 +667,11 @@ mod tests {
             &mut out,
         );
         d.on_message(&s("SONAR_CONTACT", "not a contact"), 6, &mut out);
+        d.on_message(
+            &s("VIEW_SEGLIST", "pts={0,0:9,14:40,8},label=auv1_route"),
+            7,
+            &mut out,
+        );
         let ids: Vec<Vec<String>> = out.iter().map(scene_ids).collect();
         assert_eq!(
             ids,
@@ -662,7 +679,8 @@ mod tests {
                 vec!["waypoints"],
                 vec!["waypoint/active"],
                 vec!["vehicle/bravo"],
-                vec!["obstacle/g1"]
+                vec!["obstacle/g1"],
+                vec!["route"]
             ]
         );
         // a contact lapses after its lifetime (5 s), the file's obstacles never do
@@ -673,6 +691,7 @@ mod tests {
             vec![
                 "obstacle/g1",
                 "obstacle/rock",
+                "route",
                 "vehicle/bravo",
                 "waypoint/active",
                 "waypoints"
@@ -682,6 +701,11 @@ mod tests {
         let rock = &j["entities"][1];
         assert_eq!(rock["lines"][0]["type"], 1, "a closed outline");
         assert_eq!(rock["lines"][0]["points"].as_array().unwrap().len(), 3);
+        // the route is a line of its own, without the way-points' markers
+        let route = &j["entities"][2];
+        assert_eq!(route["lines"][0]["points"].as_array().unwrap().len(), 3);
+        assert_eq!(route["spheres"].as_array().unwrap().len(), 0);
+        assert_eq!(j["entities"][5]["spheres"].as_array().unwrap().len(), 2);
     }
 
     #[test]

@@ -18,6 +18,7 @@ pub const KEYS: &[&str] = &[
     "peer_max_speed",
     "tick_marks",
     "heading_loop_gain",
+    "plan_route",
     "a_s",
     "a_r",
     "a_minus",
@@ -79,6 +80,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   heading_loop_gain = 1.0         // 1/s of the heading loop that follows DESIRED_HEADING (uSimAUV's heading_gain,
                                   //   the front seat's): DESIRED_HEADING = heading + yaw-rate command / gain, so
                                   //   that loop turns at the commanded rate; 0: DESIRED_HEADING = phi_c itself
+  plan_route = true               // robust profile: plan the shortest way to each way-point through the GIVEN_OBSTACLEs
+                                  //   (margin + clearance_buffer + 0.75 m clear where the field allows) and steer along
+                                  //   it, posting it as VIEW_SEGLIST <name>_route; false: they are only sensed in range
 
   // The control functions (eqs 6-16)
   a_s = 2.1389                    // A_s+ [m], stator repulsion (default: 2.1389 paper, 0.25 robust)
@@ -143,7 +147,8 @@ Subscribes:
   NAV_SPEED          double  m/s     surge speed
   NAV_YAW_RATE       double  deg/s   clockwise positive (estimated from NAV_HEADING when absent)
   SONAR_CONTACT      string          x=,y=,radius=,label=[,expires=]  or  pts={x,y:..},label=[,expires=]
-  GIVEN_OBSTACLE     string          an XYPolygon (or circle) known in advance, kept until replaced
+  GIVEN_OBSTACLE     string          an XYPolygon (or circle) known in advance, kept until replaced; the robust
+                                     profile plans its way through them (plan_route = true)
   NODE_REPORT        string          NAME=,X=,Y=,... another vehicle: a circle of agent_radius that
                                      grows by peer_max_speed x the report's age (docs/fleet.md)
   DCF_WAYPOINTS      string          pts={x,y:x,y:...}: replaces the way-point list
@@ -159,7 +164,8 @@ Publishes:
   DCF_STATUS         string          state=,wpt=,of=,dist=,speed_cmd=,contacts=,escaping=,profile=
   DCF_COMPLETE       string          "true" once the last way-point is reached
   VIEW_POINT         string          the active way-point, for pMarineViewer
-  VIEW_SEGLIST       string          the way-point list, for pMarineViewer
+  VIEW_SEGLIST       string          the way-point list (label <name>_wpts), and the route planned through the
+                                     given obstacles to the active way-point (label <name>_route), for pMarineViewer
   DCF_TICK           string          every tick, before its commands: time=,mails=[,last=KEY@TIME][,resume_until=]
                                      (the tick's MOOS time, the inputs taken since the last tick; tick_marks = true)
   DCF_SUBSCRIBED     string          at each connection, right after subscribing: the variables, in that order
@@ -191,6 +197,8 @@ pub struct GuideConfig {
     /// DESIRED_HEADING is the feed-forward heading `φ + ω_c/k` (dcf::command::feedforward_heading),
     /// with 0 the commanded heading φ_c itself.
     pub heading_loop_gain: f64,
+    /// Plan the way to each way-point through the GIVEN_OBSTACLEs (dcf::Guidance::set_map).
+    pub plan_route: bool,
 }
 
 fn num(
@@ -389,6 +397,7 @@ impl GuideConfig {
             peer_max_speed: nonneg(block, "peer_max_speed", p.limits.v_max / KNOT)? * KNOT,
             tick_marks: block.get_bool("tick_marks")?.unwrap_or(true),
             heading_loop_gain: nonneg(block, "heading_loop_gain", 1.0)?,
+            plan_route: block.get_bool("plan_route")?.unwrap_or(true),
         })
     }
 }
@@ -424,6 +433,8 @@ mod tests {
         assert!(c.waypoints.is_empty());
         assert!(c.tick_marks);
         assert!(!cfg("tick_marks = false").unwrap().tick_marks);
+        assert!(c.plan_route);
+        assert!(!cfg("plan_route = false").unwrap().plan_route);
     }
 
     #[test]

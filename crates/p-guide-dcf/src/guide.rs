@@ -50,6 +50,9 @@ pub const MAX_WAYPOINTS: usize = 10_000;
 /// of distinct labels must not grow memory or the guidance step without bound.
 pub const MAX_OBSTACLES: usize = 1_000;
 
+/// Changes to the given obstacles reach the route planner at most this often \[s of MOOS time\].
+pub const MAP_PERIOD: f64 = 1.0;
+
 /// What one tick used, as `DCF_TICK` says it: the tick's MOOS time (the `now` the core saw,
 /// also the time of every sample taken in that tick), how many inputs (mail of
 /// [`SUBSCRIPTIONS`]) were handed to the core since the previous tick, the last of them (key
@@ -188,6 +191,12 @@ pub struct GuideCore {
     accel: f64,
     contacts: BTreeMap<String, (Obstacle, f64)>,
     given: BTreeMap<String, Obstacle>,
+    /// The given obstacles changed since the guidance's map was set.
+    map_dirty: bool,
+    /// When the guidance's map was last set (MOOS time).
+    map_set_at: f64,
+    /// The route last posted as VIEW_SEGLIST.
+    published_route: Vec<Vec2>,
     /// Other vehicles: last reported position and the MOOS time the report arrived.
     others: BTreeMap<String, (Vec2, f64)>,
     /// When the last NODE_REPORT of another vehicle arrived.
@@ -241,6 +250,9 @@ impl GuideCore {
             accel: 0.0,
             contacts: BTreeMap::new(),
             given: BTreeMap::new(),
+            map_dirty: false,
+            map_set_at: f64::NEG_INFINITY,
+            published_route: Vec::new(),
             others: BTreeMap::new(),
             heard_at: None,
             regions: Vec::new(),
@@ -421,6 +433,7 @@ impl GuideCore {
                                 ));
                                 return;
                             }
+                            self.map_dirty |= self.given.get(&label) != Some(&c.obstacle);
                             self.given.insert(label, c.obstacle);
                         } else {
                             if full(self.contacts.len(), self.contacts.contains_key(&label)) {
@@ -430,7 +443,7 @@ impl GuideCore {
                                 return;
                             }
                             let expires = c.expires.unwrap_or(now + self.cfg.contact_timeout);
-                            self.given.remove(&label);
+                            self.map_dirty |= self.given.remove(&label).is_some();
                             self.contacts.insert(label, (c.obstacle, expires));
                         }
                     }
@@ -586,6 +599,24 @@ impl GuideCore {
     }
 
     fn publish_views(&mut self, ctx: &mut AppContext) {
+        let route = self
+            .guidance
+            .as_ref()
+            .and_then(|g| g.route())
+            .unwrap_or(&[]);
+        if route != self.published_route.as_slice() {
+            self.published_route = route.to_vec();
+            let seg = XYSegList {
+                pts: route.iter().map(|w| (w.x, w.y)).collect(),
+                label: Some(format!("{}_route", self.own_name)),
+                extras: if route.is_empty() {
+                    vec![("active".into(), "false".into())]
+                } else {
+                    vec![]
+                },
+            };
+            ctx.notify("VIEW_SEGLIST", seg.spec());
+        }
         if self.seglist_dirty && !self.waypoints.is_empty() {
             let seg = XYSegList {
                 pts: self.waypoints.iter().map(|w| (w.x, w.y)).collect(),
@@ -772,7 +803,11 @@ impl GuideCore {
                 self.waypoints[self.offset..].to_vec(),
                 state.heading,
             ) {
-                Ok(g) => self.guidance = Some(g),
+                Ok(g) => {
+                    self.guidance = Some(g);
+                    self.map_dirty = true;
+                    self.map_set_at = f64::NEG_INFINITY;
+                }
                 Err(e) => {
                     ctx.run_warning(format!("cannot start guidance: {e}"));
                     self.publish_stop(ctx, true);
@@ -790,6 +825,12 @@ impl GuideCore {
             }
         }
         let g = self.guidance.as_mut().expect("built above");
+        // (a new map plans the route again: at most every MAP_PERIOD, whatever a peer posts)
+        if self.map_dirty && self.cfg.plan_route && now - self.map_set_at >= MAP_PERIOD {
+            g.set_map(self.given.values().cloned().collect());
+            self.map_dirty = false;
+            self.map_set_at = now;
+        }
         if let Some(i) = g.check_arrival(state.position) {
             ctx.event(format!("reached way-point {}", self.offset + i));
         }

@@ -621,3 +621,70 @@ fn a_heading_loop_follows_desired_heading_around_a_contact() {
         "phi_c north: {h}"
     );
 }
+
+/// A wall of given obstacles across the way, open only at its south end: with `plan_route` the
+/// vehicle plans through the GIVEN_OBSTACLEs, posts the route for the viewer and heads for the
+/// end of the wall at once; with it off it finds the wall with its 10 m sensor range, and takes
+/// longer. Neither touches the wall.
+#[test]
+fn given_obstacles_are_planned_through() {
+    let wall: Vec<Message> = (0..21)
+        .map(|k| {
+            msg(
+                "GIVEN_OBSTACLE",
+                format!("x=20,y={},radius=1.2,label=w{k}", -10 + 2 * k).as_str(),
+            )
+        })
+        .collect();
+    let run = |plan: bool| {
+        let mut l = Loop::new(
+            &format!(
+                "waypoints = pts={{40,0}}\nactive_at_start = true\nresume = false\nplan_route = {plan}"
+            ),
+            Vec2::new(0.0, 0.0),
+            std::f64::consts::FRAC_PI_2,
+        );
+        let mut min_clear = f64::INFINITY;
+        for step in 0..3000 {
+            l.tick(true, if step == 0 { &wall } else { &[] });
+            for k in 0..21 {
+                let c = Vec2::new(20.0, (-10 + 2 * k) as f64);
+                min_clear = min_clear.min((l.state.position - c).norm() - 1.2);
+            }
+            if l.core.state() == GuideState::Complete {
+                return (l.t - 1000.0, min_clear, l.published);
+            }
+        }
+        panic!(
+            "not reached (plan_route = {plan}) at {:?}",
+            l.state.position
+        );
+    };
+    let (t_plan, clear_plan, published) = run(true);
+    let (t_sensed, clear_sensed, _) = run(false);
+    assert!(
+        clear_plan > 1.0 && clear_sensed > 0.9,
+        "{clear_plan} {clear_sensed}"
+    );
+    eprintln!("planned {t_plan:.1} s, sensed {t_sensed:.1} s");
+    assert!(t_plan < 0.9 * t_sensed, "{t_plan} s against {t_sensed} s");
+    let route = published
+        .iter()
+        .find_map(|(k, v)| match v {
+            Value::String(s) if k == "VIEW_SEGLIST" => {
+                let s = String::from_utf8_lossy(s).into_owned();
+                s.contains("label=auv1_route").then_some(s)
+            }
+            _ => None,
+        })
+        .expect("the route posted");
+    let seg = moos_lite::ivp::XYSegList::parse(&route).unwrap();
+    assert!(seg.pts.len() >= 3, "{route}");
+    // it goes round the south end of the wall
+    assert!(
+        seg.pts
+            .iter()
+            .any(|&(x, y)| (x - 20.0).abs() < 3.0 && y < -11.0),
+        "{route}"
+    );
+}
