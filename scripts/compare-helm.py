@@ -35,6 +35,9 @@ GUIDANCES = {
     "dcf": "pGuideDCF, yaw-rate commands (DESIRED_YAWRATE)",
     "dcf-heading": "pGuideDCF, DESIRED_HEADING through uSimAUV's heading loop",
     "dcf-paper": "pGuideDCF with the paper's profile (eqs 6-21 as published), yaw-rate commands",
+    "dcf-map": "pGuideDCF, yaw-rate commands, given every obstacle in advance as the helm is (given_obstacle, "
+               "the same polygons), planning its route through them",
+    "dcf-heading-map": "pGuideDCF, DESIRED_HEADING, given every obstacle in advance, planning its route",
     "helm": "pHelmIvP (BHV_Waypoint + BHV_AvoidObstacleV24, pObstacleMgr), DESIRED_HEADING",
 }
 
@@ -111,8 +114,19 @@ ProcessConfig = ANTLER
 """
 
 
-def dcf_mission(f, port, warp, heading, disturbance="", profile="robust"):
+def given_lines(f):
+    """Every obstacle of the field as given_obstacle lines: circles as the 16-gons around them."""
+    lines = []
+    for k, o in enumerate(f["obstacles"]):
+        pts = circle_polygon(*o["circle"]) if "circle" in o else o["polygon"]
+        s = ":".join(f"{x:.3f},{y:.3f}" for x, y in pts)
+        lines.append(f"  given_obstacle = pts={{{s}}},label=ob_{k}")
+    return lines
+
+
+def dcf_mission(f, port, warp, heading, disturbance="", profile="robust", given=False):
     gx, gy = f["goal"]
+    given_text = "".join(l + "\n" for l in given_lines(f)) if given else ""
     return (
         header(port, warp, ["uSimAUV", "pGuideDCF"])
         + sim_block(f, heading, disturbance)
@@ -127,18 +141,13 @@ ProcessConfig = pGuideDCF
   capture_radius    = 1.0
   sensor_range      = 10
   heading_loop_gain = 1.0
-}}
+{given_text}}}
 """
     )
 
 
 def helm_mission(f, port, warp, disturbance="", speed=1.5):
-    lines = []
-    for k, o in enumerate(f["obstacles"]):
-        pts = circle_polygon(*o["circle"]) if "circle" in o else o["polygon"]
-        s = ":".join(f"{x:.3f},{y:.3f}" for x, y in pts)
-        lines.append(f"  given_obstacle = pts={{{s}}},label=ob_{k}")
-    given = "\n".join(lines)
+    given = "\n".join(given_lines(f))
     return (
         header(port, warp, ["uSimAUV", "pObstacleMgr", "pHelmIvP"])
         + sim_block(f, True, disturbance)
@@ -251,7 +260,8 @@ def run_one(args, guidance, i, f, run_dir):
         text, until = helm_mission(f, port, args.warp, water, args.helm_speed), "ARRIVED=true"
     else:
         profile = "paper" if guidance == "dcf-paper" else "robust"
-        text = dcf_mission(f, port, args.warp, guidance == "dcf-heading", water, profile)
+        heading = guidance in ("dcf-heading", "dcf-heading-map")
+        text = dcf_mission(f, port, args.warp, heading, water, profile, guidance.endswith("-map"))
         until = "DCF_COMPLETE=true"
     mission = run_dir / "mission.moos"
     mission.write_text(text)

@@ -19,6 +19,7 @@ pub const KEYS: &[&str] = &[
     "tick_marks",
     "heading_loop_gain",
     "plan_route",
+    "given_obstacle",
     "a_s",
     "a_r",
     "a_minus",
@@ -80,6 +81,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   heading_loop_gain = 1.0         // 1/s of the heading loop that follows DESIRED_HEADING (uSimAUV's heading_gain,
                                   //   the front seat's): DESIRED_HEADING = heading + yaw-rate command / gain, so
                                   //   that loop turns at the commanded rate; 0: DESIRED_HEADING = phi_c itself
+  given_obstacle = pts={14,2:16,2:16,4:14,4},label=rock1   // an obstacle known in advance, as pObstacleMgr's
+                                  //   given_obstacle (or x=,y=,radius=,label=); repeat the line for each one; the same
+                                  //   as a GIVEN_OBSTACLE on the bus
   plan_route = true               // robust profile: plan the shortest way to each way-point through the GIVEN_OBSTACLEs
                                   //   (margin + clearance_buffer + 0.75 m clear where the field allows) and steer along
                                   //   it, posting it as VIEW_SEGLIST <name>_route; false: they are only sensed in range
@@ -199,6 +203,8 @@ pub struct GuideConfig {
     pub heading_loop_gain: f64,
     /// Plan the way to each way-point through the GIVEN_OBSTACLEs (dcf::Guidance::set_map).
     pub plan_route: bool,
+    /// The `given_obstacle` lines: label (`given_K` for the K-th line without one) and obstacle.
+    pub given: Vec<(String, dcf::Obstacle)>,
 }
 
 fn num(
@@ -383,6 +389,16 @@ impl GuideConfig {
                 parse_waypoints(&e.value).map_err(|why| e.bad_value("pts={x,y:x,y:...}", &why))?
             }
         };
+        let mut given = Vec::new();
+        for (k, e) in block.all("given_obstacle").enumerate() {
+            let c = dcf_moos::parse_contact(&e.value).map_err(|why| {
+                e.bad_value(
+                    "an obstacle: pts={x,y:x,y:...},label=NAME or x=,y=,radius=,label=NAME",
+                    &why.to_string(),
+                )
+            })?;
+            given.push((c.label.unwrap_or_else(|| format!("given_{k}")), c.obstacle));
+        }
         Ok(GuideConfig {
             params: p,
             profile,
@@ -398,6 +414,7 @@ impl GuideConfig {
             tick_marks: block.get_bool("tick_marks")?.unwrap_or(true),
             heading_loop_gain: nonneg(block, "heading_loop_gain", 1.0)?,
             plan_route: block.get_bool("plan_route")?.unwrap_or(true),
+            given,
         })
     }
 }
@@ -435,6 +452,12 @@ mod tests {
         assert!(!cfg("tick_marks = false").unwrap().tick_marks);
         assert!(c.plan_route);
         assert!(!cfg("plan_route = false").unwrap().plan_route);
+        let g =
+            cfg("given_obstacle = x=5,y=1,radius=2,label=a\ngiven_obstacle = pts={0,0:1,0:1,1}")
+                .unwrap()
+                .given;
+        assert_eq!(g.len(), 2);
+        assert_eq!((g[0].0.as_str(), g[1].0.as_str()), ("a", "given_1"));
     }
 
     #[test]
@@ -447,6 +470,7 @@ mod tests {
             ("stale_nav_timeout = -1", "stale_nav_timeout"),
             ("rotor_cutoff = sometimes", "rotor_cutoff"),
             ("a_s = nan", "a_s"),
+            ("given_obstacle = pts={0,0:1,1}", "given_obstacle"),
         ] {
             let s = cfg(body).unwrap_err().to_string();
             assert!(s.contains("g.moos:3") && s.contains(key), "{body}: {s}");

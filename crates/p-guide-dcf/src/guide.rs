@@ -234,6 +234,7 @@ fn stop_heading(nav: &Nav) -> f64 {
 impl GuideCore {
     pub fn new(cfg: GuideConfig, own_name: String, now: f64) -> GuideCore {
         let resume_deadline = cfg.resume.then_some(now + RESUME_WAIT);
+        let given = cfg.given.iter().cloned().collect();
         GuideCore {
             waypoints: cfg.waypoints.clone(),
             active: cfg.active_at_start,
@@ -249,7 +250,7 @@ impl GuideCore {
             last_step: None,
             accel: 0.0,
             contacts: BTreeMap::new(),
-            given: BTreeMap::new(),
+            given,
             map_dirty: false,
             map_set_at: f64::NEG_INFINITY,
             published_route: Vec::new(),
