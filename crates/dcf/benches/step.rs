@@ -1,4 +1,5 @@
-//! Guidance step time against the number of sensed obstacles.
+//! Guidance step time against the number of sensed obstacles; the robust step following a
+//! route through a map of them; and planning that route.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use dcf::{Circle, Guidance, GuidanceParams, MeasuredState, Obstacle, Polygon, Vec2};
 use std::hint::black_box;
@@ -58,6 +59,42 @@ fn bench(c: &mut Criterion) {
         }
         group.finish();
     }
+    // The robust step with every obstacle also given as a map: after the first step has planned
+    // the route, each step follows it (the vehicle stays on it here, so no step plans again).
+    // (1000 obstacles close the 60 m square: no route)
+    let mut group = c.benchmark_group("guidance_step_robust_map");
+    for n in [1usize, 10, 100] {
+        let obs = obstacles(n, true);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &obs, |b, obs| {
+            let mut g =
+                Guidance::new(GuidanceParams::robust(), vec![Vec2::new(100.0, 5.0)], 0.4).unwrap();
+            g.set_map(obs.clone());
+            g.step(&state, obs.iter(), std::iter::empty());
+            assert!(g.route().is_some(), "a route through {n} obstacles");
+            b.iter(|| black_box(g.step(black_box(&state), obs.iter(), std::iter::empty())))
+        });
+    }
+    group.finish();
+    // One plan across the 60 m square of obstacles, as the robust law makes it (0.5 m cells).
+    let mut group = c.benchmark_group("route_plan");
+    group.sample_size(20);
+    for n in [10usize, 100] {
+        let obs = obstacles(n, true);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &obs, |b, obs| {
+            b.iter(|| {
+                black_box(dcf::route::shortest_path(
+                    obs,
+                    Vec2::new(-36.0, 0.0),
+                    &[Vec2::new(36.0, 5.0)],
+                    1.9 + 0.5 * std::f64::consts::FRAC_1_SQRT_2,
+                    0.5,
+                    &dcf::route::euclidean,
+                ))
+            })
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(benches, bench);

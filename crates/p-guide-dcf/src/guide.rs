@@ -191,7 +191,11 @@ pub struct GuideCore {
     accel: f64,
     contacts: BTreeMap<String, (Obstacle, f64)>,
     given: BTreeMap<String, Obstacle>,
-    /// The given obstacles changed since the guidance's map was set.
+    /// The map the route is planned through: every given obstacle (GIVEN_OBSTACLE without
+    /// `expires=`, or a `given_obstacle` line), kept when a contact of the same label replaces it
+    /// among the obstacles sensed, until a GIVEN_OBSTACLE of that label replaces it.
+    map: BTreeMap<String, Obstacle>,
+    /// The map changed since the guidance's map was set.
     map_dirty: bool,
     /// When the guidance's map was last set (MOOS time).
     map_set_at: f64,
@@ -234,7 +238,8 @@ fn stop_heading(nav: &Nav) -> f64 {
 impl GuideCore {
     pub fn new(cfg: GuideConfig, own_name: String, now: f64) -> GuideCore {
         let resume_deadline = cfg.resume.then_some(now + RESUME_WAIT);
-        let given = cfg.given.iter().cloned().collect();
+        let given: BTreeMap<String, Obstacle> = cfg.given.iter().cloned().collect();
+        let map = given.clone();
         GuideCore {
             waypoints: cfg.waypoints.clone(),
             active: cfg.active_at_start,
@@ -251,6 +256,7 @@ impl GuideCore {
             accel: 0.0,
             contacts: BTreeMap::new(),
             given,
+            map,
             map_dirty: false,
             map_set_at: f64::NEG_INFINITY,
             published_route: Vec::new(),
@@ -434,7 +440,16 @@ impl GuideCore {
                                 ));
                                 return;
                             }
-                            self.map_dirty |= self.given.get(&label) != Some(&c.obstacle);
+                            if self.map.get(&label) != Some(&c.obstacle) {
+                                if full(self.map.len(), self.map.contains_key(&label)) {
+                                    ctx.run_warning(format!(
+                                        "more than {MAX_OBSTACLES} given obstacles: ignored"
+                                    ));
+                                    return;
+                                }
+                                self.map.insert(label.clone(), c.obstacle.clone());
+                                self.map_dirty = true;
+                            }
                             self.given.insert(label, c.obstacle);
                         } else {
                             if full(self.contacts.len(), self.contacts.contains_key(&label)) {
@@ -444,7 +459,7 @@ impl GuideCore {
                                 return;
                             }
                             let expires = c.expires.unwrap_or(now + self.cfg.contact_timeout);
-                            self.map_dirty |= self.given.remove(&label).is_some();
+                            self.given.remove(&label);
                             self.contacts.insert(label, (c.obstacle, expires));
                         }
                     }
@@ -828,7 +843,7 @@ impl GuideCore {
         let g = self.guidance.as_mut().expect("built above");
         // (a new map plans the route again: at most every MAP_PERIOD, whatever a peer posts)
         if self.map_dirty && self.cfg.plan_route && now - self.map_set_at >= MAP_PERIOD {
-            g.set_map(self.given.values().cloned().collect());
+            g.set_map(self.map.values().cloned().collect());
             self.map_dirty = false;
             self.map_set_at = now;
         }

@@ -625,7 +625,9 @@ fn a_heading_loop_follows_desired_heading_around_a_contact() {
 /// A wall of given obstacles across the way, open only at its south end: with `plan_route` the
 /// vehicle plans through the GIVEN_OBSTACLEs, posts the route for the viewer and heads for the
 /// end of the wall at once; with it off it finds the wall with its 10 m sensor range, and takes
-/// longer. Neither touches the wall.
+/// longer. Neither touches the wall. Four of the wall's obstacles are also reported by the sonar
+/// under their given labels (as uSimAUV labels its contacts from the obstacle file): the contact
+/// takes the given obstacle's place among what is sensed, and the map keeps it.
 #[test]
 fn given_obstacles_are_planned_through() {
     let wall: Vec<Message> = (0..21)
@@ -644,9 +646,18 @@ fn given_obstacles_are_planned_through() {
             Vec2::new(0.0, 0.0),
             std::f64::consts::FRAC_PI_2,
         );
+        let sonar: Vec<Message> = [9, 10, 11, 12]
+            .iter()
+            .map(|k| {
+                msg(
+                    "SONAR_CONTACT",
+                    format!("x=20,y={},radius=1.2,label=w{k}", -10 + 2 * k).as_str(),
+                )
+            })
+            .collect();
         let mut min_clear = f64::INFINITY;
         for step in 0..3000 {
-            l.tick(true, if step == 0 { &wall } else { &[] });
+            l.tick(true, if step == 0 { &wall } else { &sonar });
             for k in 0..21 {
                 let c = Vec2::new(20.0, (-10 + 2 * k) as f64);
                 min_clear = min_clear.min((l.state.position - c).norm() - 1.2);
@@ -668,23 +679,25 @@ fn given_obstacles_are_planned_through() {
     );
     eprintln!("planned {t_plan:.1} s, sensed {t_sensed:.1} s");
     assert!(t_plan < 0.9 * t_sensed, "{t_plan} s against {t_sensed} s");
-    let route = published
+    let routes: Vec<moos_lite::ivp::XYSegList> = published
         .iter()
-        .find_map(|(k, v)| match v {
+        .filter_map(|(k, v)| match v {
             Value::String(s) if k == "VIEW_SEGLIST" => {
-                let s = String::from_utf8_lossy(s).into_owned();
-                s.contains("label=auv1_route").then_some(s)
+                let seg = moos_lite::ivp::XYSegList::parse(&String::from_utf8_lossy(s)).ok()?;
+                (seg.label.as_deref() == Some("auv1_route") && !seg.pts.is_empty()).then_some(seg)
             }
             _ => None,
         })
-        .expect("the route posted");
-    let seg = moos_lite::ivp::XYSegList::parse(&route).unwrap();
-    assert!(seg.pts.len() >= 3, "{route}");
-    // it goes round the south end of the wall
-    assert!(
-        seg.pts
-            .iter()
-            .any(|&(x, y)| (x - 20.0).abs() < 3.0 && y < -11.0),
-        "{route}"
-    );
+        .collect();
+    assert!(!routes.is_empty() && routes[0].pts.len() >= 3, "{routes:?}");
+    // every route goes round the south end of the wall: none crosses x = 20 along it
+    for seg in &routes {
+        for w in seg.pts.windows(2) {
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+            if (x0 - 20.0) * (x1 - 20.0) < 0.0 {
+                let y = y0 + (y1 - y0) * (20.0 - x0) / (x1 - x0);
+                assert!(y < -11.0, "crosses the wall at y = {y}: {seg:?}");
+            }
+        }
+    }
 }
