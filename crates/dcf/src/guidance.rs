@@ -15,7 +15,7 @@ use crate::heading_filter::HeadingFilter;
 use crate::nav_filter::NavFilter;
 use crate::params::{GuidanceParams, Law, SpeedCmd, YawLaw};
 use crate::robust::{self, RobustState};
-use crate::route::{PathFollower, euclidean, shortest_path};
+use crate::route::{PathFollower, preferred_path};
 
 /// The point of a planned route the robust law steers toward, this far along it ahead of the
 /// vehicle \[m\].
@@ -23,7 +23,7 @@ pub const ROUTE_LOOK_AHEAD: f64 = 8.0;
 /// A route is planned again when the vehicle is this far off it \[m\].
 pub const REPLAN_OFF: f64 = 1.5;
 /// A route keeps this much more than the law's rays keep (`margin` + `clearance_buffer`) where
-/// the field allows it, so that the rays along it are clear \[m\].
+/// that costs little (crate::route::preferred_path), so that the rays along it are clear \[m\].
 pub const ROUTE_SLACK: f64 = 0.75;
 /// While a route is followed, the control functions' obstacle terms (eqs 11-16) weigh this
 /// much: the route already keeps clear of the obstacles, and the terms at full weight push the
@@ -267,16 +267,14 @@ impl Guidance {
             .filter(|o| segment_distance(o.location(), x, x_wp) - o.bounding_radius() <= reach)
             .cloned()
             .collect();
-        let planned = [keep + ROUTE_SLACK, keep].into_iter().find_map(|k| {
-            shortest_path(
-                &near,
-                x,
-                &[x_wp],
-                k + cell * std::f64::consts::FRAC_1_SQRT_2,
-                cell,
-                &euclidean,
-            )
-        });
+        let planned = preferred_path(
+            &near,
+            x,
+            &[x_wp],
+            keep + cell * std::f64::consts::FRAC_1_SQRT_2,
+            ROUTE_SLACK,
+            cell,
+        );
         match planned {
             Some(path) => {
                 let mut follower = PathFollower::new(path);

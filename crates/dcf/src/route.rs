@@ -18,6 +18,12 @@ use std::collections::BinaryHeap;
 use crate::Vec2;
 use crate::features::Obstacle;
 
+/// In [`preferred_path`], a move into the slack band costs up to `1 + SLACK_COST` times its
+/// length (at `margin`; its length at `margin + slack`). dcf-sim's dense fields with a current
+/// and noise, every obstacle given: 0.978 of the lower bound at 1, 0.966 at 3, 0.979 at 8, and
+/// 0.987 with the slack as a hard clearance (falling back to `margin` where it closes the way).
+pub const SLACK_COST: f64 = 3.0;
+
 /// The largest grid searched \[cells\]: a wider field is searched on coarser cells.
 pub const MAX_CELLS: usize = 1_000_000;
 
@@ -51,6 +57,10 @@ struct Grid {
     nx: usize,
     ny: usize,
     free: Vec<bool>,
+    /// The clearance of each cell's centre, where it is under `keep + slack` (else +∞).
+    clear: Vec<f32>,
+    /// The band beyond `keep` the search prefers to keep clear of \[m\] (0: none).
+    slack: f64,
 }
 
 impl Grid {
@@ -137,7 +147,12 @@ fn leg(
                     continue;
                 }
             }
-            let step = cost(Vec2::new(di as f64, dj as f64) * g.cell);
+            let mut step = cost(Vec2::new(di as f64, dj as f64) * g.cell);
+            if g.slack > 0.0 {
+                // a move into the slack band costs more, the nearer it goes
+                let c = g.clear[n] as f64;
+                step *= 1.0 + SLACK_COST * ((keep + g.slack - c) / g.slack).clamp(0.0, 1.0);
+            }
             if !step.is_finite() {
                 continue;
             }
@@ -163,13 +178,24 @@ fn leg(
         .collect();
     pts[0] = a;
     *pts.last_mut().unwrap() = b;
-    // pull straight: from each anchor, the farthest point still seen
+    // pull straight: from each anchor, the farthest point still seen (with the slack where
+    // that passes the next point, else without it)
     let mut out = vec![a];
     let mut i = 0;
     while i + 1 < pts.len() {
+        let pull = |k: f64| {
+            let mut j = i + 1;
+            while j + 1 < pts.len() && sees(pts[i], pts[j + 1], k, obstacles) {
+                j += 1;
+            }
+            j
+        };
         let mut j = i + 1;
-        while j + 1 < pts.len() && sees(pts[i], pts[j + 1], keep, obstacles) {
-            j += 1;
+        if g.slack > 0.0 {
+            j = pull(keep + g.slack);
+        }
+        if j == i + 1 {
+            j = pull(keep);
         }
         out.push(pts[j]);
         i = j;
@@ -189,7 +215,43 @@ pub fn shortest_path(
     cell: f64,
     cost: &dyn Fn(Vec2) -> f64,
 ) -> Option<Vec<Vec2>> {
-    let (g, keep) = grid(obstacles, start, waypoints, margin, cell);
+    route_through(obstacles, start, waypoints, margin, 0.0, cell, cost)
+}
+
+/// The way from `start` through `waypoints` that keeps `margin` and, where it costs little,
+/// `slack` more: the search's moves within `margin + slack` of an obstacle cost up to
+/// `1 + SLACK_COST` times their length (the nearer, the more), so a narrow gap is taken only
+/// where it saves more than that, and the path is pulled straight keeping `margin + slack` where it can and `margin`
+/// where it cannot. By length; `None` when a leg is closed.
+pub fn preferred_path(
+    obstacles: &[Obstacle],
+    start: Vec2,
+    waypoints: &[Vec2],
+    margin: f64,
+    slack: f64,
+    cell: f64,
+) -> Option<Vec<Vec2>> {
+    route_through(
+        obstacles,
+        start,
+        waypoints,
+        margin,
+        slack.max(0.0),
+        cell,
+        &euclidean,
+    )
+}
+
+fn route_through(
+    obstacles: &[Obstacle],
+    start: Vec2,
+    waypoints: &[Vec2],
+    margin: f64,
+    slack: f64,
+    cell: f64,
+    cost: &dyn Fn(Vec2) -> f64,
+) -> Option<Vec<Vec2>> {
+    let (g, keep) = grid(obstacles, start, waypoints, margin, slack, cell);
     let mut path = vec![start];
     let mut from = start;
     for &w in waypoints {
@@ -207,6 +269,7 @@ fn grid(
     start: Vec2,
     waypoints: &[Vec2],
     margin: f64,
+    slack: f64,
     cell: f64,
 ) -> (Grid, f64) {
     let mut lo = start;
@@ -234,17 +297,30 @@ fn grid(
         nx,
         ny,
         free: vec![true; nx * ny],
+        clear: if slack > 0.0 {
+            vec![f32::INFINITY; nx * ny]
+        } else {
+            Vec::new()
+        },
+        slack,
     };
     for o in obstacles {
-        let (c, r) = (o.location(), o.bounding_radius() + margin + cell);
+        let (c, r) = (o.location(), o.bounding_radius() + margin + slack + cell);
         let i0 = ((c.x - r - origin.x) / cell).floor().max(0.0) as usize;
         let j0 = ((c.y - r - origin.y) / cell).floor().max(0.0) as usize;
         let i1 = (((c.x + r - origin.x) / cell).ceil() as usize).min(nx - 1);
         let j1 = (((c.y + r - origin.y) / cell).ceil() as usize).min(ny - 1);
         for j in j0..=j1 {
             for i in i0..=i1 {
-                if g.free[j * nx + i] && o.signed_distance(g.centre(i, j)) < keep {
-                    g.free[j * nx + i] = false;
+                let k = j * nx + i;
+                if slack > 0.0 {
+                    let d = o.signed_distance(g.centre(i, j));
+                    g.clear[k] = g.clear[k].min(d as f32);
+                    if d < keep {
+                        g.free[k] = false;
+                    }
+                } else if g.free[k] && o.signed_distance(g.centre(i, j)) < keep {
+                    g.free[k] = false;
                 }
             }
         }
@@ -376,6 +452,47 @@ mod tests {
         // the segment only moves forward: back near the start, the foot stays on the second
         let a = f.follow(Vec2::new(1.0, 0.0), 1.0);
         assert!((a.off - 9.0).abs() < 1e-12, "{a:?}");
+    }
+
+    /// Where the path crosses x = 15.
+    fn crossing(p: &[Vec2]) -> f64 {
+        p.windows(2)
+            .find(|w| (w[0].x - 15.0) * (w[1].x - 15.0) <= 0.0 && w[0].x != w[1].x)
+            .map(|w| w[0].y + (w[1].y - w[0].y) * (15.0 - w[0].x) / (w[1].x - w[0].x))
+            .unwrap()
+    }
+
+    /// A gap of 2.1 m on the way, open at a margin of 1 m and not at 1.75: in a long wall it
+    /// is taken (the way round is far), between two rocks alone it is not (the way round is
+    /// short), and the path keeps the margin either way.
+    #[test]
+    fn the_preferred_path_takes_a_narrow_gap_only_where_it_saves_much() {
+        let (a, b) = (Vec2::new(0.0, 0.0), Vec2::new(30.0, 0.0));
+        let rocks = [circle(15.0, 3.05, 2.0), circle(15.0, -3.05, 2.0)];
+        let mut wall = rocks.to_vec();
+        for k in 1..12 {
+            let y = 3.05 + 3.9 * k as f64;
+            wall.push(circle(15.0, y, 2.0));
+            wall.push(circle(15.0, -y, 2.0));
+        }
+        let keep = 1.0 - 0.5 * std::f64::consts::FRAC_1_SQRT_2;
+        let through = preferred_path(&wall, a, &[b], 1.0, 0.75, 0.5).unwrap();
+        assert!(crossing(&through).abs() < 0.5, "{through:?}");
+        let round = preferred_path(&rocks, a, &[b], 1.0, 0.75, 0.5).unwrap();
+        assert!(crossing(&round).abs() > 5.0, "{round:?}");
+        // the hard margin alone takes the gap between the rocks too
+        let short = shortest_path(&rocks, a, &[b], 1.0, 0.5, &euclidean).unwrap();
+        assert!(crossing(&short).abs() < 0.5, "{short:?}");
+        for p in [&through, &round] {
+            for s in p.windows(2) {
+                assert!(sees(
+                    s[0],
+                    s[1],
+                    keep,
+                    if p == &through { &wall } else { &rocks }
+                ));
+            }
+        }
     }
 
     #[test]
