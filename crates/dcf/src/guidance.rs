@@ -15,7 +15,7 @@ use crate::heading_filter::HeadingFilter;
 use crate::nav_filter::NavFilter;
 use crate::params::{GuidanceParams, Law, SpeedCmd, YawLaw};
 use crate::robust::{self, RobustState};
-use crate::route::{PathFollower, preferred_path};
+use crate::route::{PathFollower, preferred_path, segment_foot};
 
 /// The point of a planned route the robust law steers toward, this far along it ahead of the
 /// vehicle \[m\].
@@ -44,18 +44,6 @@ pub const ROUTE_WIDEN_MAX: f64 = 2.0;
 /// the way-point, or half that way's length if more \[m\] (the law still reacts to every
 /// obstacle it senses).
 pub const ROUTE_REACH: f64 = 30.0;
-
-/// Distance from `p` to the segment `a`–`b`.
-fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
-    let d = b - a;
-    let l2 = d.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * t)).norm()
-}
 
 /// The route through the map to one way-point.
 #[derive(Debug, Clone)]
@@ -264,7 +252,10 @@ impl Guidance {
         let near: Vec<Obstacle> = self
             .map
             .iter()
-            .filter(|o| segment_distance(o.location(), x, x_wp) - o.bounding_radius() <= reach)
+            .filter(|o| {
+                let c = o.location();
+                (c - segment_foot(c, x, x_wp)).norm() - o.bounding_radius() <= reach
+            })
             .cloned()
             .collect();
         let planned = preferred_path(

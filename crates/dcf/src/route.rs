@@ -221,8 +221,8 @@ pub fn shortest_path(
 /// The way from `start` through `waypoints` that keeps `margin` and, where it costs little,
 /// `slack` more: the search's moves within `margin + slack` of an obstacle cost up to
 /// `1 + SLACK_COST` times their length (the nearer, the more), so a narrow gap is taken only
-/// where it saves more than that, and the path is pulled straight keeping `margin + slack` where it can and `margin`
-/// where it cannot. By length; `None` when a leg is closed.
+/// where it saves more than that, and the path is pulled straight keeping `margin + slack`
+/// where it can and `margin` where it cannot. By length; `None` when a leg is closed.
 pub fn preferred_path(
     obstacles: &[Obstacle],
     start: Vec2,
@@ -328,6 +328,18 @@ fn grid(
     (g, keep)
 }
 
+/// The point of the segment `a`–`b` nearest `p`.
+pub fn segment_foot(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
+    let d = b - a;
+    let l2 = d.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a + d * t
+}
+
 /// Where a vehicle is along a planned path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Along {
@@ -373,17 +385,7 @@ impl PathFollower {
                 ahead: self.path[0],
             };
         }
-        let foot_on = |k: usize| {
-            let (a, b) = (self.path[k], self.path[k + 1]);
-            let d = b - a;
-            let l2 = d.norm_squared();
-            let t = if l2 > 0.0 {
-                ((x - a).dot(&d) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            a + d * t
-        };
+        let foot_on = |k: usize| segment_foot(x, self.path[k], self.path[k + 1]);
         let last = (self.segment + SEARCH_AHEAD).min(n - 2);
         let (mut best, mut foot) = (self.segment, foot_on(self.segment));
         for k in self.segment + 1..=last {
@@ -495,38 +497,23 @@ mod tests {
         }
     }
 
+    /// Round a circle the path keeps the margin (less the cell's half-diagonal); a field too
+    /// wide for MAX_CELLS at the cell asked for (a rock 4 km away) is searched on coarser cells.
     #[test]
     fn the_shortest_path_keeps_the_margin_and_goes_round() {
-        let obs = [circle(15.0, 0.0, 5.0)];
-        let p = shortest_path(
-            &obs,
-            Vec2::new(0.0, 0.0),
-            &[Vec2::new(30.0, 0.0)],
-            1.5,
-            0.5,
-            &euclidean,
-        )
-        .unwrap();
-        assert!(p.len() > 2);
-        for s in p.windows(2) {
-            assert!(sees(
-                s[0],
-                s[1],
-                1.5 - 0.5 * std::f64::consts::FRAC_1_SQRT_2,
-                &obs
-            ));
+        let rock = circle(15.0, 0.0, 5.0);
+        let (a, b) = (Vec2::new(0.0, 0.0), [Vec2::new(30.0, 0.0)]);
+        // (the cell asked for, the cell searched: about 4 km / √MAX_CELLS in the wide field)
+        for (obs, cell, searched) in [
+            (vec![rock.clone()], 0.5, 0.5),
+            (vec![rock.clone(), circle(4000.0, 4000.0, 1.0)], 0.05, 4.1),
+        ] {
+            let p = shortest_path(&obs, a, &b, 1.5, cell, &euclidean).unwrap();
+            assert!(p.len() > 2, "{p:?}");
+            let keep = 1.5 - searched * std::f64::consts::FRAC_1_SQRT_2;
+            for s in p.windows(2) {
+                assert!(sees(s[0], s[1], keep, &obs));
+            }
         }
-        // a field too wide for MAX_CELLS at the cell asked for is searched on coarser cells
-        let far = [circle(15.0, 0.0, 5.0), circle(4000.0, 4000.0, 1.0)];
-        let q = shortest_path(
-            &far,
-            Vec2::new(0.0, 0.0),
-            &[Vec2::new(30.0, 0.0)],
-            1.5,
-            0.05,
-            &euclidean,
-        )
-        .unwrap();
-        assert!(q.len() > 2);
     }
 }
