@@ -27,8 +27,9 @@ pub const REPLAN_OFF: f64 = 1.5;
 pub const ROUTE_SLACK: f64 = 0.75;
 /// While a route is followed, the control functions' obstacle terms (eqs 11-16) weigh this
 /// much: the route already keeps clear of the obstacles, and the terms at full weight push the
-/// vehicle wide of it (dcf-sim, dense fields with a current and noise: 1.009 of the lower bound
-/// at 1, 0.987 at this weight, 0.993 at 0 with 20 % more runs under the margin).
+/// vehicle wide of it (dcf-sim, dense fields with a current and noise, the route's slack then a
+/// hard clearance: 1.009 of the lower bound at 1, 0.987 at this weight, 0.993 at 0 with 20 %
+/// more runs under the margin).
 pub const ROUTE_FIELD_WEIGHT: f64 = 0.5;
 /// The route's grid \[m\].
 pub const ROUTE_CELL: f64 = 0.5;
@@ -187,10 +188,11 @@ impl Guidance {
     }
 
     /// Obstacles known in advance, in the paper's frame (MOOS's GIVEN_OBSTACLE): the robust law
-    /// plans the shortest way to each way-point that keeps `margin` + `clearance_buffer` +
-    /// [`ROUTE_SLACK`] (and the navigation's uncertainty) from them (crate::route), and steers
+    /// plans the shortest way to each way-point that keeps `margin` + `clearance_buffer` (and the
+    /// navigation's uncertainty) from them and prefers [`ROUTE_SLACK`] more
+    /// (crate::route::preferred_path), and steers
     /// toward the point [`ROUTE_LOOK_AHEAD`] along it; it plans again when it is [`REPLAN_OFF`]
-    /// off the route, at a new way-point, or with a new map. The obstacles the law reacts to are
+    /// off the route, at a new way-point, with a new map, or wider at a local minimum. The obstacles the law reacts to are
     /// still the ones passed to each step (what is sensed). An empty map: no route.
     pub fn set_map(&mut self, obstacles: Vec<Obstacle>) {
         self.map = obstacles;
@@ -246,7 +248,6 @@ impl Guidance {
         let rp = &self.params.robust;
         let keep = rp.margin + uncertainty + rp.clearance_buffer + self.route_widened.1;
         let cell = ROUTE_CELL;
-        // with the slack where the field allows it, or else as near as the law's rays go
         // the obstacles near the way: within ROUTE_REACH, or half the way, of the straight line
         let reach = ROUTE_REACH.max(0.5 * (x_wp - x).norm());
         let near: Vec<Obstacle> = self
