@@ -1,6 +1,6 @@
 //! Guidance step time against the number of sensed obstacles; the robust step following a
 //! route through a map of them; and planning that route.
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use dcf::{Circle, Guidance, GuidanceParams, MeasuredState, Obstacle, Polygon, Vec2};
 use std::hint::black_box;
 
@@ -59,21 +59,32 @@ fn bench(c: &mut Criterion) {
         }
         group.finish();
     }
-    // The robust step with every obstacle also given as a map: after the first step has planned
-    // the route, each step follows it (the vehicle stays on it here, so no step plans again).
+    // The robust step with every obstacle also given as a map, following the route the first
+    // step planned, against the same step without a map: each measured step is the second one
+    // of a guidance cloned from one that has taken the first (so no sample reaches the stall
+    // time of the fixed state above, whose escape plans the route again, 0.4-13 ms).
     // (1000 obstacles close the 60 m square: no route)
     let mut group = c.benchmark_group("guidance_step_robust_map");
     for n in [1usize, 10, 100] {
         let obs = obstacles(n, true);
         group.throughput(Throughput::Elements(n as u64));
-        group.bench_with_input(BenchmarkId::from_parameter(n), &obs, |b, obs| {
+        for map in [false, true] {
             let mut g =
                 Guidance::new(GuidanceParams::robust(), vec![Vec2::new(100.0, 5.0)], 0.4).unwrap();
-            g.set_map(obs.clone());
+            if map {
+                g.set_map(obs.clone());
+            }
             g.step(&state, obs.iter(), std::iter::empty());
-            assert!(g.route().is_some(), "a route through {n} obstacles");
-            b.iter(|| black_box(g.step(black_box(&state), obs.iter(), std::iter::empty())))
-        });
+            assert_eq!(g.route().is_some(), map, "a route through {n} obstacles");
+            let id = BenchmarkId::new(if map { "route" } else { "none" }, n);
+            group.bench_with_input(id, &obs, |b, obs| {
+                b.iter_batched_ref(
+                    || g.clone(),
+                    |g| black_box(g.step(black_box(&state), obs.iter(), std::iter::empty())),
+                    BatchSize::SmallInput,
+                )
+            });
+        }
     }
     group.finish();
     // One plan across the 60 m square of obstacles, as the robust law makes it (0.5 m cells).
