@@ -89,11 +89,8 @@ pub fn free_port() -> u16 {
 }
 
 /// A fresh temporary folder for one test.
-pub fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("e2e-{name}-{}-{}", std::process::id(), free_port()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+pub fn temp_dir(name: &str) -> scratch::Scratch {
+    scratch::Scratch::new(&format!("e2e-{name}"))
 }
 
 /// The bench mission rewritten for a test: its own port and folder, the obstacle file by

@@ -68,7 +68,7 @@ struct Bench {
     launcher: Proc,
     rec: Recorder,
     mission: PathBuf,
-    dir: PathBuf,
+    dir: scratch::Scratch,
 }
 
 /// Starts the bench in a fresh folder, with `extra` lines in the front seat's block, ending at
@@ -93,7 +93,13 @@ impl Bench {
     async fn finish(
         self,
         limit: Duration,
-    ) -> (std::process::ExitStatus, String, Vec<Rec>, PathBuf, PathBuf) {
+    ) -> (
+        std::process::ExitStatus,
+        String,
+        Vec<Rec>,
+        PathBuf,
+        scratch::Scratch,
+    ) {
         let mut l = self.launcher;
         let (status, out) = tokio::task::spawn_blocking(move || {
             let s = l.wait_for(limit);

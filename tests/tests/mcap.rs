@@ -27,11 +27,14 @@ fn mcap_files(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
-/// The bench mission through the launcher, once for this file's tests: (mission, log).
+/// The bench mission through the launcher, once for this file's tests: (mission, log), in a
+/// folder of the build's own (a static is never dropped: a scratch folder would be left behind).
 fn bench_log() -> &'static (PathBuf, PathBuf) {
     static LOG: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     LOG.get_or_init(|| {
-        let dir = temp_dir("mcap-bench");
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("e2e-mcap-bench");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
         let mission = bench_mission(&dir, free_port(), |t| t);
         let mut l = launch_mission(&mission, &dir, "900", &[]);
         let status = l.wait_for(Duration::from_secs(120));

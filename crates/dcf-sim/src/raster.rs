@@ -218,8 +218,7 @@ mod tests {
 
     #[test]
     fn the_png_carries_its_text_with_no_system_font() {
-        let dir = std::env::temp_dir().join(format!("raster-text-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch::Scratch::new("raster-text");
         let path = dir.join("t.png");
         let mut r = Raster::new(300, 120);
         r.text(150.0, 40.0, 20.0, "middle", "x (east) [m]");
@@ -234,6 +233,5 @@ mod tests {
             "nothing elsewhere"
         );
         assert!(ink(&path, 10, 80, 32, 110) > 5, "the rotated label");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

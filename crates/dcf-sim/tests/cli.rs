@@ -9,9 +9,8 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_dcf-sim"))
 }
 
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("dcf-sim-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+fn tmpdir(name: &str) -> scratch::Scratch {
+    let d = scratch::Scratch::new(&format!("dcf-sim-test-{name}"));
     d
 }
 
@@ -78,7 +77,6 @@ fn run_writes_summary_trajectory_and_plots() {
         serde_json::from_str(&std::fs::read_to_string(out.join("r.json")).unwrap()).unwrap();
     assert_eq!(r["profile"], "robust");
     assert_eq!(r["runs"][0]["vehicles"][0]["reached"], true);
-    std::fs::remove_dir_all(&out).ok();
 }
 
 #[test]
@@ -103,7 +101,6 @@ fn bad_scenario_is_rejected_naming_the_field() {
     let err = String::from_utf8_lossy(&st.stderr);
     assert!(err.contains("vehicles[0].waypoints[0]"), "{err}");
     assert!(!out.join("s.json").exists());
-    std::fs::remove_dir_all(&out).ok();
 }
 
 fn field_of(json: &str) -> String {

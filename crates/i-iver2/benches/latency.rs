@@ -96,8 +96,7 @@ async fn main() {
     let port = server.local_addr().port();
     let _db = server.spawn();
 
-    let dir = std::env::temp_dir().join(format!("iver2-latency-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("iver2-latency");
     let pty = nix::pty::openpty(None, None).expect("openpty");
     let mut t = nix::sys::termios::tcgetattr(&pty.slave).unwrap();
     nix::sys::termios::cfmakeraw(&mut t);
@@ -226,5 +225,4 @@ async fn main() {
             "ratio_p99": l99 / b99,
         })
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -176,8 +176,7 @@ async fn every_line_iiver2_writes_is_a_sentence_of_the_spec_and_the_answers_reac
     .unwrap();
     let port = server.local_addr().port();
     let _db = server.spawn();
-    let dir = std::env::temp_dir().join(format!("iiver2-line-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("iiver2-line");
     let pty = nix::pty::openpty(None, None).unwrap();
     let slave = std::fs::read_link(format!("/proc/self/fd/{}", pty.slave.as_raw_fd())).unwrap();
     let link = dir.join("ttyIver2");
@@ -324,7 +323,6 @@ async fn every_line_iiver2_writes_is_a_sentence_of_the_spec_and_the_answers_reac
             .collect();
         assert!(during.is_empty(), "$OMS under {what}: {during:?}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 async fn latest_state(mail: &mut MailReceiver) -> Option<String> {

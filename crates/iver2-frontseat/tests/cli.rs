@@ -1,18 +1,14 @@
 //! The command line moos-launch relies on: --help offers --check, --check exits 0 or 2 with
 //! file:line and creates nothing, -e prints a block that checks.
 
-use std::path::PathBuf;
 use std::process::Command;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_iver2-frontseat"))
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("iver2-frontseat-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> scratch::Scratch {
+    scratch::Scratch::new(&format!("iver2-frontseat-cli-{name}"))
 }
 
 #[test]

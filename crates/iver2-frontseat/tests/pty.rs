@@ -18,11 +18,8 @@ use nix::unistd::Pid;
 const LAT0: f64 = 43.8253;
 const LON0: f64 = -70.3304;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("iver2-frontseat-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> scratch::Scratch {
+    scratch::Scratch::new(&format!("iver2-frontseat-{name}"))
 }
 
 /// The front seat running, with its stderr collected.

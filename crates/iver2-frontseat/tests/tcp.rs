@@ -3,7 +3,6 @@
 
 use std::io::{Read, Write};
 use std::net::TcpStream;
-use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -86,9 +85,7 @@ fn one_backseat_at_a_time_and_a_dropped_client() {
         .local_addr()
         .unwrap()
         .port();
-    let dir: PathBuf =
-        std::env::temp_dir().join(format!("iver2-frontseat-tcp-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("iver2-frontseat-tcp");
     let m = dir.join("m.moos");
     std::fs::write(
         &m,

@@ -478,8 +478,7 @@ mod tests {
 
     #[test]
     fn reads_dcf_sims_trajectory_by_vehicle() {
-        let dir = std::env::temp_dir().join(format!("mission-report-sim-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch::Scratch::new("mission-report-sim");
         let f = dir.join("t.csv");
         std::fs::write(
             &f,
@@ -501,7 +500,6 @@ mod tests {
         )
         .unwrap();
         assert!(read_sim_trajectory(&f).is_err());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
@@ -513,8 +511,7 @@ mod tests {
 
     #[test]
     fn trajectory_file_with_a_cut_last_line() {
-        let dir = std::env::temp_dir().join(format!("mission-report-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch::Scratch::new("mission-report");
         let f = dir.join("t.csv");
         std::fs::write(&f, "t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance\n1,0,0,90,0,0,3\n2,1,0,90,1,0,2\n3,2,").unwrap();
         assert_eq!(read_trajectory(&f).unwrap().len(), 2);
@@ -522,6 +519,5 @@ mod tests {
         assert!(read_trajectory(&f).is_err());
         std::fs::write(&f, "nope\n").unwrap();
         assert!(read_trajectory(&f).is_err());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -4,11 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn setup(name: &str, rows: &[(f64, f64)]) -> (PathBuf, PathBuf) {
-    let dir =
-        std::env::temp_dir().join(format!("mission-report-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+fn setup(name: &str, rows: &[(f64, f64)]) -> (scratch::Scratch, PathBuf) {
+    let dir = scratch::Scratch::new(&format!("mission-report-cli-{name}"));
     std::fs::write(
         dir.join("obs.txt"),
         "circle = x=5,y=2,radius=1,label=rock\n",
@@ -65,11 +62,11 @@ fn a_clean_run_passes_and_writes_its_files() {
 
 #[test]
 fn a_collision_or_a_missed_waypoint_fails() {
-    let (_, mission) = setup("hit", &[(0.0, 0.0), (5.0, 2.0), (10.0, 0.0)]);
+    let (_dir, mission) = setup("hit", &[(0.0, 0.0), (5.0, 2.0), (10.0, 0.0)]);
     let (code, out) = run(&mission);
     assert_eq!(code, Some(1), "{out}");
     assert!(out.contains("COLLISION"), "{out}");
-    let (_, mission) = setup("short", &[(0.0, 0.0), (2.0, 0.0)]);
+    let (_dir, mission) = setup("short", &[(0.0, 0.0), (2.0, 0.0)]);
     let (code, out) = run(&mission);
     assert_eq!(code, Some(1), "{out}");
     assert!(out.contains("reached   NO (0 of 2 way-points)"), "{out}");

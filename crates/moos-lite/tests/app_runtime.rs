@@ -58,8 +58,7 @@ async fn an_app_that_falls_behind_counts_the_mail_it_lost() {
     .unwrap()
     .spawn();
     let port = server.local_addr().port();
-    let dir = std::env::temp_dir().join(format!("app-runtime-{}-{port}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("app-runtime");
     let mission = dir.join("m.moos");
     std::fs::write(
         &mission,

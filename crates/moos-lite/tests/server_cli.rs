@@ -27,13 +27,14 @@ impl Drop for Db {
 }
 
 fn start(args: &[&str]) -> Db {
-    Db(Command::new(env!("CARGO_BIN_EXE_moosdb-lite"))
+    let child = Command::new(env!("CARGO_BIN_EXE_moosdb-lite"))
         .args(args)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
-        .unwrap())
+        .unwrap();
+    Db(child)
 }
 
 /// Joins as soon as the binary listens.
@@ -51,8 +52,7 @@ async fn join(port: u16, name: &str) -> moos_lite::wire::Message {
 #[tokio::test]
 async fn mission_file_sets_port_community_and_sigterm_stops_it() {
     let port = free_port();
-    let dir = std::env::temp_dir().join(format!("moosdb-lite-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("moosdb-lite-cli");
     let mission = dir.join("test.moos");
     std::fs::write(
         &mission,
@@ -80,14 +80,12 @@ async fn mission_file_sets_port_community_and_sigterm_stops_it() {
     }
     let s = exited.expect("moosdb-lite exits on SIGTERM");
     assert!(s.success(), "graceful exit: {s:?}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[tokio::test]
 async fn command_line_overrides_the_mission_file() {
     let port = free_port();
-    let dir = std::env::temp_dir().join(format!("moosdb-lite-cli2-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("moosdb-lite-cli2");
     let mission = dir.join("test.moos");
     std::fs::write(&mission, "ServerPort = 1\nCommunity = fromfile\n").unwrap();
     let _db = start(&[
@@ -97,7 +95,6 @@ async fn command_line_overrides_the_mission_file() {
     ]);
     let w = join(port, "probe").await;
     assert_eq!(w.community.as_ref(), b"fromcli");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -198,19 +195,38 @@ async fn listens_on_loopback_only_unless_moos_bind_says_otherwise() {
     assert_eq!(w.msg_type, MsgType::WELCOME);
 }
 
-/// Starts moosdb-lite with stderr in a file (RUST_LOG=info) and returns it with the file path.
-fn start_logged(args: &[&str], tag: &str) -> (Db, std::path::PathBuf) {
-    let log = std::env::temp_dir().join(format!("moosdb-lite-{tag}-{}.log", std::process::id()));
+/// A server's log file, in a folder of its own that lasts as long as this does (past the server).
+struct Log {
+    path: std::path::PathBuf,
+    _dir: scratch::Scratch,
+}
+
+impl AsRef<std::path::Path> for Log {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.path
+    }
+}
+
+/// Starts moosdb-lite with stderr in a file (RUST_LOG=info) and returns it with the file.
+fn start_logged(args: &[&str], tag: &str) -> (Db, Log) {
+    let dir = scratch::Scratch::new(&format!("moosdb-lite-{tag}"));
+    let log = dir.join("moosdb-lite.log");
     let file = std::fs::File::create(&log).unwrap();
-    let db = Db(Command::new(env!("CARGO_BIN_EXE_moosdb-lite"))
+    let child = Command::new(env!("CARGO_BIN_EXE_moosdb-lite"))
         .args(args)
         .env("RUST_LOG", "info")
         .env("NO_COLOR", "1")
         .stdout(Stdio::null())
         .stderr(file)
         .spawn()
-        .unwrap());
-    (db, log)
+        .unwrap();
+    (
+        Db(child),
+        Log {
+            path: log,
+            _dir: dir,
+        },
+    )
 }
 
 #[tokio::test]
@@ -259,7 +275,6 @@ async fn allow_list_closes_other_addresses_before_the_banner_and_logs_once() {
         "--allow=10.0.0.0/8,127.0.0.0/8",
     ]);
     assert_eq!(join(port2, "probe").await.msg_type, MsgType::WELCOME);
-    let _ = std::fs::remove_file(log);
 }
 
 #[test]
@@ -279,7 +294,7 @@ fn a_bad_allow_entry_is_a_usage_error() {
 }
 
 /// Starts moosdb-lite with `args`, its stderr kept, and waits until it listens on `port`.
-async fn start_listening(args: &[&str], port: u16) -> (Db, std::path::PathBuf) {
+async fn start_listening(args: &[&str], port: u16) -> (Db, Log) {
     let started = start_logged(args, &format!("listening-{port}"));
     let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
     for _ in 0..100 {
@@ -291,9 +306,8 @@ async fn start_listening(args: &[&str], port: u16) -> (Db, std::path::PathBuf) {
     panic!("moosdb-lite {args:?} never listened on {port}");
 }
 
-fn mission_with(name: &str, text: &str) -> (std::path::PathBuf, std::path::PathBuf) {
-    let dir = std::env::temp_dir().join(format!("moosdb-lite-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+fn mission_with(name: &str, text: &str) -> (scratch::Scratch, std::path::PathBuf) {
+    let dir = scratch::Scratch::new(&format!("moosdb-lite-{name}"));
     let mission = dir.join("mission.moos");
     std::fs::write(&mission, text).unwrap();
     (dir, mission)
@@ -302,7 +316,7 @@ fn mission_with(name: &str, text: &str) -> (std::path::PathBuf, std::path::PathB
 #[tokio::test]
 async fn pantlers_command_line_with_a_run_name_and_every_moosdb_flag_starts_it() {
     let port = free_port();
-    let (dir, mission) = mission_with(
+    let (_dir, mission) = mission_with(
         "pantler",
         &format!("ServerPort = {port}\nCommunity = alpha\n"),
     );
@@ -362,13 +376,12 @@ async fn pantlers_command_line_with_a_run_name_and_every_moosdb_flag_starts_it()
         assert!(said2.contains(flag), "`{flag}` in {said2}");
     }
     assert!(!said2.contains('\u{1b}'), "no colour codes: {said2}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[tokio::test]
 async fn the_db_block_of_the_mission_sets_what_the_globals_do_not() {
     let port = free_port();
-    let (dir, mission) = mission_with(
+    let (_dir, mission) = mission_with(
         "block",
         &format!(
             "ServerPort = {port}\nProcessConfig = MOOSDB\n{{\n  Community = fromblock\n  ClientTimeout = 0.5\n  WebServerPort = 9080\n}}\n"
@@ -395,7 +408,6 @@ async fn the_db_block_of_the_mission_sets_what_the_globals_do_not() {
     ] {
         assert!(said.contains(note), "`{note}` in {said}");
     }
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[tokio::test]
@@ -447,7 +459,6 @@ async fn response_reaches_each_client_in_its_timing_reply_and_the_event_log_reco
             .iter()
             .any(|l| l[2..] == ["REGISTER", "gps_instrument", "NAV_X@0.0"])
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]

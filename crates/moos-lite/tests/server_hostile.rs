@@ -52,6 +52,7 @@ struct Db {
     child: Child,
     port: u16,
     log: PathBuf,
+    _dir: scratch::Scratch,
 }
 
 impl Db {
@@ -59,10 +60,8 @@ impl Db {
     /// where slow steps of a loaded machine must not trip it.
     async fn start(tag: &str, max_clients: usize, silence: Duration) -> Db {
         let port = free_port();
-        let log = std::env::temp_dir().join(format!(
-            "moosdb-lite-hostile-{tag}-{}.log",
-            std::process::id()
-        ));
+        let dir = scratch::Scratch::new(&format!("moosdb-lite-hostile-{tag}"));
+        let log = dir.join("moosdb-lite.log");
         let file = std::fs::File::create(&log).unwrap();
         let child = Command::new(env!("CARGO_BIN_EXE_moosdb-lite"))
             .arg(format!("--moos_port={port}"))
@@ -75,7 +74,12 @@ impl Db {
             .stderr(file)
             .spawn()
             .unwrap();
-        let db = Db { child, port, log };
+        let db = Db {
+            child,
+            port,
+            log,
+            _dir: dir,
+        };
         for _ in 0..100 {
             if TcpStream::connect(db.addr()).await.is_ok() {
                 return db;

@@ -194,8 +194,7 @@ async fn main() {
         .local_addr()
         .unwrap()
         .port();
-    let dir = std::env::temp_dir().join(format!("live-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("live-bench");
     let mission = dir.join("bench.moos");
     std::fs::write(
         &mission,

@@ -20,8 +20,7 @@ fn example_block_and_interface_print_and_exit() {
 #[test]
 fn check_passes_a_good_block_and_names_the_line_of_a_bad_one() {
     let exe = env!("CARGO_BIN_EXE_pFoxglove");
-    let dir = std::env::temp_dir().join(format!("pfoxglove-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("pfoxglove-check");
     let write = |name: &str, block: &str| {
         let p = dir.join(name);
         std::fs::write(
@@ -50,5 +49,4 @@ fn check_passes_a_good_block_and_names_the_line_of_a_bad_one() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("bad.moos:7") && err.contains("bind"), "{err}");
-    let _ = std::fs::remove_dir_all(&dir);
 }

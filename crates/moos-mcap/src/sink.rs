@@ -272,9 +272,8 @@ mod tests {
     use super::*;
     use bytes::Bytes;
 
-    fn sink(name: &str, queue: usize) -> (Sink, PathBuf) {
-        let dir = std::env::temp_dir().join(format!("sink-{name}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+    fn sink(name: &str, queue: usize) -> (Sink, scratch::Scratch) {
+        let dir = scratch::Scratch::new(&format!("sink-{name}"));
         let path = dir.join("t.mcap");
         let opts = SinkOptions {
             queue,
@@ -297,18 +296,17 @@ mod tests {
 
     #[test]
     fn a_batch_beyond_the_bound_keeps_the_oldest_and_counts_the_rest() {
-        let (s, dir) = sink("bound", 10);
+        let (s, _dir) = sink("bound", 10);
         assert_eq!(s.push_batch(batch(25)), 10);
         assert_eq!(s.counters().dropped.load(Ordering::Relaxed), 15);
         let st = s.finish().unwrap();
         assert_eq!(st.messages, 10);
-        let _ = std::fs::remove_dir_all(dir);
     }
 
     #[test]
     fn single_pushes_up_to_the_bound_are_all_kept() {
         // the hand-off channel must not fill before the bound in messages does
-        let (s, dir) = sink("singles", 20_000);
+        let (s, _dir) = sink("singles", 20_000);
         let mut kept = 0;
         for (m, ns) in batch(20_000) {
             kept += s.push(m, ns) as usize;
@@ -316,6 +314,5 @@ mod tests {
         assert_eq!(kept, 20_000);
         assert_eq!(s.counters().dropped.load(Ordering::Relaxed), 0);
         assert_eq!(s.finish().unwrap().messages, 20_000);
-        let _ = std::fs::remove_dir_all(dir);
     }
 }

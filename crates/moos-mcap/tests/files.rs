@@ -4,7 +4,6 @@
 //! missing one fails the test.
 
 use std::io::Cursor;
-use std::path::PathBuf;
 use std::process::Command;
 
 use base64::Engine;
@@ -20,11 +19,8 @@ use serde_json::Value as Json;
 mod reference_readers;
 use reference_readers::{derived_checked, reference_read};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("moos-mcap-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn tmp(name: &str) -> scratch::Scratch {
+    scratch::Scratch::new(&format!("moos-mcap-{name}"))
 }
 
 fn msg(key: &str, v: Value, t: f64, src: &str) -> Message {

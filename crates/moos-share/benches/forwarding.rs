@@ -43,7 +43,6 @@ async fn client(name: &str, port: u16) -> (Client, MailReceiver) {
 }
 
 struct Pair {
-    _dir: PathBuf,
     _a: Proc,
     _b: Proc,
     poster: Client,
@@ -51,12 +50,13 @@ struct Pair {
     near: Option<MailReceiver>,
     names: Vec<String>,
     _keep: (ServerHandle, ServerHandle, Client, Client, MailReceiver),
+    /// (last: dropped after the processes that write in it)
+    _dir: scratch::Scratch,
 }
 
 /// Two communities joined by a share with `routes` routes of `X`.
 async fn pair(exe: &Path, routes: usize) -> Pair {
-    let dir = std::env::temp_dir().join(format!("share-bench-{}-{routes}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new(&format!("share-bench-{routes}"));
     let (db_a, port_a) = community("alpha").await;
     let (db_b, port_b) = community("bravo").await;
     let ports: Vec<u16> = (0..routes).map(|_| free_udp_port()).collect();

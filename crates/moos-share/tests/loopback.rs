@@ -4,7 +4,7 @@
 //! beside a good one does not stop it, and the summaries read as the reference writes them.
 //! Only 127.0.0.1 is used; every wait is bounded.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
@@ -17,9 +17,8 @@ const BIN: &str = env!("CARGO_BIN_EXE_pShareLite");
 mod common;
 use common::{Proc, community, free_udp_port};
 
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pshare-lite-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+fn dir(name: &str) -> scratch::Scratch {
+    let d = scratch::Scratch::new(&format!("pshare-lite-{name}"));
     d
 }
 

@@ -2,7 +2,7 @@
 //! navigation carries its noise while the trajectory file keeps the truth, and the sonar
 //! misses, mis-ranges and imagines contacts; all of it repeats with its seed.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use moos_lite::app::{AppContext, MoosApp, Outgoing};
 use moos_lite::mission::Mission;
@@ -12,9 +12,8 @@ use u_sim_auv::USimAuv;
 /// rock_a is 4 m east of (6, 0): the sonar (10 m) sees it from the start.
 const OBSTACLES: &str = "circle = x=10,y=0,radius=1,label=rock_a\n";
 
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("usimauv-water-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+fn dir(name: &str) -> scratch::Scratch {
+    let d = scratch::Scratch::new(&format!("usimauv-water-{name}"));
     std::fs::write(d.join("obstacles.txt"), OBSTACLES).unwrap();
     d
 }
@@ -155,12 +154,10 @@ fn navigation_noise_is_on_the_published_navigation_not_on_the_truth() {
         assert!((sd - sigma).abs() < 0.08 * sigma, "{name}: sd {sd}");
     }
     // the same seed, the same draws; another seed, others
-    let (mut again, mut actx) = start(&dir("nav-again"), body);
+    let (d_again, d_other) = (dir("nav-again"), dir("nav-other"));
+    let (mut again, mut actx) = start(&d_again, body);
     assert_eq!(doubles(&run(&mut again, &mut actx, 50), "NAV_X"), x[..50]);
-    let (mut other, mut octx) = start(
-        &dir("nav-other"),
-        "position_sigma = 0.3\n disturbance_seed = 10",
-    );
+    let (mut other, mut octx) = start(&d_other, "position_sigma = 0.3\n disturbance_seed = 10");
     assert_ne!(doubles(&run(&mut other, &mut octx, 50), "NAV_X"), x[..50]);
 }
 

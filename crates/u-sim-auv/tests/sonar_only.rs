@@ -2,7 +2,7 @@
 //! dynamics mode, from the NAV_X/NAV_Y/NAV_HEADING on the bus, and none once they are stale.
 //! First without the bus (the logic with its outbox), then on a live bus.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 use moos_lite::app::{AppArgs, AppContext, MoosApp, Outgoing, run_with_args};
@@ -16,9 +16,8 @@ use u_sim_auv::USimAuv;
 const OBSTACLES: &str =
     "circle = x=10,y=0,radius=1,label=rock_a\ncircle = x=22,y=0,radius=1,label=rock_b\n";
 
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("usimauv-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+fn dir(name: &str) -> scratch::Scratch {
+    let d = scratch::Scratch::new(&format!("usimauv-{name}"));
     std::fs::write(d.join("obstacles.txt"), OBSTACLES).unwrap();
     d
 }

@@ -98,5 +98,4 @@ fn main() {
         let _ = c.kill();
         let _ = c.wait();
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

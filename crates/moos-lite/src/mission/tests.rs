@@ -164,7 +164,7 @@ fn missing_block_names_the_file() {
 
 #[test]
 fn includes_are_read_relative_to_the_file() {
-    let dir = std::env::temp_dir().join(format!("moos-mission-test-{}", std::process::id()));
+    let dir = scratch::Scratch::new("moos-mission-test");
     std::fs::create_dir_all(dir.join("sub")).unwrap();
     std::fs::write(
         dir.join("sub/common.moos"),
@@ -191,13 +191,11 @@ fn includes_are_read_relative_to_the_file() {
         Mission::load(dir.join("absent.moos")),
         Err(MissionError::Io { .. })
     ));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn text_that_is_not_utf8_is_an_error_at_its_line() {
-    let dir = std::env::temp_dir().join(format!("moos-mission-utf8-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("moos-mission-utf8");
     std::fs::write(
         dir.join("bad.moos"),
         b"ServerPort = 9000\nCommunity = a\xffb\n",
@@ -216,7 +214,6 @@ fn text_that_is_not_utf8_is_an_error_at_its_line() {
     // In an included file, the error is at the included file's line.
     let e = Mission::load(dir.join("inc.moos")).unwrap_err().to_string();
     assert!(e.contains("bad.moos:2"), "{e}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
