@@ -12,8 +12,9 @@ then
 Each run is measured on uSimAUV's trajectory file (the simulated truth): arrival time from
 the first motion to the way-point's 1 m capture circle, least clearance to the obstacles, and
 the vehicle's total |change of yaw rate| per metre. With --current, each arrival is also set
-against the least time to the way-point in that current held steady (dcf-sim field --current:
-no run in a steady current can beat it; a varying one, --current-sigma, can a little).
+against the least time to the way-point from rest in that current held steady (dcf-sim field
+--current: no run in a steady current can beat it; a varying one, --current-sigma, can a little,
+and so can a run the current carried toward the way-point before its first motion).
 docs/guidance.md gives the figures.
 Python 3 standard library only.
 """

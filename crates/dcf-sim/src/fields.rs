@@ -695,6 +695,7 @@ pub fn export_field(
             margin,
             1.0,
             limits.v_max,
+            limits.a_max,
             c,
             0.25,
         )

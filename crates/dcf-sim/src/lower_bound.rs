@@ -17,12 +17,22 @@
 //!
 //! **In a steady current** `c` ([`current_bound`]) the vehicle's velocity over the ground is
 //! `c` plus its velocity through the water, at most `v` long: along a unit direction `d` it can
-//! make at best `c·d + √(v² − (c×d)²)` (crabbing so that its track is `d`). Those speeds make a
-//! norm of the plane (while `|c| < v`), in which straight lines are still the shortest ways, so
-//! the same grid search with each move costing its time, pulled straight, gives the least time
-//! to the last way-point's capture circle at full speed from the start: no acceleration and no
-//! turn are counted, so no run in that current can beat it (but by the grid's error). A current
-//! that varies (`--current-sigma`) can.
+//! make at best `g_v(d) = c·d + √(v² − (c×d)²)` (crabbing so that its track is `d`). Those speeds
+//! make a norm of the plane (while `|c| < v`), in which straight lines are still the shortest
+//! ways, so the same grid search with each move costing its time, pulled straight, gives `T*`,
+//! the least time to the last way-point's capture circle at full speed from the start.
+//!
+//! Starting from rest in the water, the surge speed is at most `s(t) = min(v, a·t)`, so along its
+//! track the vehicle makes at most `g_s(t)(d)`. A vehicle at full speed from the start could drive
+//! the same track (it keeps the same clearance) in no more time anywhere, and in the first `v/a`
+//! seconds in at most `∫ r(t) dt` for the `v/a` seconds the run took there, with
+//! `r(t) = max_d g_s(t)(d) / g_v(d)` (the most any direction gains): so every run takes at least
+//! `T* + ∫₀^min(v/a, T*) (1 − r(t)) dt`. Along the current `r` is `(c + s)/(c + v)` and the loss
+//! is `v²/(2a(v + c))`; in still water `v/(2a)`, as [`drive_time`] has it. The initial turn is
+//! not counted (surge and yaw are decoupled: a vehicle turns while it speeds up), so no run in
+//! that current can beat the bound (but by the grid's error). A current that varies
+//! (`--current-sigma`) can, and so can a vehicle the current has carried along its way before its
+//! first motion (the runs on the bus: their time starts at the first motion).
 
 use dcf::route::{euclidean, shortest_path};
 use dcf::{Limits, Obstacle, Vec2};
@@ -106,9 +116,10 @@ pub fn lower_bound(
     })
 }
 
-/// The least time from `start` through `waypoints` to the last one's capture circle at `v`
-/// through the water in the steady current `current` (x east, y north, m/s), keeping `margin`
-/// (see the module's text); `None` when no path keeps it or the current is as fast as `v`.
+/// The least time from rest at `start` through `waypoints` to the last one's capture circle,
+/// at speed limit `v` and acceleration limit `a` through the water, in the steady current
+/// `current` (x east, y north, m/s), keeping `margin` (see the module's text); `None` when no path
+/// keeps it or the current is as fast as `v`.
 #[allow(clippy::too_many_arguments)]
 pub fn current_bound(
     obstacles: &[Obstacle],
@@ -117,6 +128,7 @@ pub fn current_bound(
     margin: f64,
     capture_radius: f64,
     v: f64,
+    a: f64,
     current: Vec2,
     cell: f64,
 ) -> Option<f64> {
@@ -140,7 +152,40 @@ pub fn current_bound(
             t -= time(last * (capture_radius.min(n) / n));
         }
     }
-    t.is_finite().then_some(t.max(0.0))
+    let t = t.max(0.0);
+    (t.is_finite()).then(|| t + speeding_up_loss(v, a, current, t))
+}
+
+/// The least time a vehicle from rest in the water loses against one at speed limit `v` from
+/// the start, over its first `min(v/a, horizon)` seconds: `∫ (1 − r(t)) dt`, with `r(t)` the
+/// best ratio over directions of the ground speed at `min(v, a·t)` to the one at `v` (see the
+/// module's text), by the midpoint rule on 200 steps and 720 directions. `0` when `a` is not
+/// finite and positive.
+pub fn speeding_up_loss(v: f64, a: f64, current: Vec2, horizon: f64) -> f64 {
+    if !(a > 0.0 && a.is_finite() && v > 0.0) {
+        return 0.0;
+    }
+    let t1 = (v / a).min(horizon.max(0.0));
+    const STEPS: usize = 200;
+    const DIRECTIONS: usize = 720;
+    let dirs: Vec<(Vec2, f64)> = (0..DIRECTIONS)
+        .filter_map(|k| {
+            let th = k as f64 * std::f64::consts::TAU / DIRECTIONS as f64;
+            let d = Vec2::new(th.cos(), th.sin());
+            ground_speed(d, v, current).map(|g| (d, g))
+        })
+        .collect();
+    let dt = t1 / STEPS as f64;
+    (0..STEPS)
+        .map(|i| {
+            let s = (a * (i as f64 + 0.5) * dt).min(v);
+            let r = dirs
+                .iter()
+                .filter_map(|&(d, g)| ground_speed(d, s, current).map(|gs| gs / g))
+                .fold(0.0, f64::max);
+            (1.0 - r.min(1.0)) * dt
+        })
+        .sum()
 }
 
 #[cfg(test)]
@@ -154,22 +199,88 @@ mod tests {
     }
 
     /// Open water, a current along the way and across it: the time at the crabbed ground
-    /// speed, `29/(v + c)` and `29/√(v² − c²)`; the current at the vehicle's own speed across
-    /// the way closes it.
+    /// speed, `29/(v + c)` and `29/√(v² − c²)`, and the loss of speeding up from rest (along
+    /// the current `v²/(2a(v + c))`, in still water `v/(2a)`: the drive time of the still-water
+    /// bound); the current at the vehicle's own speed across the way closes it.
     #[test]
     fn a_steady_current_speeds_or_slows_the_straight_line() {
-        let (v, goal) = (1.5, [Vec2::new(30.0, 0.0)]);
-        let at = |c: Vec2| current_bound(&[], Vec2::zeros(), &goal, 1.0, 1.0, v, c, 0.25);
-        let along = at(Vec2::new(0.2, 0.0)).unwrap();
+        let (v, a, goal) = (1.5, 0.75, [Vec2::new(30.0, 0.0)]);
+        let at =
+            |c: Vec2, a: f64| current_bound(&[], Vec2::zeros(), &goal, 1.0, 1.0, v, a, c, 0.25);
+        let along = at(Vec2::new(0.2, 0.0), f64::INFINITY).unwrap();
         assert!((along - 29.0 / 1.7).abs() < 1e-9, "{along}");
-        let across = at(Vec2::new(0.0, 0.4)).unwrap();
+        let loss = at(Vec2::new(0.2, 0.0), a).unwrap() - along;
+        assert!((loss - v * v / (2.0 * a * 1.7)).abs() < 1e-4, "{loss}");
+        let across = at(Vec2::new(0.0, 0.4), f64::INFINITY).unwrap();
         assert!(
             (across - 29.0 / (v * v - 0.16f64).sqrt()).abs() < 1e-9,
             "{across}"
         );
-        let still = at(Vec2::zeros()).unwrap();
-        assert!((still - 29.0 / v).abs() < 1e-9, "{still}");
-        assert_eq!(at(Vec2::new(0.0, 1.5)), None);
+        // across the way the best direction to gain in is still along the current's own
+        let across_loss = at(Vec2::new(0.0, 0.4), a).unwrap() - across;
+        assert!(
+            (across_loss - v * v / (2.0 * a * 1.9)).abs() < 1e-3,
+            "{across_loss}"
+        );
+        let still = at(Vec2::zeros(), a).unwrap();
+        assert!((still - drive_time(29.0, v, a)).abs() < 1e-4, "{still}");
+        assert_eq!(at(Vec2::new(0.0, 1.5), a), None);
+    }
+
+    /// The bound holds against the vehicle itself: auv-sim's dynamics (eqs 17-18, the robust
+    /// profile's limits) driven at full speed command from rest in the water, straight along the
+    /// current, across it and against it, reach the capture circle no sooner than the bound, and
+    /// within a few tenths of a second of it (the surge lag's own shape).
+    #[test]
+    fn no_run_of_the_vehicle_from_rest_beats_the_bound() {
+        let limits = dcf::GuidanceParams::robust().limits;
+        let goal = Vec2::new(40.0, 0.0);
+        for c in [
+            Vec2::new(0.3, 0.0),
+            Vec2::new(0.0, 0.3),
+            Vec2::new(-0.3, 0.0),
+            Vec2::zeros(),
+        ] {
+            let bound = current_bound(
+                &[],
+                Vec2::zeros(),
+                &[goal],
+                1.0,
+                1.0,
+                limits.v_max,
+                limits.a_max,
+                c,
+                0.25,
+            )
+            .unwrap();
+            // crab so that the track points at the goal (paper frame: radians from east,
+            // counter-clockwise), for the speed the vehicle has or half its limit
+            let p = auv_sim::DynamicsParams::default();
+            let dt = 0.01;
+            let sim = auv_sim::Vehicle::new(&p, dt).unwrap();
+            let crab = |x: Vec2, u: f64| {
+                let to = (goal - x).normalize();
+                let across = (to.x * c.y - to.y * c.x) / u;
+                to.y.atan2(to.x) - across.clamp(-1.0, 1.0).asin()
+            };
+            let mut st =
+                auv_sim::VehicleState::at_rest(Vec2::zeros(), crab(Vec2::zeros(), limits.v_max));
+            let mut t = 0.0;
+            while (st.position - goal).norm() > 1.0 {
+                let u = st.surge.y.max(0.5 * limits.v_max);
+                let w = auv_sim::heading::heading_control(
+                    2.0,
+                    crab(st.position, u),
+                    st.heading,
+                    limits.w_max,
+                );
+                st = sim.step_in_current(&st, limits.v_max, w, c);
+                t += dt;
+                assert!(t < 2.0 * bound, "{c:?}: {t} s");
+            }
+            assert!(t >= bound - 0.02, "{c:?}: {t} s against the bound {bound}");
+            assert!(t <= bound + 0.6, "{c:?}: {t} s against the bound {bound}");
+        }
     }
 
     /// A wall across the way, open at both ends, in a current across and against the way: the
@@ -194,7 +305,7 @@ mod tests {
             0.25,
         )
         .unwrap();
-        let t = current_bound(&wall, start, &goal, 1.0, 1.0, v, c, 0.25).unwrap();
+        let t = current_bound(&wall, start, &goal, 1.0, 1.0, v, f64::INFINITY, c, 0.25).unwrap();
         let along = |pts: &[Vec2]| {
             let mut t = 0.0;
             for w in pts.windows(2) {

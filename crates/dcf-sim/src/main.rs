@@ -105,7 +105,7 @@ enum Cmd {
         #[arg(long, default_value_t = 1.0)]
         margin: f64,
         /// A steady water current, east and north [m/s]: each field's JSON also gives the least
-        /// time to its way-point in it (t_current_bound).
+        /// time to its way-point from rest in it (t_current_bound).
         #[arg(long, value_delimiter = ',', value_name = "EAST,NORTH")]
         current: Vec<f64>,
         #[arg(long)]
