@@ -139,13 +139,12 @@ fn leg(
                 (1, 2) => Some([(ci, cj + dj / 2), (ci + di, cj + dj / 2)]),
                 _ => None,
             };
-            if let Some(cells) = passed {
-                if cells
+            if let Some(cells) = passed
+                && cells
                     .iter()
                     .any(|&(i, j)| !g.free[id(i as usize, j as usize)])
-                {
-                    continue;
-                }
+            {
+                continue;
             }
             let mut step = cost(Vec2::new(di as f64, dj as f64) * g.cell);
             if g.slack > 0.0 {
