@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz, crates/moos-share/fuzz and
-# crates/moos-live/fuzz, cargo-fuzz's layout) for a few seconds (FUZZ_SECONDS, default 10), one process and one thread
-# each, starting from the committed seeds: moos-lite's are built from the wire vectors
-# (scripts/fuzz-corpus.py), iver2's are sentences written by hand, moos-share's are the C++
-# pShare's datagrams and damaged copies, moos-live's are viewers' posts and requests written by
-# hand. .ci/run runs it with FUZZ_SECONDS=5 after the suite.
+# Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz, crates/moos-share/fuzz,
+# crates/moos-live/fuzz and crates/dcf-moos/fuzz, cargo-fuzz's layout) for a few seconds
+# (FUZZ_SECONDS, default 10), one process and one thread each, starting from the committed
+# seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py), iver2's are
+# sentences written by hand, moos-share's are the C++ pShare's datagrams and damaged copies,
+# moos-live's are viewers' posts and requests written by hand, dcf-moos's are contact strings and
+# obstacle files written by hand. It is not part of CI (.ci/run says why): run it before a change
+# to a codec or a parser lands.
 #
 #   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
 #   FUZZ_SECONDS=180 FUZZ_RELEASE=1 bash scripts/fuzz-smoke.sh decode_packet
@@ -24,7 +26,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${FUZZ_SECONDS:-10}"
-all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram parse_payload parse_request)
+all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram parse_payload parse_request parse_contact)
 # the crate whose fuzz/ directory holds a target
 crate_of() {
     case "$1" in
@@ -32,6 +34,7 @@ crate_of() {
         parse_sentence) echo iver2 ;;
         decode_datagram) echo moos-share ;;
         parse_payload | parse_request) echo moos-live ;;
+        parse_contact) echo dcf-moos ;;
         *) return 1 ;;
     esac
 }

@@ -29,10 +29,27 @@ fn expires_of(extras: &[(String, String)]) -> Result<Option<f64>, KvError> {
     }
 }
 
-/// Reads a contact string. Polygons must be convex (either orientation).
+/// The farthest an obstacle's coordinates or radius may reach \[m\]: 10 000 km, a quarter of
+/// the Earth's circumference from the origin. Beyond it a contact is an error, not an obstacle:
+/// no sonar sees that far, and squares of such values overflow to infinity in the geometry.
+pub const MAX_EXTENT: f64 = 1.0e7;
+
+fn within_extent(what: &str, values: &[f64]) -> Result<(), KvError> {
+    match values.iter().find(|v| v.abs() > MAX_EXTENT) {
+        Some(v) => Err(KvError::Invalid(format!(
+            "{what}: {v} is beyond {MAX_EXTENT:e} m"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Reads a contact string. Polygons must be convex (either orientation); coordinates and radii
+/// are at most [`MAX_EXTENT`].
 pub fn parse_contact(s: &str) -> Result<ContactSpec, KvError> {
     if s.to_ascii_lowercase().contains("pts=") {
         let p = XYPolygon::parse(s)?;
+        let flat: Vec<f64> = p.pts.iter().flat_map(|&(x, y)| [x, y]).collect();
+        within_extent("polygon", &flat)?;
         let vertices: Vec<Vec2> = p.pts.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
         let poly = Polygon::new(vertices).map_err(|e| KvError::Invalid(format!("polygon: {e}")))?;
         Ok(ContactSpec {
@@ -42,6 +59,7 @@ pub fn parse_contact(s: &str) -> Result<ContactSpec, KvError> {
         })
     } else {
         let c = XYCircle::parse(s)?;
+        within_extent("circle", &[c.x, c.y, c.radius])?;
         let circle = Circle::new(Vec2::new(c.x, c.y), c.radius)
             .map_err(|e| KvError::Invalid(format!("circle: {e}")))?;
         Ok(ContactSpec {
@@ -130,6 +148,21 @@ mod tests {
             "garbage",
         ] {
             assert!(parse_contact(s).is_err(), "{s}");
+        }
+    }
+
+    /// Coordinates out to the extent are obstacles; beyond it (the fuzz target's first find:
+    /// `y=2.2e162`, whose square is infinite) they are errors that say so.
+    #[test]
+    fn coordinates_beyond_the_extent_are_errors() {
+        assert!(parse_contact("x=-1e7,y=1e7,radius=5").is_ok());
+        for s in [
+            "x=1,y=2.2e162,radius=0.5",
+            "x=1,y=2,radius=2e7",
+            "pts={0,0:1e8,0:0,1},label=far",
+        ] {
+            let e = parse_contact(s).unwrap_err().to_string();
+            assert!(e.contains("beyond"), "{s}: {e}");
         }
     }
 
