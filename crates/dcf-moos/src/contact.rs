@@ -36,15 +36,17 @@ pub const MAX_EXTENT: f64 = 1.0e7;
 
 fn within_extent(what: &str, values: &[f64]) -> Result<(), KvError> {
     match values.iter().find(|v| v.abs() > MAX_EXTENT) {
-        Some(v) => Err(KvError::Invalid(format!(
-            "{what}: {v} is beyond {MAX_EXTENT:e} m"
-        ))),
+        Some(&value) => Err(KvError::OutOfRange {
+            what: format!("{what} (m)"),
+            value,
+            max: MAX_EXTENT,
+        }),
         None => Ok(()),
     }
 }
 
 /// Reads a contact string. Polygons must be convex (either orientation); coordinates and radii
-/// are at most [`MAX_EXTENT`].
+/// are at most [`MAX_EXTENT`] (beyond it, [`KvError::OutOfRange`]).
 pub fn parse_contact(s: &str) -> Result<ContactSpec, KvError> {
     if s.to_ascii_lowercase().contains("pts=") {
         let p = XYPolygon::parse(s)?;

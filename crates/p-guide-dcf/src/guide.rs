@@ -10,13 +10,13 @@ use dcf_moos::nav::{
 };
 use dcf_moos::parse_contact;
 use moos_lite::app::AppContext;
-use moos_lite::ivp::{NodeReport, XYPoint, XYSegList};
+use moos_lite::ivp::{KvError, NodeReport, XYPoint, XYSegList};
 use moos_lite::wire::{DataType, Message};
 
 use crate::config::{GuideConfig, parse_waypoints};
 
 /// Positions beyond this many metres from the origin are absurd input.
-const MAX_ABS_POSITION: f64 = 1.0e7;
+const MAX_ABS_POSITION: f64 = dcf_moos::contact::MAX_EXTENT;
 const MAX_ABS_SPEED: f64 = 50.0;
 const MAX_ABS_YAW_RATE_DEG: f64 = 720.0;
 /// What pGuideDCF subscribes to at every connection (DCF_WPT_INDEX only while resuming).
@@ -222,15 +222,6 @@ pub struct GuideCore {
     last_mail: Option<(&'static str, f64)>,
 }
 
-/// Whether every coordinate (and radius) of an obstacle is within ±[`MAX_ABS_POSITION`].
-fn obstacle_in_range(o: &Obstacle) -> bool {
-    let ok = |v: f64| v.is_finite() && v.abs() <= MAX_ABS_POSITION;
-    match o {
-        Obstacle::Circle(c) => ok(c.center.x) && ok(c.center.y) && ok(c.radius),
-        Obstacle::Polygon(p) => p.vertices().iter().all(|v| ok(v.x) && ok(v.y)),
-    }
-}
-
 fn stop_heading(nav: &Nav) -> f64 {
     nav.heading_deg.map(|s| s.value).unwrap_or(0.0)
 }
@@ -422,11 +413,11 @@ impl GuideCore {
                     ));
                     return;
                 }
+                // (parse_contact refuses coordinates beyond ±MAX_EXTENT, the NAV_* bound here too)
                 match parse_contact(&m.sval_str()) {
-                    Ok(c) if !obstacle_in_range(&c.obstacle) => ctx.run_warning(format!(
-                        "{} rejected: beyond ±{MAX_ABS_POSITION} m",
-                        m.key_str()
-                    )),
+                    Err(e @ KvError::OutOfRange { .. }) => {
+                        ctx.run_warning(format!("{} rejected: {e}", m.key_str()))
+                    }
                     Ok(c) => {
                         let label = c.label.unwrap_or_else(|| {
                             self.anon += 1;

@@ -15,6 +15,9 @@ pub enum KvError {
     BadPoints(String),
     #[error("{0}")]
     Invalid(String),
+    /// A finite number beyond what the reader allows (e.g. a coordinate beyond ±1e7 m).
+    #[error("{what}: {value} is beyond ±{max:e}")]
+    OutOfRange { what: String, value: f64, max: f64 },
 }
 
 /// Splits `a=1,pts={1,2:3,4},label=x` into pairs. Keys are trimmed; values are trimmed.
