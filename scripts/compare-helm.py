@@ -11,7 +11,9 @@ then
 
 Each run is measured on uSimAUV's trajectory file (the simulated truth): arrival time from
 the first motion to the way-point's 1 m capture circle, least clearance to the obstacles, and
-the vehicle's total |change of yaw rate| per metre. With --current, each arrival is also set
+the vehicle's total |change of yaw rate| per metre, and how far the current carried the vehicle
+toward the way-point before its first motion (a guidance that starts later gets a longer head
+start, which the arrival time does not see). With --current, each arrival is also set
 against the least time to the way-point from rest in that current held steady (dcf-sim field
 --current: no run in a steady current can beat it; a varying one, --current-sigma, can a little,
 and so can a run the current carried toward the way-point before its first motion).
@@ -225,6 +227,14 @@ def measure(csv_path, goal, capture=1.0):
                 continue
             rows.append([float(p[ix[k]]) for k in ("t", "x", "y", "speed", "yaw_rate_deg_s", "clearance")])
     t0 = next((r[0] for r in rows if r[3] > 0.05), None)
+    # how far the current carried the vehicle toward the way-point before its first motion (the
+    # time starts there): a head start that a guidance starting later gets more of
+    drift = None
+    if rows and t0 is not None:
+        first = next(r for r in rows if r[0] >= t0)
+        to = (goal[0] - rows[0][1], goal[1] - rows[0][2])
+        n = math.hypot(*to) or 1.0
+        drift = ((first[1] - rows[0][1]) * to[0] + (first[2] - rows[0][2]) * to[1]) / n
     t_arrive, clear, yaw_change, length = None, math.inf, 0.0, 0.0
     prev, sign, weaves = None, 0, 0
     for r in rows:
@@ -248,6 +258,7 @@ def measure(csv_path, goal, capture=1.0):
         "yaw_change_per_m": yaw_change / max(length, 1e-9),
         "path_length": length,
         "yaw_sign_changes": weaves,
+        "start_drift": drift,
     }
 
 
@@ -320,6 +331,7 @@ def summarise(results, lower_bounds, current_bounds=None):
             "mean_t_over_current_bound": statistics.mean(ratio_c) if ratio_c else None,
             "mean_yaw_change_per_m": statistics.mean(r["yaw_change_per_m"] for r in runs if ok(r)) if reached else None,
             "mean_yaw_sign_changes": statistics.mean(r["yaw_sign_changes"] for r in runs if ok(r)) if reached else None,
+            "mean_start_drift": statistics.mean(d) if (d := [r["start_drift"] for r in runs if r.get("start_drift") is not None]) else None,
         })
     return table
 
@@ -406,8 +418,8 @@ def main():
           f"times over the fields every guidance reached on every pass, and over its clean runs of the "
           f"fields every guidance reached at least once; "
           f"{'uSimAUV disturbed: ' + water if water else 'no disturbance'}\n")
-    print("| guidance | reached | collisions | median least clearance | least clearance | mean arrival time | mean arrival time, clean runs | t / t_lower_bound | t / current bound | yaw-rate change per m | yaw-rate sign changes |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("| guidance | reached | collisions | median least clearance | least clearance | mean arrival time | mean arrival time, clean runs | t / t_lower_bound | t / current bound | yaw-rate change per m | yaw-rate sign changes | drift before the first motion |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     fmt = lambda x, f="{:.2f}": "–" if x is None else f.format(x)
     for row in table:
         print(f"| {row['guidance']} | {row['reached']}/{row['runs']} | {row['collided']} | "
@@ -416,7 +428,7 @@ def main():
               f"{fmt(row['mean_t_reach_on_clean_runs_of_those'], '{:.1f}')} s ({row['fields_each_reached_once']} fields) | "
               f"{fmt(row['mean_t_over_lower_bound'], '{:.3f}')} | {fmt(row['mean_t_over_current_bound'], '{:.3f}')} | "
               f"{fmt(row['mean_yaw_change_per_m'])} °/s | "
-              f"{fmt(row['mean_yaw_sign_changes'], '{:.1f}')} |")
+              f"{fmt(row['mean_yaw_sign_changes'], '{:.1f}')} | {fmt(row['mean_start_drift'])} m |")
     print(f"\nruns: {jsonl}; summary: {args.out / 'summary.json'}")
 
 
