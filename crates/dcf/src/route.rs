@@ -312,14 +312,15 @@ fn grid(
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let k = j * nx + i;
-                if slack > 0.0 {
+                // (a closed cell needs no more distances, unless the slack band wants its least)
+                if slack > 0.0 || g.free[k] {
                     let d = o.signed_distance(g.centre(i, j));
-                    g.clear[k] = g.clear[k].min(d as f32);
+                    if slack > 0.0 {
+                        g.clear[k] = g.clear[k].min(d as f32);
+                    }
                     if d < keep {
                         g.free[k] = false;
                     }
-                } else if g.free[k] && o.signed_distance(g.centre(i, j)) < keep {
-                    g.free[k] = false;
                 }
             }
         }
