@@ -425,19 +425,14 @@ impl GuideCore {
                         });
                         let full = |n: usize, has: bool| n >= MAX_OBSTACLES && !has;
                         if given && c.expires.is_none() {
-                            if full(self.given.len(), self.given.contains_key(&label)) {
+                            // every given label is in the map too: its bound bounds both
+                            if full(self.map.len(), self.map.contains_key(&label)) {
                                 ctx.run_warning(format!(
                                     "more than {MAX_OBSTACLES} given obstacles: ignored"
                                 ));
                                 return;
                             }
                             if self.map.get(&label) != Some(&c.obstacle) {
-                                if full(self.map.len(), self.map.contains_key(&label)) {
-                                    ctx.run_warning(format!(
-                                        "more than {MAX_OBSTACLES} given obstacles: ignored"
-                                    ));
-                                    return;
-                                }
                                 self.map.insert(label.clone(), c.obstacle.clone());
                                 self.map_dirty = true;
                             }
