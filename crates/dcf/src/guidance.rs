@@ -419,7 +419,8 @@ impl Guidance {
                     (state.position, 0.0)
                 };
                 let goal = self.route_goal(position, uncertainty, x_wp, elapsed);
-                self.robust.field_weight = if self.route().is_some() {
+                self.robust.on_route = self.route().is_some();
+                self.robust.field_weight = if self.robust.on_route {
                     ROUTE_FIELD_WEIGHT
                 } else {
                     1.0
