@@ -419,8 +419,7 @@ impl Guidance {
                     (state.position, 0.0)
                 };
                 let goal = self.route_goal(position, uncertainty, x_wp, elapsed);
-                self.robust.on_route = self.route().is_some();
-                self.robust.field_weight = if self.robust.on_route {
+                self.robust.field_weight = if self.route().is_some() {
                     ROUTE_FIELD_WEIGHT
                 } else {
                     1.0

@@ -22,10 +22,6 @@ const TURN_IN_PLACE: f64 = std::f64::consts::FRAC_PI_4;
 /// A current estimate below this \[m/s\] is still water: no crabbing and no drift in the rays.
 const STILL_WATER: f64 = 1e-3;
 
-/// On a route, a heading held while the preferred one is blocked (the search's hysteresis)
-/// moves toward the preferred one when it is more than this off it \[rad\].
-const HELD_ON_ROUTE: f64 = 15.0 * std::f64::consts::PI / 180.0;
-
 /// The turning arc of a large turn is checked at every this much of the turn \[rad\].
 const ARC_STEP: f64 = std::f64::consts::FRAC_PI_6;
 
@@ -59,9 +55,6 @@ pub struct RobustState {
     /// A factor on the obstacle terms set by the caller (crate::guidance's weight while it
     /// follows a route), 1 by default.
     pub field_weight: f64,
-    /// Whether the caller steers along a planned route (crate::guidance, with a map): its
-    /// corners turn the preferred heading at once.
-    pub on_route: bool,
 }
 
 impl Default for RobustState {
@@ -78,7 +71,6 @@ impl Default for RobustState {
             target: f64::NAN,
             gain: 1.0,
             field_weight: 1.0,
-            on_route: false,
         }
     }
 }
@@ -471,7 +463,6 @@ where
     // (the arcs shrink with the speed, and a turn becomes possible); one already within them
     // takes the choice without the arcs, as if it could turn on the spot.
     let prev_chosen = st.chosen;
-    let on_route = st.on_route;
     let choose = |arc: bool, side: &mut f64| -> (f64, bool) {
         let free = |a: f64| free_with(a, arc);
         let mut chosen = phi_p;
@@ -479,20 +470,15 @@ where
         let mut found = false;
         // Hysteresis: keep the previous admissible heading rather than jump to
         // another candidate of the search.
-        let mut creep = false;
         if best_free < need && prev_chosen.is_finite() && free(prev_chosen) >= need {
             chosen = prev_chosen;
             best_free = need;
-            creep = on_route && wrap(phi_p - prev_chosen).abs() > HELD_ON_ROUTE;
         }
         // Return to the preferred heading at most one search step per sample: a ray that grazes an
         // obstacle's edge is free at one sample and blocked at the next, and jumping back and forth
-        // would make the yaw command chatter at the sample rate. On a route, a heading held far
-        // from a blocked preferred one moves toward it the same way, as far as it stays free:
-        // past a corner of the route the preferred heading turns at once, and the held heading
-        // would otherwise carry the vehicle on beyond the corner.
+        // would make the yaw command chatter at the sample rate.
         if best_free >= need && prev_chosen.is_finite() {
-            let back = wrap(if creep { phi_p } else { chosen } - prev_chosen);
+            let back = wrap(chosen - prev_chosen);
             if back.abs() > rp.heading_step {
                 let a = prev_chosen + rp.heading_step.copysign(back);
                 if free(a) >= need {
@@ -784,50 +770,6 @@ mod tests {
             "aware {}°, blind {}°",
             aware.to_degrees(),
             blind.to_degrees()
-        );
-    }
-
-    #[test]
-    fn on_a_route_a_held_heading_moves_toward_the_blocked_preferred_one() {
-        let p = GuidanceParams::robust();
-        // heading east, a rock 5 m ahead blocks the way-point's bearing; the previous sample
-        // chose 50° to the right of it, which is still free
-        let rocks = [rock(5.0, 0.0, 1.0)];
-        let held = (-50f64).to_radians();
-        let chosen = |on_route: bool| {
-            let mut st = RobustState {
-                chosen: held,
-                target: held,
-                on_route,
-                ..RobustState::default()
-            };
-            let cmd = step(
-                &p,
-                &mut st,
-                p.dt,
-                Vec2::zeros(),
-                0.0,
-                0.0,
-                1.0,
-                Vec2::new(30.0, 0.0),
-                Vec2::zeros(),
-                rocks.iter(),
-                std::iter::empty(),
-            );
-            cmd.heading
-        };
-        // off a route the held heading is kept until the preferred one is free again
-        assert!(
-            (chosen(false) - held).abs() < 1e-12,
-            "{}°",
-            chosen(false).to_degrees()
-        );
-        // on a route it moves one search step toward the preferred one
-        let step = chosen(true) - held;
-        assert!(
-            (step - p.robust.heading_step).abs() < 1e-12,
-            "{}°",
-            step.to_degrees()
         );
     }
 }
