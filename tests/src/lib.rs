@@ -282,10 +282,11 @@ pub async fn wait_mail(
         let ev = tokio::time::timeout_at(deadline, mail.recv())
             .await
             .ok()??;
-        if let moos_lite::client::Event::Mail(m) = ev {
-            if m.key.as_ref() == key.as_bytes() && want(&m) {
-                return Some(m);
-            }
+        if let moos_lite::client::Event::Mail(m) = ev
+            && m.key.as_ref() == key.as_bytes()
+            && want(&m)
+        {
+            return Some(m);
         }
     }
 }

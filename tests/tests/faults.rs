@@ -57,7 +57,7 @@ fn pid_of(launcher_output: &str, name: &str) -> Option<i32> {
                 .parse()
                 .ok()
         })
-        .last()
+        .next_back()
 }
 
 async fn wait_pid(l: &Proc, name: &str) -> i32 {

@@ -11,15 +11,15 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Duration;
+use tokio::sync::Mutex;
 
 use e2e_tests::{Proc, bin_dir, free_port, report, temp_dir, wait_for_port, wait_mail, workspace};
 use moos_lite::client::{Client, ClientConfig};
 use moos_mcap::reader::LogFile;
 
 /// One fleet at a time.
-static FLEET: Mutex<()> = Mutex::new(());
+static FLEET: Mutex<()> = Mutex::const_new(());
 
 const VEHICLES: [&str; 4] = ["alpha", "bravo", "charlie", "delta"];
 
@@ -147,8 +147,11 @@ fn server_port(mission: &Path) -> u16 {
         .unwrap()
 }
 
+/// A trajectory's rows.
+type Track = Vec<(f64, f64, f64)>;
+
 /// Each vehicle's trajectory, checked to be long enough.
-fn tracks(dir: &Path) -> Vec<(&'static str, Vec<(f64, f64, f64)>)> {
+fn tracks(dir: &Path) -> Vec<(&'static str, Track)> {
     VEHICLES
         .iter()
         .map(|v| {
@@ -160,7 +163,7 @@ fn tracks(dir: &Path) -> Vec<(&'static str, Vec<(f64, f64, f64)>)> {
 }
 
 /// No two vehicles closer than 2 m.
-fn assert_apart(tracks: &[(&str, Vec<(f64, f64, f64)>)]) {
+fn assert_apart(tracks: &[(&str, Track)]) {
     for i in 0..tracks.len() {
         for j in i + 1..tracks.len() {
             let ((a, ta), (b, tb)) = (&tracks[i], &tracks[j]);
@@ -184,7 +187,7 @@ fn vehicle_report(dir: &Path, v: &str) -> (bool, bool, serde_json::Value) {
 
 #[test]
 fn the_four_vehicle_study_runs_as_a_fleet_of_communities_through_a_lossy_link() {
-    let _one = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = FLEET.blocking_lock();
     let dir = temp_dir("fleet");
     // one outgoing datagram in five lost, each vehicle with its own draws
     let missions = fleet_missions(&dir, |name, text| match name {
@@ -301,14 +304,13 @@ fn the_four_vehicle_study_runs_as_a_fleet_of_communities_through_a_lossy_link() 
     // each vehicle's reports, by the MOOS time of their sending
     let mut sent: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for m in f.moos_messages().map(|(_, m)| m.unwrap()) {
-        if m.key_str() == "NODE_REPORT" {
-            if let Some(name) = m
+        if m.key_str() == "NODE_REPORT"
+            && let Some(name) = m
                 .sval_str()
                 .split(',')
                 .find_map(|kv| kv.trim().strip_prefix("NAME=").map(str::to_string))
-            {
-                sent.entry(name).or_default().push(m.time);
-            }
+        {
+            sent.entry(name).or_default().push(m.time);
         }
     }
     let names: BTreeSet<String> = sent.keys().cloned().collect();
@@ -364,7 +366,7 @@ fn share_pid(mission: &Path) -> i32 {
 /// keeping clear of the region it can be in.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_vehicle_cut_off_from_the_fleet_stops_and_the_others_keep_clear_of_it() {
-    let _one = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = FLEET.lock().await;
     let dir = temp_dir("fleet-cut");
     let missions = fleet_missions(&dir, |_, text| text);
     let alpha = dir.join("mission/fleet/alpha.moos");

@@ -7,8 +7,8 @@
 //! stamped when it wrote it), so the tests read the commands from there.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Duration;
+use tokio::sync::Mutex;
 
 use e2e_tests::recorder::{Rec, Recorder};
 use e2e_tests::{
@@ -16,7 +16,7 @@ use e2e_tests::{
 };
 
 /// One bench at a time: each runs six processes at warp 10 on a 2-core machine.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+static ONE_AT_A_TIME: Mutex<()> = Mutex::const_new(());
 
 const WARP: f64 = 10.0;
 
@@ -154,7 +154,7 @@ fn assert_arrived(mission: &Path, dir: &Path) -> serde_json::Value {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = ONE_AT_A_TIME.lock().await;
     let (status, out, recs, mission, dir) = start("hil", "", "600")
         .await
         .finish(Duration::from_secs(120))
@@ -186,7 +186,7 @@ async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn garbled_sentences_silence_and_a_dropped_link_and_still_it_arrives() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = ONE_AT_A_TIME.lock().await;
     let (status, out, recs, mission, dir) = start(
         "hil-faults",
         "  garble_fraction = 0.05\n  silence = at=25, for=5\n  drop_link = at=50, for=2\n",
@@ -279,7 +279,7 @@ fn checksum_ok(line: &str) -> bool {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_manual_override_mode_stops_the_commands_and_the_vehicle_obeys_the_front_seat() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = ONE_AT_A_TIME.lock().await;
     let (status, out, recs, _, _) = start("hil-manual", "  mode_change = at=30, mode=M\n", "45")
         .await
         .finish(Duration::from_secs(60))
@@ -328,7 +328,7 @@ async fn a_manual_override_mode_stops_the_commands_and_the_vehicle_obeys_the_fro
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn killing_the_helm_lets_the_front_seats_timeout_take_over() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = ONE_AT_A_TIME.lock().await;
     let bench = start("hil-kill", "", "60").await;
     // let it command for a while, then kill pGuideDCF as a crash would
     bench

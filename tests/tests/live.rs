@@ -442,10 +442,10 @@ async fn a_viewer_that_never_reads_holds_up_nobody_and_costs_bounded_memory() {
         while got < n && Instant::now() < deadline {
             if let Ok(Some(Event::Mail(m))) =
                 tokio::time::timeout(Duration::from_secs(5), mail.recv()).await
+                && m.key.as_ref() == b"X"
+                && m.dval >= 1.0
             {
-                if m.key.as_ref() == b"X" && m.dval >= 1.0 {
-                    got += 1;
-                }
+                got += 1;
             }
         }
     };

@@ -231,7 +231,8 @@ fn a_bad_mission_file_is_rejected_with_file_and_line() {
     let dir = temp_dir("bad");
     let port = free_port();
     let good = bench_mission(&dir, port, |t| t);
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, &str)> = vec![
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(&str, Edit, &str)> = vec![
         (
             "unterminated",
             Box::new(|t: String| {

@@ -83,6 +83,7 @@ pub fn ground_speed(d: Vec2, v: f64, c: Vec2) -> Option<f64> {
 
 /// The lower bound for a vehicle starting at `start` with compass heading `heading_deg`
 /// through `waypoints`, keeping `margin`; `None` when no path keeps it.
+#[allow(clippy::too_many_arguments)]
 pub fn lower_bound(
     obstacles: &[Obstacle],
     start: Vec2,

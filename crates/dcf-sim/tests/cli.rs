@@ -10,8 +10,7 @@ fn bin() -> Command {
 }
 
 fn tmpdir(name: &str) -> scratch::Scratch {
-    let d = scratch::Scratch::new(&format!("dcf-sim-test-{name}"));
-    d
+    scratch::Scratch::new(&format!("dcf-sim-test-{name}"))
 }
 
 #[test]

@@ -188,7 +188,7 @@ mod tests {
         let mut hits = 0;
         for o in &obstacles {
             for i in 0..12 {
-                let a = i as f64 * 0.5236 + 0.1;
+                let a = i as f64 * std::f64::consts::FRAC_PI_6 + 0.1;
                 let x = Vec2::new(2.0, 1.0) + Vec2::new(a.cos(), a.sin()) * 5.0;
                 for j in 0..18 {
                     let b = j as f64 * 0.349 + 0.05;

@@ -47,14 +47,8 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 fn print_fleet(f: &FleetSummary, sim: Option<&FleetSummary>) {
     println!(
-        "{:<10} {:>8} {:>9} {:>9} {:>10} {:>8}   {}",
-        "vehicle",
-        "reached",
-        "moves at",
-        "time",
-        "clearance",
-        "path",
-        "(MOOS s from its first row; m)"
+        "{:<10} {:>8} {:>9} {:>9} {:>10} {:>8}   (MOOS s from its first row; m)",
+        "vehicle", "reached", "moves at", "time", "clearance", "path"
     );
     let row = |src: &str, s: &mission_report::Summary| {
         println!(
@@ -69,10 +63,10 @@ fn print_fleet(f: &FleetSummary, sim: Option<&FleetSummary>) {
     };
     for (i, s) in f.vehicles.iter().enumerate() {
         row(&f.source, s);
-        if let Some(b) = sim {
-            if let Some(v) = b.vehicles.get(i) {
-                row(&b.source, v);
-            }
+        if let Some(b) = sim
+            && let Some(v) = b.vehicles.get(i)
+        {
+            row(&b.source, v);
         }
     }
     for x in std::iter::once(f).chain(sim) {

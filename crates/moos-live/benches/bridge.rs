@@ -78,17 +78,16 @@ async fn ws_subscribe(port: u16, poster: &Client) -> WsStream {
             continue;
         };
         let j: Json = serde_json::from_str(&t).unwrap();
-        if j["op"] == "advertise" {
-            if let Some(c) = j["channels"]
+        if j["op"] == "advertise"
+            && let Some(c) = j["channels"]
                 .as_array()
                 .unwrap()
                 .iter()
                 .find(|c| c["topic"] == "/X")
-            {
-                let sub = json!({"op":"subscribe","subscriptions":[{"id":1,"channelId":c["id"]}]});
-                ws.send(Ws::Text(sub.to_string().into())).await.unwrap();
-                return ws;
-            }
+        {
+            let sub = json!({"op":"subscribe","subscriptions":[{"id":1,"channelId":c["id"]}]});
+            ws.send(Ws::Text(sub.to_string().into())).await.unwrap();
+            return ws;
         }
     }
 }
@@ -138,10 +137,9 @@ async fn phase(
         while Instant::now() < end {
             if let Ok(Some(Event::Mail(m))) =
                 tokio::time::timeout(Duration::from_millis(50), mail.recv()).await
+                && m.dval > 0.0
             {
-                if m.dval > 0.0 {
-                    lat.push(unix_now() - m.dval);
-                }
+                lat.push(unix_now() - m.dval);
             }
         }
         lat

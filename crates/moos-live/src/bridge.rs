@@ -478,11 +478,11 @@ impl MoosApp for Foxglove {
         }
         if self.shared.scene_wanted.swap(false, Ordering::Relaxed) {
             let ns = self.log_ns();
-            if let Some((d, ch)) = &mut self.derived {
-                if let Some(x) = d.full_scene(ns) {
-                    ch[Topic::Scene as usize]
-                        .log_with_meta(x.json.as_bytes(), PartialMetadata::with_log_time(ns));
-                }
+            if let Some((d, ch)) = &mut self.derived
+                && let Some(x) = d.full_scene(ns)
+            {
+                ch[Topic::Scene as usize]
+                    .log_with_meta(x.json.as_bytes(), PartialMetadata::with_log_time(ns));
             }
         }
         if self.cfg.appcast_request {

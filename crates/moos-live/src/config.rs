@@ -87,13 +87,14 @@ impl LiveConfig {
             Some(e) if e.value.eq_ignore_ascii_case("off") => None,
             Some(e) => Some(addr(e)?),
         };
-        if let (Some(m), Some(e)) = (map_bind, block.get("map_bind")) {
-            if m == bind && bind.port() != 0 {
-                return Err(e.bad_value(
-                    "another port than bind's",
-                    "the page and the WebSocket need a port each",
-                ));
-            }
+        if let (Some(m), Some(e)) = (map_bind, block.get("map_bind"))
+            && m == bind
+            && bind.port() != 0
+        {
+            return Err(e.bad_value(
+                "another port than bind's",
+                "the page and the WebSocket need a port each",
+            ));
         }
         let mut include = patterns(block, "WildCardPattern");
         if include.is_empty() {

@@ -209,7 +209,7 @@ mod tests {
             parse_payload("X", br#"{"type":"D","value":"NaN"}"#),
             Err(PublishError::BadValue(_))
         ));
-        assert!(matches!(parse_payload("X", b"1e999"), Err(_)));
+        assert!(parse_payload("X", b"1e999").is_err());
         assert!(matches!(
             parse_payload("X", b"{"),
             Err(PublishError::Json(_))

@@ -191,8 +191,11 @@ pub fn entity_id(kind: &str, label: &str) -> String {
     format!("{kind}/{label}")
 }
 
+/// An obstacle's outline (its vertices, x and y in metres) and its label.
+pub type LabelledOutline = (Vec<(f64, f64)>, Option<String>);
+
 /// The outline of an obstacle string (circle or polygon, MOOS-IvP's spec), and its label.
-pub fn outline_of(spec: &str) -> Option<(Vec<(f64, f64)>, Option<String>)> {
+pub fn outline_of(spec: &str) -> Option<LabelledOutline> {
     if spec.to_ascii_lowercase().contains("pts=") {
         let p = XYPolygon::parse(spec).ok()?;
         (p.pts.len() >= 2 && p.pts.iter().all(|(x, y)| x.is_finite() && y.is_finite()))
@@ -296,10 +299,9 @@ impl Deriver {
         if self
             .last_full_scene_ns
             .is_none_or(|t| ns >= t + self.opts.scene_period_ns)
+            && let Some(d) = self.full_scene(ns)
         {
-            if let Some(d) = self.full_scene(ns) {
-                out.push(d);
-            }
+            out.push(d);
         }
     }
 
@@ -416,14 +418,13 @@ impl Deriver {
         );
         // an entity that holds until replaced, built again from the same string, is unchanged
         let spec = lasting.then(|| m.sval_str().into_owned());
-        if let Some(sp) = &spec {
-            if self
+        if let Some(sp) = &spec
+            && self
                 .entities
                 .values()
                 .any(|e| e.spec.as_deref() == Some(sp.as_str()))
-            {
-                return Vec::new();
-            }
+        {
+            return Vec::new();
         }
         let changed = self.scene_entity(m, ns);
         if let Some(sp) = spec {

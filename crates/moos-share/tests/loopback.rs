@@ -18,8 +18,7 @@ mod common;
 use common::{Proc, community, free_udp_port};
 
 fn dir(name: &str) -> scratch::Scratch {
-    let d = scratch::Scratch::new(&format!("pshare-lite-{name}"));
-    d
+    scratch::Scratch::new(&format!("pshare-lite-{name}"))
 }
 
 fn start_share(dir: &Path, community: &str, db_port: u16, block: &str) -> Proc {

@@ -511,9 +511,9 @@ impl GuideCore {
                     self.active = on;
                 }
             }
-            b"DCF_WPT_INDEX" => {
+            b"DCF_WPT_INDEX"
                 // Only the value on the bus from before this process started: resume there.
-                if self.resume_deadline.take().is_some() {
+                if self.resume_deadline.take().is_some() => {
                     ctx.unregister("DCF_WPT_INDEX");
                     let v = m.dval;
                     let valid = m.is_double()
@@ -533,7 +533,6 @@ impl GuideCore {
                         ));
                     }
                 }
-            }
             _ => {}
         }
     }
@@ -576,11 +575,11 @@ impl GuideCore {
             (None, Some((t0, phi0, _))) if now > t0 => wrap(phi - phi0) / (now - t0),
             _ => 0.0,
         };
-        if let Some((t0, _, v0)) = self.prev_tick {
-            if now > t0 {
-                let a_max = 2.0 * self.cfg.params.limits.a_max;
-                self.accel = ((speed - v0) / (now - t0)).clamp(-a_max, a_max);
-            }
+        if let Some((t0, _, v0)) = self.prev_tick
+            && now > t0
+        {
+            let a_max = 2.0 * self.cfg.params.limits.a_max;
+            self.accel = ((speed - v0) / (now - t0)).clamp(-a_max, a_max);
         }
         self.prev_tick = Some((now, phi, speed));
         Some(MeasuredState {

@@ -50,12 +50,12 @@ impl AppArgs {
             (None, None) => None,
         };
         let time_warp = m.get_one::<f64>("moos_time_warp").copied();
-        if let Some(w) = time_warp {
-            if !(w.is_finite() && w > 0.0) {
-                return Err(format!(
-                    "--moos_time_warp={w}: the warp must be a positive number"
-                ));
-            }
+        if let Some(w) = time_warp
+            && !(w.is_finite() && w > 0.0)
+        {
+            return Err(format!(
+                "--moos_time_warp={w}: the warp must be a positive number"
+            ));
         }
         Ok(AppArgs {
             mission: m.get_one::<PathBuf>("mission").cloned(),

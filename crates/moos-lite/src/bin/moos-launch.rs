@@ -253,7 +253,7 @@ async fn preflight(name: &str, exe: &Path, args: &[String]) -> Result<()> {
 /// Stops the children in two rounds: every app (last started first), then the MOOSDB, so no app
 /// loses its DB while it runs. Each round sends SIGTERM to all of its processes, then waits for
 /// each at most `grace` before killing it.
-async fn stop_all(children: &mut Vec<Running>, comms: &[Community], grace: Duration) {
+async fn stop_all(children: &mut [Running], comms: &[Community], grace: Duration) {
     let is_db = |r: &Running| {
         comms[r.comm]
             .plan
@@ -348,19 +348,17 @@ impl Community {
 async fn run(args: Args) -> Result<Outcome> {
     let until = match &args.until {
         Some(u) => {
-            let (k, v) = u
-                .split_once('=')
-                .ok_or_else(|| Usage("--until takes VAR=VALUE, e.g. --until DCF_COMPLETE=true"))?;
+            let (k, v) = u.split_once('=').ok_or(Usage(
+                "--until takes VAR=VALUE, e.g. --until DCF_COMPLETE=true",
+            ))?;
             Some((k.trim().to_string(), v.trim().to_string()))
         }
         None => None,
     };
-    if let Some(t) = args.timeout {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(
-                Usage("--timeout must be a positive number of seconds of MOOS time").into(),
-            );
-        }
+    if let Some(t) = args.timeout
+        && !(t.is_finite() && t > 0.0)
+    {
+        return Err(Usage("--timeout must be a positive number of seconds of MOOS time").into());
     }
     for (what, v) in [("--drain", args.drain), ("--stop-grace", args.stop_grace)] {
         if !(v.is_finite() && v >= 0.0) {
@@ -525,20 +523,21 @@ async fn run(args: Args) -> Result<Outcome> {
                     let Event::Mail(m) = ev else { continue };
                     let key = m.key_str().into_owned();
                     let Some(v) = m.value() else { continue };
-                    if watch.iter().any(|w| *w == key) {
+                    if watch.contains(&key) {
                         let s = show(&v);
                         if last.get(&key) != Some(&s) {
                             eprintln!("moos-launch: {label}{key} = {s}");
                             last.insert(key.clone(), s);
                         }
                     }
-                    if let Some((k, want)) = &until {
-                        if *k == key && value_matches(&v, want) {
-                            let _ = tx.send(ci).await;
-                            // one file: done, as before; several: go on printing --watch
-                            if !several || watch.is_empty() {
-                                return;
-                            }
+                    if let Some((k, want)) = &until
+                        && *k == key
+                        && value_matches(&v, want)
+                    {
+                        let _ = tx.send(ci).await;
+                        // one file: done, as before; several: go on printing --watch
+                        if !several || watch.is_empty() {
+                            return;
                         }
                     }
                 }

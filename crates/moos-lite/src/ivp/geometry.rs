@@ -39,8 +39,11 @@ fn extras_string(extras: &Extras) -> String {
     extras.iter().map(|(k, v)| format!(",{k}={v}")).collect()
 }
 
+/// The points, the label and the other fields of a polygon or seglist.
+type PointList = (Vec<(f64, f64)>, Option<String>, Extras);
+
 /// The fields shared by polygons and seglists: `pts=` (required), `label=`, and the rest.
-fn parse_point_list(s: &str) -> Result<(Vec<(f64, f64)>, Option<String>, Extras), KvError> {
+fn parse_point_list(s: &str) -> Result<PointList, KvError> {
     let mut pts = None;
     let mut label = None;
     let mut extras = Vec::new();
