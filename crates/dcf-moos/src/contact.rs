@@ -34,9 +34,9 @@ fn expires_of(extras: &[(String, String)]) -> Result<Option<f64>, KvError> {
 /// no sonar sees that far, and squares of such values overflow to infinity in the geometry.
 pub const MAX_EXTENT: f64 = 1.0e7;
 
-fn within_extent(what: &str, values: &[f64]) -> Result<(), KvError> {
-    match values.iter().find(|v| v.abs() > MAX_EXTENT) {
-        Some(&value) => Err(KvError::OutOfRange {
+fn within_extent(what: &str, values: impl IntoIterator<Item = f64>) -> Result<(), KvError> {
+    match values.into_iter().find(|v| v.abs() > MAX_EXTENT) {
+        Some(value) => Err(KvError::OutOfRange {
             what: format!("{what} (m)"),
             value,
             max: MAX_EXTENT,
@@ -50,8 +50,7 @@ fn within_extent(what: &str, values: &[f64]) -> Result<(), KvError> {
 pub fn parse_contact(s: &str) -> Result<ContactSpec, KvError> {
     if s.to_ascii_lowercase().contains("pts=") {
         let p = XYPolygon::parse(s)?;
-        let flat: Vec<f64> = p.pts.iter().flat_map(|&(x, y)| [x, y]).collect();
-        within_extent("polygon", &flat)?;
+        within_extent("polygon", p.pts.iter().flat_map(|&(x, y)| [x, y]))?;
         let vertices: Vec<Vec2> = p.pts.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
         let poly = Polygon::new(vertices).map_err(|e| KvError::Invalid(format!("polygon: {e}")))?;
         Ok(ContactSpec {
@@ -61,7 +60,7 @@ pub fn parse_contact(s: &str) -> Result<ContactSpec, KvError> {
         })
     } else {
         let c = XYCircle::parse(s)?;
-        within_extent("circle", &[c.x, c.y, c.radius])?;
+        within_extent("circle", [c.x, c.y, c.radius])?;
         let circle = Circle::new(Vec2::new(c.x, c.y), c.radius)
             .map_err(|e| KvError::Invalid(format!("circle: {e}")))?;
         Ok(ContactSpec {

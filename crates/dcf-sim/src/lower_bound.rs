@@ -154,7 +154,8 @@ pub fn current_bound(
         }
     }
     let t = t.max(0.0);
-    (t.is_finite()).then(|| t + speeding_up_loss(v, a, current, t))
+    t.is_finite()
+        .then(|| t + speeding_up_loss(v, a, current, t))
 }
 
 /// The least time a vehicle from rest in the water loses against one at speed limit `v` from
