@@ -168,16 +168,43 @@ fn to_alog_of_a_live_log_has_ploggers_header_with_the_real_date() {
         "LOGSTART in 20 columns: {}",
         lines[3]
     );
-    // every line's time has five decimals, in 15 columns
+    // every entry's time has five decimals, in 15 columns; the only lines that are not entries
+    // continue DB_VARSUMMARY's value (one line per variable), as in pLogger's files
+    let mut key = "";
+    let mut continued = 0;
     for l in &lines[5..] {
+        if !l.starts_with(|c: char| c.is_ascii_digit()) {
+            assert_eq!(key, "DB_VARSUMMARY", "a line that continues a value: {l}");
+            continued += 1;
+            continue;
+        }
         let t = l.split(' ').next().unwrap();
         assert_eq!(t.split('.').nth(1).map(str::len), Some(5), "{l}");
         assert!(l.len() > 16 && l.as_bytes()[15] == b' ', "{l}");
+        key = l.split_whitespace().nth(1).unwrap();
     }
-    // and it reads back
+    assert!(continued > 0, "DB_VARSUMMARY spans lines");
+    // and it reads back, every value as the log holds it
     let (h, e) = moos_mcap::alog::parse(&text).unwrap();
     assert_eq!(h.logstart, logstart);
     assert!(e.iter().any(|e| e.key == "DCF_COMPLETE"));
+    let logged: Vec<String> = LogFile::open(log)
+        .unwrap()
+        .moos_messages()
+        .map(|(_, m)| m.unwrap())
+        .filter(|m| m.key_str() == "DB_VARSUMMARY")
+        .map(|m| m.sval_str().into_owned())
+        .collect();
+    let read: Vec<String> = e
+        .iter()
+        .filter(|e| e.key == "DB_VARSUMMARY")
+        .map(|e| match &e.value {
+            moos_mcap::alog::AlogValue::String(s) => s.clone(),
+            v => panic!("{v:?}"),
+        })
+        .collect();
+    assert!(!logged.is_empty());
+    assert_eq!(read, logged);
 }
 
 #[test]

@@ -20,8 +20,15 @@
 //! with at most one decimal point, surrounding blanks allowed, no exponent — becomes a double,
 //! anything else a string. So a string `"12"` comes back as the double 12, and a non-finite
 //! double (written `NaN`, `inf`, `-inf`) comes back as a string. Binary data is written as
-//! `BINARY:<base64>` and comes back as that string. A newline or carriage return inside a
-//! string is written as a space (a line is a message).
+//! `BINARY:<base64>` and comes back as that string.
+//!
+//! A value may span lines: pLogger writes a string as it is, so a newline in it (the MOOSDB's
+//! `DB_VARSUMMARY` holds one per variable) starts a line of its own. Reading takes a line whose
+//! first field does not begin with a digit as the continuation of the value above, as the
+//! MOOS-IvP alog tools recognise it (`getNextRawALogEntry`, which then drops it; here it is
+//! kept). Writing keeps a newline where the next line reads back as a continuation, and writes a
+//! space instead where it would not (the next line would begin with a digit or `%%`). A carriage
+//! return is written as a space.
 
 use std::fmt::Write as _;
 
@@ -94,6 +101,32 @@ pub fn infer(value: &str) -> AlogValue {
     }
 }
 
+/// Whether a line (not a header line) begins an entry: its first field begins with a digit, the
+/// MOOS-IvP alog tools' test. Any other line continues the value of the entry above.
+fn begins_entry(line: &str) -> bool {
+    line.trim_start_matches([' ', '\t'])
+        .starts_with(|c: char| c.is_ascii_digit())
+}
+
+/// An entry whose value may still go on in the lines below.
+struct Open {
+    entry: Entry,
+    value: String,
+}
+
+impl Open {
+    fn close(mut self) -> Entry {
+        // Lines left empty at the end are blank lines of the file, not of the value; the value
+        // then ends with pLogger's one space.
+        while self.value.ends_with('\n') {
+            self.value.pop();
+        }
+        let v = self.value.strip_suffix(' ').unwrap_or(&self.value);
+        self.entry.value = infer(v);
+        self.entry
+    }
+}
+
 /// Parses a whole alog text.
 pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
     let mut h = Header {
@@ -103,9 +136,11 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
         logstart: f64::NAN,
     };
     let mut entries = Vec::new();
+    let mut open: Option<Open> = None;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.strip_suffix('\r').unwrap_or(raw);
         if let Some(rest) = line.strip_prefix("%%") {
+            entries.extend(open.take().map(Open::close));
             let rest = rest.trim_start();
             if let Some(v) = rest
                 .strip_prefix("LOG FILE:")
@@ -123,9 +158,26 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
             }
             continue;
         }
-        if line.trim().is_empty() {
+        if !begins_entry(line) {
+            match &mut open {
+                Some(o) => {
+                    o.value.push('\n');
+                    o.value.push_str(line);
+                }
+                None if line.trim().is_empty() => {}
+                None => {
+                    return Err(AlogError::Line {
+                        line: i + 1,
+                        what: format!(
+                            "`{}` is neither a header line (`%%`) nor an entry (time, key, source, value)",
+                            line.trim()
+                        ),
+                    });
+                }
+            }
             continue;
         }
+        entries.extend(open.take().map(Open::close));
         let mut rest = line.trim_start();
         let mut field = || {
             let end = rest.find([' ', '\t']).unwrap_or(rest.len());
@@ -136,8 +188,6 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
         let time_text = field().to_string();
         let key = field().to_string();
         let src_field = field().to_string();
-        // pLogger ends every value with one space
-        let value = rest.strip_suffix(' ').unwrap_or(rest).to_string();
         let rel_time: f64 = time_text.parse().map_err(|_| AlogError::Line {
             line: i + 1,
             what: format!("bad time `{time_text}`"),
@@ -152,15 +202,19 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
             Some((s, a)) => (s.to_string(), a.to_string()),
             None => (src_field, String::new()),
         };
-        entries.push(Entry {
-            time_text,
-            rel_time,
-            key,
-            src,
-            src_aux,
-            value: infer(&value),
+        open = Some(Open {
+            entry: Entry {
+                time_text,
+                rel_time,
+                key,
+                src,
+                src_aux,
+                value: AlogValue::String(String::new()),
+            },
+            value: rest.to_string(),
         });
     }
+    entries.extend(open.take().map(Open::close));
     if h.logstart.is_nan() {
         return Err(AlogError::NoLogstart);
     }
@@ -210,7 +264,26 @@ fn clean(s: &str) -> String {
     s.replace(['\n', '\r'], " ")
 }
 
-/// The text of a value in a line.
+/// A string value as a line holds it: a newline is kept where the line after it reads back as
+/// the value's continuation, and written as a space where the first text after it (past blanks
+/// and newlines) is a digit, or the line after it would begin with `%%`.
+fn multiline(s: &str) -> String {
+    let s = s.replace('\r', " ");
+    let mut out = String::with_capacity(s.len());
+    for (i, c) in s.char_indices() {
+        if c != '\n' {
+            out.push(c);
+            continue;
+        }
+        let after = &s[i + 1..];
+        let next = after.trim_start_matches([' ', '\t', '\n']).chars().next();
+        let continues = !after.starts_with("%%") && !next.is_some_and(|c| c.is_ascii_digit());
+        out.push(if continues { '\n' } else { ' ' });
+    }
+    out
+}
+
+/// The text of a value on one line (newlines as spaces), as `moos-mcap cat` shows it.
 pub fn value_text(m: &Message) -> String {
     match m.data_type {
         DataType::DOUBLE => {
@@ -249,7 +322,10 @@ pub fn write_line(out: &mut String, m: &Message, logstart: f64) {
         m.time - logstart,
         clean(&m.key_str()),
         clean(&src),
-        value_text(m)
+        match m.data_type {
+            DataType::STRING => multiline(&String::from_utf8_lossy(&m.sval)),
+            _ => value_text(m),
+        }
     );
 }
 
@@ -322,5 +398,85 @@ mod tests {
         }
         assert_eq!(out, PLOGGER);
         assert_eq!(logstart_text(1765897374.123456), "1765897374.123456");
+    }
+
+    /// The head of a log written by MOOS-IvP's bundled pLogger (`WildCardLogging = true`) on
+    /// the C++ MOOSDB: `DB_VARSUMMARY` is one line per variable, so its value spans lines, the
+    /// first of them on the entry's own line, and pLogger's one space ends the last.
+    const PLOGGER_VARSUMMARY: &str = include_str!("../tests/data/plogger_varsummary.alog");
+
+    #[test]
+    fn a_value_over_several_lines_is_one_entry_and_comes_back_byte_for_byte() {
+        let (h, e) = parse(PLOGGER_VARSUMMARY).unwrap();
+        let keys: Vec<&str> = e.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(
+            keys,
+            [
+                "DB_EVENT",
+                "DB_TIME",
+                "DB_UPTIME",
+                "DB_CLIENTS",
+                "DB_VARSUMMARY",
+                "DB_QOS",
+                "DB_RWSUMMARY",
+                "LOGGER_DIRECTORY"
+            ]
+        );
+        let AlogValue::String(summary) = &e[4].value else {
+            panic!("{:?}", e[4].value)
+        };
+        assert_eq!(summary.lines().count(), 8, "{summary}");
+        assert!(summary.starts_with("DB_CLIENTS           "), "{summary}");
+        assert!(
+            summary.ends_with("(write pending)      0.0 Hz ~  \n"),
+            "{summary:?}"
+        );
+        assert_eq!(e[5].rel_time, 0.11722);
+        let mut out = String::new();
+        write_header(&mut out, &h);
+        for x in &e {
+            write_line(&mut out, &x.to_message(&h, ""), h.logstart);
+        }
+        // pLogger pads a double's text; the shortest text that reads back is written instead
+        assert_eq!(
+            out,
+            PLOGGER_VARSUMMARY.replace("10.16152     ", "10.16152 ")
+        );
+    }
+
+    #[test]
+    fn a_line_that_is_neither_header_nor_entry_before_any_entry_is_named() {
+        let err = parse("%% LOGSTART 1\nNAV_X uSimAUV 3\n").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "line 2: `NAV_X uSimAUV 3` is neither a header line (`%%`) nor an entry (time, key, source, value)"
+        );
+        // blank lines between entries belong to no value
+        let (_, e) = parse("%% LOGSTART 1\n\n0.5 A s 12 \n\n\n1.0 B s x \n\n").unwrap();
+        assert_eq!(e[0].value, AlogValue::Double(12.0));
+        assert_eq!(e[1].value, AlogValue::String("x".into()));
+    }
+
+    proptest::proptest! {
+        /// Any string value reads back as written, but for what the format cannot hold: a
+        /// carriage return, a newline before a line that would read as an entry or a header
+        /// (both become spaces), and the value's leading blanks.
+        #[test]
+        fn a_string_value_reads_back(v in "[ a-z0-9%\n\r\t.:=,-]{0,40}") {
+            let mut m = Message::new(MsgType::NOTIFY, Bytes::from_static(b"KEY"));
+            m.data_type = DataType::STRING;
+            m.sval = Bytes::from(v.clone());
+            m.src = Bytes::from_static(b"src");
+            m.time = 10.5;
+            let mut text = String::from("%% LOGSTART 10\n");
+            write_line(&mut text, &m, 10.0);
+            write_line(&mut text, &m, 10.0);
+            let (_, e) = parse(&text).unwrap();
+            let kept = multiline(&v);
+            let expected = infer(kept.trim_start_matches([' ', '\t']));
+            proptest::prop_assert_eq!(e.len(), 2, "{:?}", text);
+            proptest::prop_assert_eq!(&e[0].value, &expected, "{:?}", text);
+            proptest::prop_assert_eq!(&e[1].value, &expected, "{:?}", text);
+        }
     }
 }
