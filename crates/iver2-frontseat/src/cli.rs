@@ -57,7 +57,7 @@ pub fn main() -> ExitCode {
     match run(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("{NAME}: {e:#}");
+            eprintln!("{NAME}: {}", moos_lite::app::error_text(e.as_ref()));
             match e.downcast_ref::<FrontSeatError>() {
                 Some(FrontSeatError::Link { .. } | FrontSeatError::Runtime(_)) => ExitCode::FAILURE,
                 _ => ExitCode::from(2),

@@ -233,7 +233,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("mission-report: {e:#}");
+            eprintln!("mission-report: {}", moos_lite::app::error_text(e.as_ref()));
             ExitCode::from(2)
         }
     }

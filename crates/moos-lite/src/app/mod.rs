@@ -13,6 +13,7 @@
 
 mod cli;
 mod context;
+mod error_text;
 mod held;
 pub mod log_count;
 mod runtime;
@@ -20,6 +21,7 @@ mod status;
 
 pub use cli::AppArgs;
 pub use context::{AppContext, Outgoing};
+pub use error_text::error_text;
 pub use runtime::{AppInfo, MoosApp, STANDARD_KEYS, run, run_with_args};
 pub use status::ProcessStats;
 

@@ -210,7 +210,7 @@ pub fn run_with_args<A: MoosApp>(args: AppArgs) -> ExitCode {
             ExitCode::from(2)
         }
         Err(RunError::Other(e)) => {
-            eprintln!("{}: {e:#}", info.name);
+            eprintln!("{}: {}", info.name, super::error_text(e.as_ref()));
             ExitCode::FAILURE
         }
     }

@@ -685,7 +685,10 @@ async fn supervise(children: &mut [Running], comms: &[Community], db_restarts: u
                     );
                     *r = new;
                 }
-                Err(e) => eprintln!("moos-launch: cannot restart the MOOSDB: {e:#}"),
+                Err(e) => eprintln!(
+                    "moos-launch: cannot restart the MOOSDB: {}",
+                    moos_lite::app::error_text(e.as_ref())
+                ),
             }
         }
     }
@@ -707,7 +710,10 @@ async fn main() -> ExitCode {
         Ok(Outcome::TimedOut) => ExitCode::from(1),
         Ok(Outcome::ConfigRefused) => ExitCode::from(2),
         Err(e) => {
-            eprintln!("moos-launch: error: {e:#}");
+            eprintln!(
+                "moos-launch: error: {}",
+                moos_lite::app::error_text(e.as_ref())
+            );
             let is_config = e.chain().any(|c| {
                 c.downcast_ref::<moos_lite::mission::MissionError>()
                     .is_some()

@@ -190,8 +190,7 @@ fn db_key<'a>(m: &'a Mission, run_name: &str, key: &str) -> Option<&'a Entry> {
 }
 
 fn mission_settings(path: &PathBuf, run_name: &str) -> Result<MissionSettings> {
-    let m =
-        Mission::load(path).with_context(|| format!("reading mission file {}", path.display()))?;
+    let m = Mission::load(path)?; // its errors name the file
     let key = |k: &str| db_key(&m, run_name, k);
     let port = match key("ServerPort") {
         Some(e) => Some(
@@ -423,7 +422,10 @@ async fn main() -> std::process::ExitCode {
     match serve(&args).await {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("moosdb-lite: error: {e:#}");
+            eprintln!(
+                "moosdb-lite: error: {}",
+                moos_lite::app::error_text(e.as_ref())
+            );
             // A bad mission file or argument is exit code 2, as for the apps and moos-launch.
             let config = e.chain().any(|c| {
                 c.downcast_ref::<moos_lite::mission::MissionError>()

@@ -120,7 +120,13 @@ enum Cmd {
 }
 
 fn open(p: &PathBuf) -> Result<LogFile> {
-    let f = LogFile::open(p).with_context(|| format!("reading {}", p.display()))?;
+    // an I/O error names the file itself
+    let f = match LogFile::open(p) {
+        Err(e @ moos_mcap::reader::ReadError::Magic) => {
+            return Err(anyhow::Error::new(e).context(p.display().to_string()));
+        }
+        r => r?,
+    };
     if let Some(d) = &f.damage {
         eprintln!(
             "moos-mcap: {}: {d}; read up to the last whole message (moos-mcap recover makes a complete file)",
@@ -134,7 +140,7 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("moos-mcap: {e:#}");
+            eprintln!("moos-mcap: {}", moos_lite::app::error_text(e.as_ref()));
             ExitCode::from(2)
         }
     }
@@ -153,7 +159,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } => cat(&file, &vars, &sources, start, end, json),
         Cmd::Recover { input, output } => {
             let f = open(&input)?;
-            let w = std::io::BufWriter::new(std::fs::File::create(&output)?);
+            let w = std::io::BufWriter::new(
+                std::fs::File::create(&output)
+                    .with_context(|| format!("writing {}", output.display()))?,
+            );
             let n = recover::rewrite(&f, w)?;
             println!(
                 "{}: {n} messages, {} channels{}",
@@ -477,7 +486,7 @@ fn to_alog(input: &PathBuf, output: &PathBuf) -> Result<ExitCode> {
     for m in &msgs {
         alog::write_line(&mut text, m, logstart);
     }
-    std::fs::write(output, text)?;
+    std::fs::write(output, text).with_context(|| format!("writing {}", output.display()))?;
     println!("{}: {} lines", output.display(), msgs.len());
     Ok(ExitCode::SUCCESS)
 }
@@ -485,7 +494,7 @@ fn to_alog(input: &PathBuf, output: &PathBuf) -> Result<ExitCode> {
 fn from_alog(input: &PathBuf, output: &PathBuf, community: &str) -> Result<ExitCode> {
     let text =
         std::fs::read_to_string(input).with_context(|| format!("reading {}", input.display()))?;
-    let (h, entries) = alog::parse(&text)?;
+    let (h, entries) = alog::parse(&text).with_context(|| input.display().to_string())?;
     let start_ns = writer::moos_time_ns(h.logstart);
     let run = writer::RunInfo {
         community: community.to_string(),
@@ -502,7 +511,9 @@ fn from_alog(input: &PathBuf, output: &PathBuf, community: &str) -> Result<ExitC
         ].into(),
         ..Default::default()
     };
-    let file = std::io::BufWriter::new(std::fs::File::create(output)?);
+    let file = std::io::BufWriter::new(
+        std::fs::File::create(output).with_context(|| format!("writing {}", output.display()))?,
+    );
     let mut w = writer::LogWriter::new(file, &run, Default::default())?;
     let mut last = 0u64;
     let mut doubles = 0;
