@@ -8,6 +8,18 @@ use super::{Block, Entry, Location, Mission, MissionError};
 /// Includes nest at most this deep (a file that includes itself is caught by it).
 const MAX_INCLUDE_DEPTH: usize = 16;
 
+/// The directives of MOOS-IvP's nsplug other than `#include` (`Expander::expandFile`).
+const NSPLUG_DIRECTIVES: [&str; 6] = [
+    "#define",
+    "#ifdef",
+    "#ifndef",
+    "#elseifdef",
+    "#else",
+    "#endif",
+];
+
+const NSPLUG_HINT: &str = "expand the mission with nsplug first (`nsplug meta.moos targ.moos VAR=value`); only #include FILE is understood here";
+
 struct Line {
     at: Location,
     text: String,
@@ -86,9 +98,20 @@ fn collect_lines(
             continue;
         }
         if let Some(rest) = strip_prefix_ci(t, "#include") {
-            let name = rest
-                .trim()
-                .trim_matches(|c| c == '"' || c == '<' || c == '>');
+            let rest = rest.trim();
+            if let Some((file, tag)) = rest.split_once(char::is_whitespace)
+                && tag.trim().starts_with('<')
+            {
+                return Err(syntax(
+                    &at,
+                    format!(
+                        "`#include {file} {}` includes the part of a file under a tag, as nsplug does",
+                        tag.trim()
+                    ),
+                    NSPLUG_HINT,
+                ));
+            }
+            let name = rest.trim_matches(|c| c == '"' || c == '<' || c == '>');
             if name.is_empty() {
                 return Err(syntax(
                     &at,
@@ -112,14 +135,25 @@ fn collect_lines(
             collect_lines(&inc_text, &inc, depth + 1, out)?;
             continue;
         }
-        if t.starts_with('#') {
+        // Any other line that begins with `#` is read as the C++ MOOS reader reads it: `#` is
+        // no comment in a mission file, so `#KEY = value` is the key `#KEY` (an app that does
+        // not know it says so). nsplug's own directives are an error: the file is a template.
+        let word = t.split_whitespace().next().unwrap_or(t);
+        if strip_prefix_ci(t, "<tag>").is_some() {
             return Err(syntax(
                 &at,
-                format!(
-                    "unknown directive `{}`",
-                    t.split_whitespace().next().unwrap_or(t)
-                ),
-                "only #include is understood here; expand nsplug directives with nsplug first",
+                format!("`{word}` marks a part of an nsplug plug file: this file is a template"),
+                NSPLUG_HINT,
+            ));
+        }
+        if NSPLUG_DIRECTIVES
+            .iter()
+            .any(|d| d.eq_ignore_ascii_case(word))
+        {
+            return Err(syntax(
+                &at,
+                format!("`{word}` is an nsplug directive: this file is a template"),
+                NSPLUG_HINT,
             ));
         }
         out.push(Line {

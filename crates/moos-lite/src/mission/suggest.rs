@@ -33,6 +33,11 @@ pub fn closest<'a>(key: &str, known: &[&'a str]) -> Option<&'a str> {
 
 /// The one-line hint for an unknown key of `app`'s block.
 pub fn unknown_key_hint(key: &str, known: &[&str], app: &str) -> String {
+    if let Some(rest) = key.strip_prefix('#') {
+        return format!(
+            "`#` comments nothing in a mission file: write `// {rest} = ...` to comment the line out"
+        );
+    }
     match closest(key, known) {
         Some(k) => format!("did you mean `{k}`? `{app} -e` lists every parameter"),
         None => format!("remove it, or see `{app} -e` for the parameters"),
@@ -58,5 +63,6 @@ mod tests {
         assert_eq!(closest("wobble_factor", &known), None);
         assert_eq!(closest("x", &known), Some("r"));
         assert!(unknown_key_hint("wobble", &known, "pX").contains("pX -e"));
+        assert!(unknown_key_hint("#AppTick", &known, "pX").contains("// AppTick = ..."));
     }
 }

@@ -155,6 +155,49 @@ fn lines_that_are_not_key_value() {
     );
 }
 
+/// `#` is no comment to the C++ MOOS reader (`CMOOSFileReader`): a line such as
+/// `#BUTTON_FOUR = MSG_TEST # ...`, which MOOS-IvP's u6_alpha shoreside keeps after nsplug, is
+/// the key `#BUTTON_FOUR`. The mission loads, and the app whose block it is warns of the key.
+/// nsplug's own directives mean an unexpanded template, and are an error.
+#[test]
+fn a_hash_line_is_a_key_as_in_moos_and_nsplug_directives_are_refused() {
+    let m = parse(
+        "#Community = x\nProcessConfig = pMarineViewer\n{\n  BUTTON_THREE = PERMUTE-NOW   # UTS_FORWARD=0\n  #BUTTON_FOUR  = MSG_TEST # NODE_MESSAGE=src_node=ike\n}\n",
+    )
+    .unwrap();
+    assert_eq!(m.community(), "#1", "`#Community` is not `Community`");
+    let b = m.block("pMarineViewer").unwrap();
+    assert_eq!(
+        b.get_str("BUTTON_THREE"),
+        Some("PERMUTE-NOW   # UTS_FORWARD=0")
+    );
+    assert_eq!(
+        b.get_str("#BUTTON_FOUR"),
+        Some("MSG_TEST # NODE_MESSAGE=src_node=ike")
+    );
+    assert_eq!(b.unknown_keys(&["BUTTON_THREE"]).count(), 1);
+    for (text, word) in [
+        ("#ifdef VNAME\n", "#ifdef"),
+        ("A = 1\n  #ENDIF\n", "#ENDIF"),
+        ("#define X 3\n", "#define"),
+    ] {
+        let (_, msg) = err_line(text);
+        assert!(
+            msg.contains(&format!("`{word}` is an nsplug directive"))
+                && msg.contains("nsplug meta.moos"),
+            "{msg}"
+        );
+    }
+    let (_, msg) = err_line("<tag><origin_warp>\nMOOSTimeWarp = $(WARP)\n");
+    assert!(msg.contains("nsplug plug file"), "{msg}");
+    let (line, msg) = err_line("A = 1\n#include plugs.moos <origin_warp>\n");
+    assert_eq!(line, 2);
+    assert!(
+        msg.contains("under a tag, as nsplug does") && msg.contains("nsplug first"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn missing_block_names_the_file() {
     let m = parse(BENCH).unwrap();
