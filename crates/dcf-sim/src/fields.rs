@@ -407,6 +407,11 @@ pub struct FieldOptions {
     /// The guidance is given every obstacle in advance and plans through them
     /// (`guidance.given_map`).
     pub given_map: bool,
+    /// A vehicle that turns only while it makes way: its whole yaw rate from this speed \[m/s\]
+    /// up (`dynamics.steerage_speed`). None: the paper's vehicle, which turns on the spot.
+    pub steerage_speed: Option<f64>,
+    /// The law's `steerage_speed` \[m/s\] (`guidance.steerage_speed`); None: the profile's (0).
+    pub law_steerage_speed: Option<f64>,
 }
 
 /// Field `i` of `seed` in `opts.family`, with the options' settings (interface, margin,
@@ -430,6 +435,15 @@ fn field_with(opts: &FieldOptions, seed: u64, i: usize) -> Scenario {
             "guidance.given_map".into(),
             crate::scenario::Setting::Bool(true),
         ));
+    }
+    for (key, v) in [
+        ("dynamics.steerage_speed", opts.steerage_speed),
+        ("guidance.steerage_speed", opts.law_steerage_speed),
+    ] {
+        if let Some(v) = v {
+            scn.settings
+                .push((key.into(), crate::scenario::Setting::Number(v)));
+        }
     }
     if let Some(m) = opts.margin {
         scn.settings.push((

@@ -163,6 +163,14 @@ enum Cmd {
         /// pObstacleMgr): the robust law plans its way through them and still reacts to its sonar.
         #[arg(long)]
         given_map: bool,
+        /// A vehicle steered by fins or a rudder, which turns only while it makes way: its whole
+        /// yaw rate from this speed up, a share speed / steerage of it below [m/s].
+        #[arg(long, value_name = "M_S")]
+        steerage_speed: Option<f64>,
+        /// The law's steerage_speed [m/s]: the least speed it turns at (default 0: it slows to
+        /// turn on the spot, as the paper's vehicle can).
+        #[arg(long, value_name = "M_S")]
+        law_steerage_speed: Option<f64>,
     },
 }
 
@@ -313,9 +321,19 @@ fn dispatch(cli: Cli) -> Result<()> {
             heading_gain,
             no_feedforward,
             given_map,
+            steerage_speed,
+            law_steerage_speed,
         } => {
             if let Some(k) = heading_gain.filter(|k| !(*k > 0.0 && k.is_finite())) {
                 anyhow::bail!("--heading-gain must be a positive number of 1/s, got {k}");
+            }
+            for (name, v) in [
+                ("--steerage-speed", steerage_speed),
+                ("--law-steerage-speed", law_steerage_speed),
+            ] {
+                if let Some(v) = v.filter(|v| !(*v >= 0.0 && v.is_finite())) {
+                    anyhow::bail!("{name} takes a speed >= 0 in m/s, got {v}");
+                }
             }
             for (name, v) in [
                 ("--current EAST,NORTH", &current),
@@ -360,6 +378,8 @@ fn dispatch(cli: Cli) -> Result<()> {
                 heading_gain,
                 no_feedforward,
                 given_map,
+                steerage_speed,
+                law_steerage_speed,
             };
             let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {})?;
             println!("{stats}");

@@ -121,6 +121,7 @@ const GUIDANCE_NUMBERS: &[&str] = &[
     "nav_filter_gain",
     "heading_filter_gain",
     "margin_sigmas",
+    "steerage_speed",
 ];
 /// Keys of the `disturbance` section (auv_sim::DisturbanceParams).
 const DISTURBANCE_NUMBERS: &[&str] = &[
@@ -147,6 +148,7 @@ const DYNAMICS_NUMBERS: &[&str] = &[
     "w_max_deg_s",
     "alpha_max_deg_s2",
     "heading_gain",
+    "steerage_speed",
 ];
 
 fn number(v: &Value, field: &str) -> Result<f64, ScenarioError> {
@@ -387,6 +389,7 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.drift_time", Setting::Number(x)) => g.robust.drift_time = *x,
         ("guidance.nav_filter_gain", Setting::Number(x)) => g.robust.nav_filter_gain = *x,
         ("guidance.heading_filter_gain", Setting::Number(x)) => g.robust.heading_filter_gain = *x,
+        ("guidance.steerage_speed", Setting::Number(x)) => g.robust.steerage_speed = *x,
         ("guidance.margin_sigmas", Setting::Number(x)) => g.robust.margin_sigmas = *x,
         ("guidance.occlusion", Setting::Occlusion(o)) => g.occlusion = *o,
         ("guidance.yaw_law", Setting::YawLaw(y)) => g.yaw_law = *y,
@@ -411,6 +414,17 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("dynamics.w_max_deg_s", Setting::Number(x)) => d.w_max_deg_s = positive(*x, key)?,
         ("dynamics.alpha_max_deg_s2", Setting::Number(x)) => {
             d.alpha_max_deg_s2 = positive(*x, key)?
+        }
+        ("dynamics.steerage_speed", Setting::Number(x)) => {
+            d.steerage_speed = match *x {
+                v if v >= 0.0 => v,
+                _ => {
+                    return err(
+                        key,
+                        format!("must be >= 0 m/s (0: turns at any speed), got {x}"),
+                    );
+                }
+            }
         }
         (k, Setting::Number(x)) if k.starts_with("disturbance.") => {
             let w = &mut cfg.disturbance;

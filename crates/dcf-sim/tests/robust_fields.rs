@@ -375,3 +375,33 @@ fn the_heading_filter_steadies_the_yaw_command_under_noise() {
     }
     assert!(per_m(&fs, &filtered) < 0.5 * per_m(&rs, &raw));
 }
+
+/// A vehicle steered by fins or a rudder turns only while it makes way
+/// (`dynamics.steerage_speed`). The law that slows to turn on the spot, as the paper's vehicle
+/// can, stalls it on some dense fields; told the steerage speed (`guidance.steerage_speed`), it
+/// keeps it through turns whose arcs keep the margin, and reaches them all with the margin kept.
+#[test]
+fn a_vehicle_that_turns_only_under_way_is_kept_under_way() {
+    use dcf_sim::fields::{Family, FieldOptions, evaluate_with};
+    let run = |law: Option<f64>| {
+        let opts = FieldOptions {
+            family: Family::Dense,
+            given_map: true,
+            steerage_speed: Some(0.3),
+            law_steerage_speed: law,
+            ..Default::default()
+        };
+        // fields 13 and 45 of seed 2 stall the law that turns on the spot
+        evaluate_with(50, 2, Profile::Robust, opts, |_| {}).unwrap()
+    };
+    let (on_the_spot, under_way) = (run(None), run(Some(0.3)));
+    eprintln!("{on_the_spot}\n{under_way}");
+    assert_eq!(on_the_spot.collided, 0, "{on_the_spot}");
+    assert!(on_the_spot.not_reached >= 2, "{on_the_spot}");
+    assert_eq!(under_way.collided, 0, "{under_way}");
+    assert_eq!(under_way.succeeded, under_way.solvable, "{under_way}");
+    assert!(
+        under_way.below_margin.is_empty() && under_way.min_clearance >= 1.0,
+        "{under_way}"
+    );
+}

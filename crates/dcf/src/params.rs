@@ -125,6 +125,10 @@ pub struct RobustParams {
     /// The heading filter's gain in (0, 1] (crate::heading_filter): 1 takes every heading as
     /// it is.
     pub heading_filter_gain: f64,
+    /// The least speed \[m/s\] the vehicle turns at: one steered by fins or a rudder turns only
+    /// while it makes way, so the speed law does not slow below this to turn (the brake before
+    /// an obstacle ahead still does). 0: the paper's vehicle, which turns on the spot.
+    pub steerage_speed: f64,
 }
 
 impl Default for RobustParams {
@@ -150,6 +154,7 @@ impl Default for RobustParams {
             nav_filter_gain: 0.1,
             margin_sigmas: 1.0,
             heading_filter_gain: 0.2,
+            steerage_speed: 0.0,
         }
     }
 }
@@ -304,6 +309,7 @@ impl GuidanceParams {
         nonneg("robust.side_hysteresis", rp.side_hysteresis)?;
         nonneg("robust.drift_time", rp.drift_time)?;
         nonneg("robust.margin_sigmas", rp.margin_sigmas)?;
+        nonneg("robust.steerage_speed", rp.steerage_speed)?;
         if !(rp.nav_filter_gain > 0.0 && rp.nav_filter_gain <= 1.0) {
             return Err(ParamError::Invalid {
                 name: "robust.nav_filter_gain",

@@ -411,7 +411,8 @@ where
         )
     };
     // A large turn swings the vehicle round an arc of radius v/w_max (at most its speed now,
-    // since the speed law slows it while it turns), carried by the current meanwhile: the
+    // since the speed law slows it while it turns, but not below the steerage speed, which it
+    // keeps, or gathers from rest, to turn at all), carried by the current meanwhile: the
     // points of that arc every ARC_STEP of the turn must keep the margin (the buffer beyond
     // it is what the turn eats), or as much clearance as the vehicle has now less 5 cm.
     let arc_keep = margin.min(here - 0.05);
@@ -426,7 +427,7 @@ where
         if !(w > 0.0) {
             return true;
         }
-        let radius = speed.max(0.0) / w * turn.signum();
+        let radius = speed.max(rp.steerage_speed) / w * turn.signum();
         let n = (turn.abs() / ARC_STEP).ceil().max(1.0);
         (1..=n as usize).all(|k| {
             let th = turn * k as f64 / n;
@@ -545,14 +546,19 @@ where
     st.omega_cmd = omega;
 
     // Speed: brake within the free distance ahead (after the lag's delay), and
-    // slow while turning.
+    // slow while turning, but not below the speed the vehicle needs to turn at all.
     let ahead = free_with(phi, false);
     let c = (ahead - speed * rp.lag_time).max(0.0);
     let v_brake = (2.0 * rp.speed_brake_frac * p.limits.a_max * c).sqrt();
     let turn = e.cos().max(0.0).powf(rp.turn_exponent);
-    let v_cmd = (p.limits.v_max * turn)
+    let mut v_cmd = (p.limits.v_max * turn)
         .min(v_brake)
         .clamp(0.0, p.limits.v_max);
+    // A vehicle that turns only while it makes way keeps the steerage speed through a turn
+    // whose arc at that speed keeps the margin; where it does not, the brake stands.
+    if v_cmd < rp.steerage_speed && (v_brake >= rp.steerage_speed || arc_clear(e)) {
+        v_cmd = rp.steerage_speed.min(p.limits.v_max);
+    }
     Command {
         speed: v_cmd,
         yaw_rate: omega,
@@ -771,5 +777,39 @@ mod tests {
             aware.to_degrees(),
             blind.to_degrees()
         );
+    }
+
+    /// The way-point behind: the paper's vehicle slows to turn on the spot; one with a
+    /// steerage speed keeps it through the turn in open water, and brakes as before where the
+    /// turn's arc at that speed would pass within the margin of a rock.
+    #[test]
+    fn a_vehicle_with_a_steerage_speed_turns_under_way_where_the_arc_is_clear() {
+        let north = std::f64::consts::FRAC_PI_2;
+        let speed_of = |steerage: f64, rocks: &[Obstacle]| {
+            let mut p = GuidanceParams::robust();
+            p.robust.steerage_speed = steerage;
+            let mut st = RobustState::default();
+            let cmd = step(
+                &p,
+                &mut st,
+                p.dt,
+                Vec2::zeros(),
+                0.0,
+                north,
+                0.1,
+                Vec2::new(0.0, -30.0),
+                Vec2::zeros(),
+                rocks.iter(),
+                std::iter::empty(),
+            );
+            assert!(cmd.yaw_rate.abs() > 0.1, "it turns: {}", cmd.yaw_rate);
+            cmd.speed
+        };
+        assert_eq!(speed_of(0.0, &[]), 0.0, "on the spot");
+        assert_eq!(speed_of(0.4, &[]), 0.4, "under way");
+        // a rock right on the arc of either turn, 1.4 m ahead: both arcs (radius 0.6 m at
+        // 0.4 m/s) come within the margin of it, and the ray ahead is short: the brake stands
+        let ahead = [rock(0.0, 1.9, 0.5)];
+        assert!(speed_of(0.4, &ahead) < 0.4, "{}", speed_of(0.4, &ahead));
     }
 }

@@ -67,6 +67,9 @@ ProcessConfig = iver2-frontseat
   max_accel     = 1.5          // kt/s
   max_yaw_rate  = 38           // deg/s
   max_yaw_accel = 16           // deg/s^2
+  steerage_speed = 0           // m/s: below it the yaw rate is bounded by max_yaw_rate x speed / steerage_speed
+                               // (fins or a rudder turn the vehicle only while it makes way); 0: it turns
+                               // on the spot, as the paper's model does
 
   // The Iver's inner loops
   heading_gain        = 1.0    // 1/s: $OMS heading -> yaw-rate command (P loop, error wrapped to

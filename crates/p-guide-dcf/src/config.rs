@@ -60,6 +60,7 @@ pub const KEYS: &[&str] = &[
     "nav_filter_gain",
     "heading_filter_gain",
     "margin_sigmas",
+    "steerage_speed",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -141,6 +142,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
                                   //   NAV_HEADING as it is
   margin_sigmas = 1.0             // the margin is kept this many sigma of the navigation filter's own error farther
                                   //   (estimated from NAV_X/NAV_Y's scatter about the dead reckoning): 0.07 m at 0.3 m of noise
+  steerage_speed = 0              // m/s: the least speed the vehicle turns at (fins or a rudder turn it only while it makes
+                                  //   way); the law does not slow below it to turn. 0: it turns on the spot, as the paper's
+                                  //   model does. Beside uSimMarineV22: 1.5 (mission/usimmarine.moos)
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -374,6 +378,15 @@ impl GuideConfig {
             "a number in (0, 1] (1 takes every heading as it is)",
         )?;
         rp.margin_sigmas = nonneg(block, "margin_sigmas", rp.margin_sigmas)?;
+        rp.steerage_speed = nonneg(block, "steerage_speed", rp.steerage_speed)?;
+        if rp.steerage_speed > p.limits.v_max
+            && let Some(e) = block.get("steerage_speed")
+        {
+            return Err(e.bad_value(
+                &format!("at most max_speed ({:.2} m/s)", p.limits.v_max),
+                "the least speed the vehicle still turns at, in m/s",
+            ));
+        }
         if let Err(e) = p.validate() {
             return Err(MissionError::BadValue {
                 at: block.at.clone(),

@@ -23,6 +23,7 @@ pub const KEYS: &[&str] = &[
     "max_accel",
     "max_yaw_rate",
     "max_yaw_accel",
+    "steerage_speed",
     "obstacle_file",
     "sonar_range",
     "sonar_period",
@@ -68,6 +69,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
   max_accel     = 1.5          // kt/s
   max_yaw_rate  = 38           // deg/s
   max_yaw_accel = 16           // deg/s^2
+  steerage_speed = 0           // m/s: below it the yaw rate is bounded by max_yaw_rate x speed / steerage_speed
+                               // (fins or a rudder turn the vehicle only while it makes way); 0: it turns
+                               // on the spot, as the paper's model does
 
   obstacle_file = obstacles.txt   // circles and convex polygons, see docs/obstacles.md
   sonar_range   = 10           // m, to the obstacle's boundary

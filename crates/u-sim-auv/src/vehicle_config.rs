@@ -28,6 +28,7 @@ pub const VEHICLE_KEYS: &[&str] = &[
     "max_accel",
     "max_yaw_rate",
     "max_yaw_accel",
+    "steerage_speed",
     "obstacle_file",
     "trajectory_file",
     "current_east",
@@ -158,7 +159,8 @@ pub fn mission_relative(mission: &Mission, value: &str) -> PathBuf {
 
 /// The dynamics keys (Table I and III defaults): `t_v`, `zeta_v`, `t_w`, `zeta_w` (dampings
 /// below 1), `max_speed` \[kt\], `max_accel` \[kt/s\], `max_yaw_rate` \[deg/s\],
-/// `max_yaw_accel` \[deg/s²\].
+/// `max_yaw_accel` \[deg/s²\], and `steerage_speed` \[m/s\] (0: the paper's vehicle, which
+/// turns on the spot).
 pub fn read_dynamics(block: &Block) -> Result<DynamicsParams, MissionError> {
     let d = DynamicsParams::default();
     let dynamics = DynamicsParams {
@@ -170,6 +172,7 @@ pub fn read_dynamics(block: &Block) -> Result<DynamicsParams, MissionError> {
         a_max_kts_s: positive(block, "max_accel", d.a_max_kts_s)?,
         w_max_deg_s: positive(block, "max_yaw_rate", d.w_max_deg_s)?,
         alpha_max_deg_s2: positive(block, "max_yaw_accel", d.alpha_max_deg_s2)?,
+        steerage_speed: non_negative(block, "steerage_speed", d.steerage_speed)?,
     };
     for key in ["zeta_v", "zeta_w"] {
         if let Some(e) = block.get(key)
