@@ -304,3 +304,26 @@ fn a_bad_mission_file_is_rejected_with_file_and_line() {
         "{err}"
     );
 }
+
+/// `mission/usimmarine.moos` runs beside MOOS-IvP's own simulator and PID, which CI does not
+/// build; the blocks of this workspace's apps in it (pGuideDCF with its steerage settings,
+/// uSimAUV as a sonar only, pLogMCAP) pass their own checks, with no warning.
+#[test]
+fn the_mission_beside_usimmarine_is_checked_by_our_apps() {
+    let mission = e2e_tests::workspace().join("mission/usimmarine.moos");
+    for app in ["pGuideDCF", "uSimAUV", "pLogMCAP"] {
+        let out = std::process::Command::new(bin_dir().join(app))
+            .arg("--check")
+            .arg(&mission)
+            .arg(app)
+            .output()
+            .unwrap();
+        let said = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.status.success(), "{app}: {said}");
+        assert!(said.contains("OK (0 warnings)"), "{app}: {said}");
+    }
+}
