@@ -582,6 +582,33 @@ mod tests {
         })
     }
 
+    /// The law's first sample (a fresh state) at the origin, with no other vehicle.
+    fn first_step(
+        p: &GuidanceParams,
+        phi: f64,
+        speed: f64,
+        x_wp: Vec2,
+        current: Vec2,
+        rocks: &[Obstacle],
+    ) -> Command {
+        let mut st = RobustState::default();
+        let cmd = step(
+            p,
+            &mut st,
+            p.dt,
+            Vec2::zeros(),
+            0.0,
+            phi,
+            speed,
+            x_wp,
+            current,
+            rocks.iter(),
+            std::iter::empty(),
+        );
+        assert!(cmd.speed.is_finite() && cmd.yaw_rate.is_finite());
+        cmd
+    }
+
     /// Sphere tracing of the clearance field (each step the clearance left, so no obstacle is
     /// jumped over): how the free distance was found before the closed form.
     fn sphere_traced(
@@ -711,21 +738,14 @@ mod tests {
         let rocks = [rock(1.6, 3.2, 0.5)];
         let north = std::f64::consts::FRAC_PI_2;
         let chosen = |speed: f64| {
-            let mut st = RobustState::default();
-            let cmd = step(
+            let cmd = first_step(
                 &p,
-                &mut st,
-                p.dt,
-                Vec2::zeros(),
-                0.0,
                 north,
                 speed,
                 Vec2::new(30.0, 0.0),
                 Vec2::zeros(),
-                rocks.iter(),
-                std::iter::empty(),
+                &rocks,
             );
-            assert!(cmd.speed.is_finite() && cmd.yaw_rate.is_finite());
             (cmd.heading, cmd.yaw_rate)
         };
         let (still, still_turn) = chosen(0.0);
@@ -749,22 +769,15 @@ mod tests {
         let rocks = [rock(3.2, 0.0, 1.0)];
         let north = std::f64::consts::FRAC_PI_2;
         let chosen = |p: &GuidanceParams| {
-            let mut st = RobustState::default();
-            let cmd = step(
+            first_step(
                 p,
-                &mut st,
-                p.dt,
-                Vec2::zeros(),
-                0.0,
                 north,
                 0.0,
                 Vec2::new(0.0, -30.0),
                 Vec2::new(0.4, 0.0),
-                rocks.iter(),
-                std::iter::empty(),
-            );
-            assert!(cmd.speed.is_finite() && cmd.yaw_rate.is_finite());
-            cmd.heading
+                &rocks,
+            )
+            .heading
         };
         let aware = chosen(&p);
         p.robust.drift_time = 0.0;
@@ -788,20 +801,7 @@ mod tests {
         let speed_of = |steerage: f64, rocks: &[Obstacle]| {
             let mut p = GuidanceParams::robust();
             p.robust.steerage_speed = steerage;
-            let mut st = RobustState::default();
-            let cmd = step(
-                &p,
-                &mut st,
-                p.dt,
-                Vec2::zeros(),
-                0.0,
-                north,
-                0.1,
-                Vec2::new(0.0, -30.0),
-                Vec2::zeros(),
-                rocks.iter(),
-                std::iter::empty(),
-            );
+            let cmd = first_step(&p, north, 0.1, Vec2::new(0.0, -30.0), Vec2::zeros(), rocks);
             assert!(cmd.yaw_rate.abs() > 0.1, "it turns: {}", cmd.yaw_rate);
             cmd.speed
         };
