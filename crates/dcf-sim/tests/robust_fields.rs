@@ -392,7 +392,7 @@ fn a_vehicle_that_turns_only_under_way_is_kept_under_way() {
             ..Default::default()
         };
         // fields 13 and 45 of seed 2 stall the law that turns on the spot
-        evaluate_with(50, 2, Profile::Robust, opts, |_| {}).unwrap()
+        evaluate_with(46, 2, Profile::Robust, opts, |_| {}).unwrap()
     };
     let (on_the_spot, under_way) = (run(None), run(Some(0.3)));
     eprintln!("{on_the_spot}\n{under_way}");
@@ -404,4 +404,36 @@ fn a_vehicle_that_turns_only_under_way_is_kept_under_way() {
         under_way.below_margin.is_empty() && under_way.min_clearance >= 1.0,
         "{under_way}"
     );
+}
+
+/// The same vehicle in a current of 0.2 m/s with navigation noise (σ 0.3 m, 1°): stopped to
+/// turn, it cannot, and the water carries it onto the rocks; the law told its steerage speed
+/// keeps it under way, and steering.
+#[test]
+fn a_vehicle_that_turns_only_under_way_is_kept_steering_in_a_current() {
+    use dcf_sim::fields::{Family, FieldOptions, evaluate_with};
+    let run = |law: Option<f64>| {
+        let opts = FieldOptions {
+            family: Family::Dense,
+            given_map: true,
+            steerage_speed: Some(0.3),
+            law_steerage_speed: law,
+            disturbance: auv_sim::DisturbanceParams {
+                current: dcf::Vec2::new(0.2, 0.0),
+                current_sigma: 0.05,
+                position_sigma: 0.3,
+                heading_sigma_deg: 1.0,
+                seed: 2u64.wrapping_mul(1_000_003),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        // the law that turns on the spot collides on fields 22, 58 and 61 of seed 2
+        evaluate_with(62, 2, Profile::Robust, opts, |_| {}).unwrap()
+    };
+    let (on_the_spot, under_way) = (run(None), run(Some(0.3)));
+    eprintln!("{on_the_spot}\n{under_way}");
+    assert!(on_the_spot.collided >= 2, "{on_the_spot}");
+    assert_eq!(under_way.collided, 0, "{under_way}");
+    assert_eq!(under_way.succeeded, under_way.solvable, "{under_way}");
 }

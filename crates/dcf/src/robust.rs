@@ -555,8 +555,9 @@ where
         .min(v_brake)
         .clamp(0.0, p.limits.v_max);
     // A vehicle that turns only while it makes way keeps the steerage speed through a turn
-    // whose arc at that speed keeps the margin; where it does not, the brake stands.
-    if v_cmd < rp.steerage_speed && (v_brake >= rp.steerage_speed || arc_clear(e)) {
+    // whose arc at that speed keeps the margin; where it does not, the brake stands, but not in
+    // a current: stopped, the vehicle could not turn, and the water would carry it all the same.
+    if v_cmd < rp.steerage_speed && (v_brake >= rp.steerage_speed || drift || arc_clear(e)) {
         v_cmd = rp.steerage_speed.min(p.limits.v_max);
     }
     Command {
