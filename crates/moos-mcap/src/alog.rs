@@ -151,10 +151,15 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
                 h.opened_on = v.trim().to_string();
             } else if let Some(v) = rest.strip_prefix("LOGSTART") {
                 h.logstart_text = v.trim().to_string();
-                h.logstart = h.logstart_text.parse().map_err(|_| AlogError::Line {
-                    line: i + 1,
-                    what: format!("bad LOGSTART `{}`", h.logstart_text),
-                })?;
+                h.logstart = h
+                    .logstart_text
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|t| t.is_finite())
+                    .ok_or_else(|| AlogError::Line {
+                        line: i + 1,
+                        what: format!("bad LOGSTART `{}`", h.logstart_text),
+                    })?;
             }
             continue;
         }
@@ -188,10 +193,14 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
         let time_text = field().to_string();
         let key = field().to_string();
         let src_field = field().to_string();
-        let rel_time: f64 = time_text.parse().map_err(|_| AlogError::Line {
-            line: i + 1,
-            what: format!("bad time `{time_text}`"),
-        })?;
+        let rel_time = time_text
+            .parse::<f64>()
+            .ok()
+            .filter(|t| t.is_finite())
+            .ok_or_else(|| AlogError::Line {
+                line: i + 1,
+                what: format!("bad time `{time_text}`"),
+            })?;
         if key.is_empty() || src_field.is_empty() {
             return Err(AlogError::Line {
                 line: i + 1,
@@ -446,6 +455,10 @@ mod tests {
 
     #[test]
     fn a_line_that_is_neither_header_nor_entry_before_any_entry_is_named() {
+        let err = parse("%% LOGSTART 1\n1e999 NAV_X uSimAUV 3\n").unwrap_err();
+        assert_eq!(err.to_string(), "line 2: bad time `1e999`");
+        let err = parse("%% LOGSTART inf\n").unwrap_err();
+        assert_eq!(err.to_string(), "line 1: bad LOGSTART `inf`");
         let err = parse("%% LOGSTART 1\nNAV_X uSimAUV 3\n").unwrap_err();
         assert_eq!(
             err.to_string(),
@@ -458,6 +471,23 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// Any text, pLogger's lines and damage alike, reads or is refused with a line number:
+        /// never a panic.
+        #[test]
+        fn any_text_reads_or_is_refused(body in "(([0-9. ]{0,8}|%%|[A-Z_ ]{0,6})[ -~\t\u{e9}\u{4e2d}]{0,30}\r?\n){0,12}") {
+            let text = format!("%% LOGSTART 5\n{body}");
+            match parse(&text) {
+                Ok((h, e)) => {
+                    proptest::prop_assert_eq!(h.logstart, 5.0);
+                    for x in &e {
+                        proptest::prop_assert!(x.rel_time.is_finite(), "{}", x.time_text);
+                    }
+                }
+                Err(AlogError::Line { line, .. }) => proptest::prop_assert!(line >= 1 && line <= 13),
+                Err(e) => proptest::prop_assert!(false, "{e}"),
+            }
+        }
+
         /// Any string value reads back as written, but for what the format cannot hold: a
         /// carriage return, a newline before a line that would read as an entry or a header
         /// (both become spaces), and the value's leading blanks.
