@@ -483,7 +483,7 @@ mod tests {
                         proptest::prop_assert!(x.rel_time.is_finite(), "{}", x.time_text);
                     }
                 }
-                Err(AlogError::Line { line, .. }) => proptest::prop_assert!(line >= 1 && line <= 13),
+                Err(AlogError::Line { line, .. }) => proptest::prop_assert!((1..=13).contains(&line)),
                 Err(e) => proptest::prop_assert!(false, "{e}"),
             }
         }
