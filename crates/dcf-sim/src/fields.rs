@@ -559,7 +559,15 @@ pub fn evaluate_with(
             }
             Some(k) => format!("heading (loop gain {k} 1/s)"),
             None => "yaw rate".into(),
-        } + if opts_in.given_map { ", map given" } else { "" },
+        } + if opts_in.given_map { ", map given" } else { "" }
+            + &match (opts_in.steerage_speed, opts_in.law_steerage_speed) {
+                (None, None) => String::new(),
+                (v, l) => format!(
+                    ", steerage {} m/s (law {} m/s)",
+                    v.unwrap_or(0.0),
+                    l.unwrap_or(0.0)
+                ),
+            },
         fields: count,
         ..Default::default()
     };

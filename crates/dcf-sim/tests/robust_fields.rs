@@ -396,6 +396,12 @@ fn a_vehicle_that_turns_only_under_way_is_kept_under_way() {
     };
     let (on_the_spot, under_way) = (run(None), run(Some(0.3)));
     eprintln!("{on_the_spot}\n{under_way}");
+    assert!(
+        under_way
+            .interface
+            .ends_with("steerage 0.3 m/s (law 0.3 m/s)"),
+        "{under_way}"
+    );
     assert_eq!(on_the_spot.collided, 0, "{on_the_spot}");
     assert!(on_the_spot.not_reached >= 2, "{on_the_spot}");
     assert_eq!(under_way.collided, 0, "{under_way}");
