@@ -376,24 +376,33 @@ fn the_heading_filter_steadies_the_yaw_command_under_noise() {
     assert!(per_m(&fs, &filtered) < 0.5 * per_m(&rs, &raw));
 }
 
+/// Dense fields of seed 2, the map given, for a vehicle whose whole yaw rate comes at 0.3 m/s
+/// (`dynamics.steerage_speed`), guided by a law told `law` of it (`guidance.steerage_speed`).
+fn steered_under_way(
+    count: usize,
+    law: Option<f64>,
+    disturbance: auv_sim::DisturbanceParams,
+) -> dcf_sim::fields::FieldStats {
+    use dcf_sim::fields::{Family, FieldOptions, evaluate_with};
+    let opts = FieldOptions {
+        family: Family::Dense,
+        given_map: true,
+        steerage_speed: Some(0.3),
+        law_steerage_speed: law,
+        disturbance,
+        ..Default::default()
+    };
+    evaluate_with(count, 2, Profile::Robust, opts, |_| {}).unwrap()
+}
+
 /// A vehicle steered by fins or a rudder turns only while it makes way
 /// (`dynamics.steerage_speed`). The law that slows to turn on the spot, as the paper's vehicle
 /// can, stalls it on some dense fields; told the steerage speed (`guidance.steerage_speed`), it
 /// keeps it through turns whose arcs keep the margin, and reaches them all with the margin kept.
 #[test]
 fn a_vehicle_that_turns_only_under_way_is_kept_under_way() {
-    use dcf_sim::fields::{Family, FieldOptions, evaluate_with};
-    let run = |law: Option<f64>| {
-        let opts = FieldOptions {
-            family: Family::Dense,
-            given_map: true,
-            steerage_speed: Some(0.3),
-            law_steerage_speed: law,
-            ..Default::default()
-        };
-        // fields 13 and 45 of seed 2 stall the law that turns on the spot
-        evaluate_with(46, 2, Profile::Robust, opts, |_| {}).unwrap()
-    };
+    // fields 13 and 45 of seed 2 stall the law that turns on the spot
+    let run = |law| steered_under_way(46, law, Default::default());
     let (on_the_spot, under_way) = (run(None), run(Some(0.3)));
     eprintln!("{on_the_spot}\n{under_way}");
     assert!(
@@ -417,14 +426,12 @@ fn a_vehicle_that_turns_only_under_way_is_kept_under_way() {
 /// keeps it under way, and steering.
 #[test]
 fn a_vehicle_that_turns_only_under_way_is_kept_steering_in_a_current() {
-    use dcf_sim::fields::{Family, FieldOptions, evaluate_with};
-    let run = |law: Option<f64>| {
-        let opts = FieldOptions {
-            family: Family::Dense,
-            given_map: true,
-            steerage_speed: Some(0.3),
-            law_steerage_speed: law,
-            disturbance: auv_sim::DisturbanceParams {
+    // the law that turns on the spot collides on fields 22, 58 and 61 of seed 2
+    let run = |law| {
+        steered_under_way(
+            62,
+            law,
+            auv_sim::DisturbanceParams {
                 current: dcf::Vec2::new(0.2, 0.0),
                 current_sigma: 0.05,
                 position_sigma: 0.3,
@@ -432,10 +439,7 @@ fn a_vehicle_that_turns_only_under_way_is_kept_steering_in_a_current() {
                 seed: 2u64.wrapping_mul(1_000_003),
                 ..Default::default()
             },
-            ..Default::default()
-        };
-        // the law that turns on the spot collides on fields 22, 58 and 61 of seed 2
-        evaluate_with(62, 2, Profile::Robust, opts, |_| {}).unwrap()
+        )
     };
     let (on_the_spot, under_way) = (run(None), run(Some(0.3)));
     eprintln!("{on_the_spot}\n{under_way}");
