@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz, crates/moos-share/fuzz,
-# crates/moos-live/fuzz and crates/dcf-moos/fuzz, cargo-fuzz's layout) for a few seconds
+# crates/moos-live/fuzz, crates/dcf-moos/fuzz and crates/moos-mcap/fuzz, cargo-fuzz's layout) for a few seconds
 # (FUZZ_SECONDS, default 10), one process and one thread each, starting from the committed
 # seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py), iver2's are
 # sentences written by hand, moos-share's are the C++ pShare's datagrams and damaged copies,
 # moos-live's are viewers' posts and requests written by hand, dcf-moos's are contact strings and
-# obstacle files written by hand. It is not part of CI (.ci/run says why): run it before a change
+# obstacle files written by hand, moos-mcap's are pLogger files (the head of one by the C++ pLogger,
+# others by hand, one found by fuzzing). It is not part of CI (.ci/run says why): run it before a change
 # to a codec or a parser lands.
 #
 #   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
@@ -26,7 +27,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${FUZZ_SECONDS:-10}"
-all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram parse_payload parse_request parse_contact)
+all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram parse_payload parse_request parse_contact parse_alog)
 # the crate whose fuzz/ directory holds a target
 crate_of() {
     case "$1" in
@@ -35,6 +36,7 @@ crate_of() {
         decode_datagram) echo moos-share ;;
         parse_payload | parse_request) echo moos-live ;;
         parse_contact) echo dcf-moos ;;
+        parse_alog) echo moos-mcap ;;
         *) return 1 ;;
     esac
 }

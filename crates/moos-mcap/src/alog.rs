@@ -101,10 +101,14 @@ pub fn infer(value: &str) -> AlogValue {
     }
 }
 
+/// What separates a line's fields: a carriage return inside a line is blank too (one at its end
+/// is the line's end), so that a key never holds one, which would be written as a space.
+const BLANKS: [char; 3] = [' ', '\t', '\r'];
+
 /// Whether a line (not a header line) begins an entry: its first field begins with a digit, the
 /// MOOS-IvP alog tools' test. Any other line continues the value of the entry above.
 fn begins_entry(line: &str) -> bool {
-    line.trim_start_matches([' ', '\t'])
+    line.trim_start_matches(BLANKS)
         .starts_with(|c: char| c.is_ascii_digit())
 }
 
@@ -183,11 +187,11 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
             continue;
         }
         entries.extend(open.take().map(Open::close));
-        let mut rest = line.trim_start();
+        let mut rest = line.trim_start_matches(BLANKS);
         let mut field = || {
-            let end = rest.find([' ', '\t']).unwrap_or(rest.len());
+            let end = rest.find(BLANKS).unwrap_or(rest.len());
             let f = &rest[..end];
-            rest = rest[end..].trim_start_matches([' ', '\t']);
+            rest = rest[end..].trim_start_matches(BLANKS);
             f
         };
         let time_text = field().to_string();
@@ -209,8 +213,15 @@ pub fn parse(text: &str) -> Result<(Header, Vec<Entry>), AlogError> {
         }
         let (src, src_aux) = match src_field.split_once(':') {
             Some((s, a)) => (s.to_string(), a.to_string()),
-            None => (src_field, String::new()),
+            None => (src_field.clone(), String::new()),
         };
+        if src.is_empty() {
+            // `:aux` names no source: written back, the line would have no source field
+            return Err(AlogError::Line {
+                line: i + 1,
+                what: format!("the source `{src_field}` is empty before its `:`"),
+            });
+        }
         open = Some(Open {
             entry: Entry {
                 time_text,
@@ -457,6 +468,11 @@ mod tests {
     fn a_line_that_is_neither_header_nor_entry_before_any_entry_is_named() {
         let err = parse("%% LOGSTART 1\n1e999 NAV_X uSimAUV 3\n").unwrap_err();
         assert_eq!(err.to_string(), "line 2: bad time `1e999`");
+        let err = parse("%% LOGSTART 1\n0.5 A :aux x\n").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "line 2: the source `:aux` is empty before its `:`"
+        );
         let err = parse("%% LOGSTART inf\n").unwrap_err();
         assert_eq!(err.to_string(), "line 1: bad LOGSTART `inf`");
         let err = parse("%% LOGSTART 1\nNAV_X uSimAUV 3\n").unwrap_err();
@@ -468,6 +484,19 @@ mod tests {
         let (_, e) = parse("%% LOGSTART 1\n\n0.5 A s 12 \n\n\n1.0 B s x \n\n").unwrap();
         assert_eq!(e[0].value, AlogValue::Double(12.0));
         assert_eq!(e[1].value, AlogValue::String("x".into()));
+    }
+
+    /// A carriage return inside a line separates fields like a blank (it would be written back
+    /// as a space), so a key or source never holds one (found by fuzzing).
+    #[test]
+    fn a_carriage_return_inside_a_line_is_blank() {
+        let (_, e) = parse("%% LOGSTART 1\n0.5 \r\rKEY\rsrc \r x\r\n").unwrap();
+        assert_eq!((e[0].key.as_str(), e[0].src.as_str()), ("KEY", "src"));
+        assert_eq!(
+            e[0].value,
+            AlogValue::String("x".into()),
+            "a CRLF line end is a line end"
+        );
     }
 
     proptest::proptest! {
