@@ -22,6 +22,8 @@ pub enum ReadError {
     },
     #[error("not an MCAP file (bad magic)")]
     Magic,
+    #[error("{path}: not an MCAP file (bad magic)")]
+    NotMcap { path: String },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -89,7 +91,12 @@ impl LogFile {
             path: p.display().to_string(),
             source,
         })?;
-        Self::parse(&buf)
+        Self::parse(&buf).map_err(|e| match e {
+            ReadError::Magic => ReadError::NotMcap {
+                path: p.display().to_string(),
+            },
+            e => e,
+        })
     }
 
     pub fn parse(buf: &[u8]) -> Result<LogFile, ReadError> {

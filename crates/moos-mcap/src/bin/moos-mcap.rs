@@ -120,13 +120,7 @@ enum Cmd {
 }
 
 fn open(p: &PathBuf) -> Result<LogFile> {
-    // an I/O error names the file itself
-    let f = match LogFile::open(p) {
-        Err(e @ moos_mcap::reader::ReadError::Magic) => {
-            return Err(anyhow::Error::new(e).context(p.display().to_string()));
-        }
-        r => r?,
-    };
+    let f = LogFile::open(p)?; // its errors name the file
     if let Some(d) = &f.damage {
         eprintln!(
             "moos-mcap: {}: {d}; read up to the last whole message (moos-mcap recover makes a complete file)",
