@@ -2,7 +2,8 @@
 # Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz, crates/moos-share/fuzz,
 # crates/moos-live/fuzz, crates/dcf-moos/fuzz and crates/moos-mcap/fuzz, cargo-fuzz's layout) for a few seconds
 # (FUZZ_SECONDS, default 10), one process and one thread each, starting from the committed
-# seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py), iver2's are
+# seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py) and, for parse_mission,
+# are this repository's mission files and two written by hand; iver2's are
 # sentences written by hand, moos-share's are the C++ pShare's datagrams and damaged copies,
 # moos-live's are viewers' posts and requests written by hand, dcf-moos's are contact strings and
 # obstacle files written by hand, moos-mcap's are pLogger files (the head of one by the C++ pLogger,
@@ -27,11 +28,11 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${FUZZ_SECONDS:-10}"
-all_targets=(decode_packet server_connection db_rules parse_sentence decode_datagram parse_payload parse_request parse_contact parse_alog)
+all_targets=(decode_packet server_connection db_rules parse_mission parse_sentence decode_datagram parse_payload parse_request parse_contact parse_alog)
 # the crate whose fuzz/ directory holds a target
 crate_of() {
     case "$1" in
-        decode_packet | server_connection | db_rules) echo moos-lite ;;
+        decode_packet | server_connection | db_rules | parse_mission) echo moos-lite ;;
         parse_sentence) echo iver2 ;;
         decode_datagram) echo moos-share ;;
         parse_payload | parse_request) echo moos-live ;;

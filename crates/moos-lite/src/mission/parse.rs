@@ -18,6 +18,10 @@ const NSPLUG_DIRECTIVES: [&str; 6] = [
     "#endif",
 ];
 
+/// The most text the macros may put into a file \[bytes\], all their expansions together: defines
+/// that repeat one another double at each step, and thirty of them would make a gigabyte.
+pub(super) const MAX_EXPANSION: usize = 16 << 20;
+
 const NSPLUG_HINT: &str = "expand the mission with nsplug first (`nsplug meta.moos targ.moos VAR=value`); only #include FILE is understood here";
 
 struct Line {
@@ -164,12 +168,14 @@ fn collect_lines(
     Ok(())
 }
 
-/// Expands every `${NAME}` from the defines, else from `env`.
+/// Expands every `${NAME}` from the defines, else from `env`, taking what it inserts from
+/// `budget` (the rest of [`MAX_EXPANSION`]).
 fn expand(
     text: &str,
     at: &Location,
     defines: &HashMap<String, String>,
     env: &dyn Fn(&str) -> Option<String>,
+    budget: &mut usize,
 ) -> Result<String, MissionError> {
     if !text.contains("${") {
         return Ok(text.to_string());
@@ -185,7 +191,19 @@ fn expand(
         let name = &after[..end];
         let value = defines.get(name).cloned().or_else(|| env(name));
         match value {
-            Some(v) => out.push_str(&v),
+            Some(v) => {
+                *budget = budget.checked_sub(v.len()).ok_or_else(|| {
+                    syntax(
+                        at,
+                        format!(
+                            "`${{{name}}}` takes the macros' text in this file past {} MiB",
+                            MAX_EXPANSION >> 20
+                        ),
+                        "a define probably repeats another define many times over",
+                    )
+                })?;
+                out.push_str(&v)
+            }
             None => {
                 return Err(MissionError::UndefinedMacro {
                     at: at.clone(),
@@ -239,6 +257,7 @@ pub(super) fn parse(
     let mut globals = Vec::new();
     let mut blocks: Vec<Block> = Vec::new();
     let mut state = State::Top;
+    let mut budget = MAX_EXPANSION;
 
     for line in &lines {
         if let Some(def) = strip_prefix_ci(&line.text, "define:") {
@@ -259,11 +278,11 @@ pub(super) fn parse(
                     "use letters, digits and _",
                 ));
             }
-            let value = expand(value.trim(), &line.at, &defines, &env)?;
+            let value = expand(value.trim(), &line.at, &defines, &env, &mut budget)?;
             defines.insert(name.to_string(), value);
             continue;
         }
-        let text = expand(&line.text, &line.at, &defines, &env)?;
+        let text = expand(&line.text, &line.at, &defines, &env, &mut budget)?;
         state = match state {
             State::ExpectBrace(name, at) => {
                 if text == "{" {

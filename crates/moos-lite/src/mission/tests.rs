@@ -111,6 +111,25 @@ fn undefined_macro_names_line_and_name() {
     );
 }
 
+/// Defines that double one another would make a gigabyte of text in thirty lines: the reader
+/// stops where the macros' text passes its bound, at that line, and a file that stays under
+/// it reads.
+#[test]
+fn macros_that_multiply_are_refused_at_their_line() {
+    let mut text = String::from("define: A0 = xxxxxxxx\n");
+    for k in 1..30 {
+        text.push_str(&format!("define: A{k} = ${{A{}}}${{A{}}}\n", k - 1, k - 1));
+    }
+    text.push_str("Key = ${A29}\n");
+    let (line, msg) = err_line(&text);
+    // 8·2^k bytes at define k, and the defines' sum passes 16 MiB at k = 21 (line 22)
+    assert_eq!(line, 22, "{msg}");
+    assert!(msg.contains("${A20}") && msg.contains("16 MiB"), "{msg}");
+    let under: String = text.lines().take(15).map(|l| format!("{l}\n")).collect();
+    let m = parse(&format!("{under}Key = ${{A14}}\n")).unwrap();
+    assert_eq!(m.global("Key").unwrap().value.len(), 8 << 14);
+}
+
 #[test]
 fn bad_numbers_name_the_key() {
     let m =
