@@ -11,7 +11,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use moos_mcap::alog::{AlogError, AlogValue, parse, write_header, write_line};
+use moos_mcap::alog::{AlogError, AlogValue, Entry, Header, parse, write_header, write_line};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -27,20 +27,23 @@ fuzz_target!(|data: &[u8]| {
         Err(AlogError::NoLogstart) => return,
     };
     assert!(h.logstart.is_finite());
-    let mut once = String::new();
-    write_header(&mut once, &h);
     for e in &entries {
         assert!(e.rel_time.is_finite(), "{e:?}");
-        write_line(&mut once, &e.to_message(&h, ""), h.logstart);
     }
+    // written back as pLogger writes it
+    let write_back = |h: &Header, entries: &[Entry]| {
+        let mut text = String::new();
+        write_header(&mut text, h);
+        for e in entries {
+            write_line(&mut text, &e.to_message(h, ""), h.logstart);
+        }
+        text
+    };
+    let once = write_back(&h, &entries);
     let (h1, first) = parse(&once).unwrap_or_else(|e| panic!("{e}: {once:?}"));
     assert_eq!(first.len(), entries.len(), "{once:?}");
     // once through the text, a second time changes nothing
-    let mut twice = String::new();
-    write_header(&mut twice, &h1);
-    for e in &first {
-        write_line(&mut twice, &e.to_message(&h1, ""), h1.logstart);
-    }
+    let twice = write_back(&h1, &first);
     let (_, second) = parse(&twice).unwrap_or_else(|e| panic!("{e}: {twice:?}"));
     assert_eq!(second.len(), first.len());
     for (a, b) in first.iter().zip(&second) {
