@@ -618,8 +618,9 @@ pub fn evaluate_with(
     Ok(st)
 }
 
-/// Writes `field-I.svg` and `field-I.png` maps of the profile's path on the fields `indices`, run with
-/// the same options (interface, margin, disturbances) as [`evaluate_with`].
+/// Writes `field-I.svg` and `field-I.png` maps of the profile's path on the fields `indices`, and
+/// its trajectory as `field-I.csv` (the columns of `dcf-sim run`'s CSV), run with the same options
+/// (interface, margin, disturbances) as [`evaluate_with`].
 pub fn plot_fields(
     dir: &Path,
     indices: &[usize],
@@ -634,12 +635,13 @@ pub fn plot_fields(
             &scn,
             profile,
             BatchOptions {
-                csv: false,
-                csv_t_max: 0.0,
+                csv: true,
+                csv_t_max: f64::INFINITY,
                 paths: true,
             },
             |_, _| {},
         )?;
+        std::fs::write(dir.join(format!("field-{i}.csv")), &res.csv)?;
         let v = &res.summary.runs[0].vehicles[0];
         let title = format!(
             "field {i} ({}): reached {}, collided {}, solvable {}",

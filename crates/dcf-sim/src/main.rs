@@ -119,7 +119,7 @@ enum Cmd {
         seed: u64,
         #[arg(long, value_enum, default_value = "robust")]
         profile: ProfileArg,
-        /// Write maps (SVG and PNG) of some fields' paths into this directory.
+        /// Write maps (SVG and PNG) and trajectories (CSV) of some fields' paths into this directory.
         #[arg(long)]
         plot_dir: Option<PathBuf>,
         /// Which fields to plot (default: the failed ones).
