@@ -426,7 +426,9 @@ fn a_vehicle_that_turns_only_under_way_is_kept_under_way() {
 /// keeps it under way, and steering.
 #[test]
 fn a_vehicle_that_turns_only_under_way_is_kept_steering_in_a_current() {
-    // the law that turns on the spot collides on fields 22, 58 and 61 of seed 2
+    // the law that turns on the spot collides on field 58 of seed 2 and comes within the margin
+    // on six more (before it held its ground against the current while it turned, it collided
+    // on fields 22, 58 and 61)
     let run = |law| {
         steered_under_way(
             62,
@@ -443,7 +445,11 @@ fn a_vehicle_that_turns_only_under_way_is_kept_steering_in_a_current() {
     };
     let (on_the_spot, under_way) = (run(None), run(Some(0.3)));
     eprintln!("{on_the_spot}\n{under_way}");
-    assert!(on_the_spot.collided >= 2, "{on_the_spot}");
+    assert!(on_the_spot.collided >= 1, "{on_the_spot}");
+    assert!(
+        on_the_spot.below_margin.len() >= under_way.below_margin.len() + 4,
+        "{on_the_spot}\n{under_way}"
+    );
     assert_eq!(under_way.collided, 0, "{under_way}");
     assert_eq!(under_way.succeeded, under_way.solvable, "{under_way}");
 }

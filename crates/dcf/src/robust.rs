@@ -87,6 +87,17 @@ impl RobustState {
     }
 }
 
+/// The time the vehicle's yaw needs to turn through `theta` \[rad\] from a steady heading: at
+/// its yaw acceleration limit up to its yaw-rate limit, then at that rate.
+fn turn_time(theta: f64, p: &GuidanceParams) -> f64 {
+    let (w, a) = (p.limits.w_max, p.limits.alpha_max);
+    if theta <= 0.5 * w * w / a {
+        (2.0 * theta / a).sqrt()
+    } else {
+        theta / w + 0.5 * w / a
+    }
+}
+
 /// Heading controller (replaces eq 21 in the robust law): `ω = sign(e)·min(k·|e|, sqrt(2·f·α_max·|e|), w_max)`
 /// (proportional near the target heading, braking-limited so the yaw
 /// acceleration limit can stop the turn in time). The command is not rate limited: the
@@ -446,7 +457,7 @@ where
             return 0.0;
         }
         if drift && rp.drift_time > 0.0 {
-            let slow_turn = (wrap(a - phi).abs() - TURN_IN_PLACE).max(0.0) / p.limits.w_max;
+            let slow_turn = turn_time((wrap(a - phi).abs() - TURN_IN_PLACE).max(0.0), p);
             if slow_turn > 0.0 {
                 let d = current * slow_turn;
                 let n = d.norm();
@@ -559,6 +570,14 @@ where
     // a current: stopped, the vehicle could not turn, and the water would carry it all the same.
     if v_cmd < rp.steerage_speed && (v_brake >= rp.steerage_speed || drift || arc_clear(e)) {
         v_cmd = rp.steerage_speed.min(p.limits.v_max);
+    }
+    // In a current ĉ the vehicle moves over the ground at v·h + ĉ: slowed to turn, or stopped
+    // short of a rock, it loses ground down-current, onto whatever lies behind it. Thrust of at
+    // least the current's component against the bow, −h·ĉ, holds it along its heading (never
+    // forward over the ground, so the brake ahead still holds); only the current across the
+    // bow is left to carry it.
+    if drift {
+        v_cmd = v_cmd.max((-h.dot(&current)).min(p.limits.v_max));
     }
     Command {
         speed: v_cmd,
@@ -762,6 +781,51 @@ mod tests {
         // the vehicle does not turn toward the rock
         assert!(wrap(fast - north) >= 0.0, "{}°", fast.to_degrees());
         assert!(fast_turn >= 0.0, "{fast_turn}");
+    }
+
+    /// From a steady heading, the yaw accelerates at `alpha_max` up to `w_max`: a small turn
+    /// takes `sqrt(2θ/α)`, a large one `θ/w + w/(2α)`, and the two agree where they meet.
+    #[test]
+    fn the_turn_time_follows_the_yaw_limits() {
+        let p = GuidanceParams::robust();
+        let (w, a) = (p.limits.w_max, p.limits.alpha_max);
+        assert_eq!(turn_time(0.0, &p), 0.0);
+        let small = 0.1;
+        assert!((turn_time(small, &p) - (2.0 * small / a).sqrt()).abs() < 1e-12);
+        let joint = 0.5 * w * w / a;
+        assert!((turn_time(joint, &p) - w / a).abs() < 1e-12);
+        assert!((turn_time(joint * (1.0 + 1e-9), &p) - w / a).abs() < 1e-6);
+        let large = 3.0;
+        assert!((turn_time(large, &p) - (large / w + 0.5 * w / a)).abs() < 1e-12);
+        // slower than the rate limit alone would say: 75° take 3.2 s, not 2.0 s
+        let t75 = turn_time(75f64.to_radians(), &p);
+        assert!(t75 > 75f64.to_radians() / w + 1.0, "{t75} s");
+    }
+
+    /// At rest with the bow up-current (west, in 0.4 m/s of current east) and the way-point to
+    /// the south-east, over 90° off the bow, the law turns on the spot, but makes way at the current's speed against the
+    /// bow, so the current does not carry the vehicle back east onto the rock behind it. In
+    /// still water, or with the bow down-current (east), the same turn is made at rest.
+    #[test]
+    fn a_turn_on_the_spot_holds_its_ground_against_the_current() {
+        use std::f64::consts::FRAC_PI_2;
+        let p = GuidanceParams::robust();
+        let rocks = [rock(4.0, 0.0, 1.0)];
+        let (west, east) = (std::f64::consts::PI, 0.0);
+        let south_east = Vec2::new(20.0, -30.0);
+        let current = Vec2::new(0.4, 0.0);
+        let up = first_step(&p, west, 0.0, south_east, current, &rocks);
+        assert!(wrap(up.heading - west).abs() > FRAC_PI_2, "a turn of over 90°: {up:?}");
+        assert!(up.yaw_rate.abs() > 0.1, "turning: {up:?}");
+        assert!(up.speed >= 0.4 - 1e-9, "holds its ground: {up:?}");
+        let still = first_step(&p, west, 0.0, south_east, Vec2::zeros(), &rocks);
+        assert!(still.speed < 0.1, "still water: {still:?}");
+        let rocks_west = [rock(-4.0, 0.0, 1.0)];
+        let down = first_step(&p, east, 0.0, Vec2::new(-20.0, -30.0), current, &rocks_west);
+        assert!(down.speed < 0.1, "bow down-current: {down:?}");
+        for c in [up, still, down] {
+            assert!(c.speed <= p.limits.v_max);
+        }
     }
 
     #[test]
