@@ -51,14 +51,7 @@ pub struct LowerBound {
 }
 
 /// Time to cover `length` from rest at speed limit `v`, acceleration limit `a`.
-pub fn drive_time(length: f64, v: f64, a: f64) -> f64 {
-    let l = length.max(0.0);
-    if l >= v * v / (2.0 * a) {
-        l / v + v / (2.0 * a)
-    } else {
-        (2.0 * l / a).sqrt()
-    }
-}
+pub use dcf::params::time_from_rest as drive_time;
 
 /// Time to turn through `angle` (rad) from rest at yaw-rate limit `w`, yaw acceleration `alpha`
 /// (accelerate, hold, stop: the turn ends at rest, as the drive needs a steady heading).

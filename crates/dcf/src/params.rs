@@ -44,6 +44,17 @@ pub enum Law {
     /// The robust law of [`crate::robust`].
     Robust,
 }
+/// Time to cover `length` from rest under a rate limit `v` and an acceleration limit `a` (not
+/// stopping at the end): a surge from rest at the speed limits, or a turn from a steady heading
+/// at the yaw limits.
+pub fn time_from_rest(length: f64, v: f64, a: f64) -> f64 {
+    let l = length.max(0.0);
+    if l >= v * v / (2.0 * a) {
+        l / v + v / (2.0 * a)
+    } else {
+        (2.0 * l / a).sqrt()
+    }
+}
 
 /// The vehicle's dynamic limits (Table III), in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]

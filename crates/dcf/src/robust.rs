@@ -90,12 +90,7 @@ impl RobustState {
 /// The time the vehicle's yaw needs to turn through `theta` \[rad\] from a steady heading: at
 /// its yaw acceleration limit up to its yaw-rate limit, then at that rate.
 fn turn_time(theta: f64, p: &GuidanceParams) -> f64 {
-    let (w, a) = (p.limits.w_max, p.limits.alpha_max);
-    if theta <= 0.5 * w * w / a {
-        (2.0 * theta / a).sqrt()
-    } else {
-        theta / w + 0.5 * w / a
-    }
+    crate::params::time_from_rest(theta, p.limits.w_max, p.limits.alpha_max)
 }
 
 /// Heading controller (replaces eq 21 in the robust law): `ω = sign(e)·min(k·|e|, sqrt(2·f·α_max·|e|), w_max)`
@@ -457,7 +452,7 @@ where
             return 0.0;
         }
         if drift && rp.drift_time > 0.0 {
-            let slow_turn = turn_time((wrap(a - phi).abs() - TURN_IN_PLACE).max(0.0), p);
+            let slow_turn = turn_time((turn.abs() - TURN_IN_PLACE).max(0.0), p);
             if slow_turn > 0.0 {
                 let d = current * slow_turn;
                 let n = d.norm();
@@ -803,9 +798,10 @@ mod tests {
     }
 
     /// At rest with the bow up-current (west, in 0.4 m/s of current east) and the way-point to
-    /// the south-east, over 90° off the bow, the law turns on the spot, but makes way at the current's speed against the
-    /// bow, so the current does not carry the vehicle back east onto the rock behind it. In
-    /// still water, or with the bow down-current (east), the same turn is made at rest.
+    /// the south-east, over 90° off the bow, the law turns on the spot, but makes way at the
+    /// current's speed against the bow, so the current does not carry the vehicle back east onto
+    /// the rock behind it. In still water, or with the bow down-current (east), the same turn is
+    /// made at rest.
     #[test]
     fn a_turn_on_the_spot_holds_its_ground_against_the_current() {
         use std::f64::consts::FRAC_PI_2;
@@ -815,7 +811,10 @@ mod tests {
         let south_east = Vec2::new(20.0, -30.0);
         let current = Vec2::new(0.4, 0.0);
         let up = first_step(&p, west, 0.0, south_east, current, &rocks);
-        assert!(wrap(up.heading - west).abs() > FRAC_PI_2, "a turn of over 90°: {up:?}");
+        assert!(
+            wrap(up.heading - west).abs() > FRAC_PI_2,
+            "a turn of over 90°: {up:?}"
+        );
         assert!(up.yaw_rate.abs() > 0.1, "turning: {up:?}");
         assert!(up.speed >= 0.4 - 1e-9, "holds its ground: {up:?}");
         let still = first_step(&p, west, 0.0, south_east, Vec2::zeros(), &rocks);
