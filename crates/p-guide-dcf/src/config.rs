@@ -16,6 +16,7 @@ pub const KEYS: &[&str] = &[
     "node_report_timeout",
     "comms_timeout",
     "peer_max_speed",
+    "peer_lead_time",
     "tick_marks",
     "heading_loop_gain",
     "plan_route",
@@ -78,6 +79,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   comms_timeout  = 0              // s: > 0 in a fleet: hearing no other vehicle this long -> speed 0,
                                   //    and an unheard vehicle's region is kept, not forgotten
   peer_max_speed = 3.0            // kt another vehicle can go: its last report grows by this x its age
+  peer_lead_time = 1.0            // s: another vehicle's region also covers where it goes relative to this
+                                  //    vehicle this far ahead (SPD along HDG less own velocity); 0: where it was reported
   tick_marks = true               // post DCF_TICK (what each tick used) before its commands, and DCF_SUBSCRIBED
   heading_loop_gain = 1.0         // 1/s of the heading loop that follows DESIRED_HEADING (uSimAUV's heading_gain,
                                   //   the front seat's): DESIRED_HEADING = heading + yaw-rate command / gain, so
@@ -157,8 +160,9 @@ Subscribes:
   SONAR_CONTACT      string          x=,y=,radius=,label=[,expires=]  or  pts={x,y:..},label=[,expires=]
   GIVEN_OBSTACLE     string          an XYPolygon (or circle) known in advance, kept until replaced; the robust
                                      profile plans its way through them (plan_route = true)
-  NODE_REPORT        string          NAME=,X=,Y=,... another vehicle: a circle of agent_radius that
-                                     grows by peer_max_speed x the report's age (docs/fleet.md)
+  NODE_REPORT        string          NAME=,X=,Y=,SPD=,HDG=,... another vehicle: a circle of agent_radius that
+                                     grows by peer_max_speed x the report's age, swept along its course
+                                     relative to this vehicle for peer_lead_time (docs/fleet.md)
   DCF_WAYPOINTS      string          pts={x,y:x,y:...}: replaces the way-point list
   DEPLOY, DCF_ACTIVE string/double   true/false: start or stop guiding
   DCF_WPT_INDEX      double          read once at start to resume (resume = true)
@@ -199,6 +203,10 @@ pub struct GuideConfig {
     /// How fast another vehicle can move \[m/s\]: a report of age `a` is a circle of
     /// `agent_radius + peer_max_speed * a`.
     pub peer_max_speed: f64,
+    /// How far ahead \[s\] another vehicle's region covers where it goes relative to this one:
+    /// its reported velocity (`SPD` along `HDG`) less this vehicle's, times this (docs/fleet.md,
+    /// "A vehicle moves").
+    pub peer_lead_time: f64,
     /// Post a `DCF_TICK` marker every tick (what the tick used), for an exact replay.
     pub tick_marks: bool,
     /// Gain \[1/s\] of the heading loop that follows DESIRED_HEADING: with `k > 0`,
@@ -424,6 +432,7 @@ impl GuideConfig {
             node_report_timeout: positive(block, "node_report_timeout", 5.0)?,
             comms_timeout: nonneg(block, "comms_timeout", 0.0)?,
             peer_max_speed: nonneg(block, "peer_max_speed", p.limits.v_max / KNOT)? * KNOT,
+            peer_lead_time: nonneg(block, "peer_lead_time", 1.0)?,
             tick_marks: block.get_bool("tick_marks")?.unwrap_or(true),
             heading_loop_gain: nonneg(block, "heading_loop_gain", 1.0)?,
             plan_route: block.get_bool("plan_route")?.unwrap_or(true),

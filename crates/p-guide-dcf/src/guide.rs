@@ -2,11 +2,11 @@
 
 use std::collections::BTreeMap;
 
-use dcf::frames::wrap;
+use dcf::frames::{heading_vector, wrap};
 use dcf::{Command, Guidance, MeasuredState, Obstacle, Sensor, Vec2};
 use dcf_moos::nav::{
-    compass_deg_to_paper_near, compass_rate_deg_s_to_paper, paper_rate_to_compass_deg_s,
-    paper_to_compass_deg,
+    compass_deg_to_paper, compass_deg_to_paper_near, compass_rate_deg_s_to_paper,
+    paper_rate_to_compass_deg_s, paper_to_compass_deg,
 };
 use dcf_moos::parse_contact;
 use moos_lite::app::AppContext;
@@ -52,6 +52,24 @@ pub const MAX_OBSTACLES: usize = 1_000;
 
 /// Changes to the given obstacles reach the route planner at most this often \[s of MOOS time\].
 pub const MAP_PERIOD: f64 = 1.0;
+
+/// Most steps another vehicle's region is swept along its course in (so at most this + 1
+/// circles for each).
+pub const MAX_SWEEP: usize = 16;
+
+/// The step \[m\] of that sweep when `agent_radius` is below twice this.
+const MIN_SWEEP_STEP: f64 = 0.25;
+
+/// Another vehicle as its last `NODE_REPORT` gave it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peer {
+    /// Reported position \[m\].
+    pub position: Vec2,
+    /// Reported velocity (SPD along HDG, SPD at most `peer_max_speed`), paper frame \[m/s\].
+    pub velocity: Vec2,
+    /// MOOS time the report arrived.
+    pub heard: f64,
+}
 
 /// What one tick used, as `DCF_TICK` says it: the tick's MOOS time (the `now` the core saw,
 /// also the time of every sample taken in that tick), how many inputs (mail of
@@ -201,8 +219,8 @@ pub struct GuideCore {
     map_set_at: f64,
     /// The route last posted as VIEW_SEGLIST.
     published_route: Vec<Vec2>,
-    /// Other vehicles: last reported position and the MOOS time the report arrived.
-    others: BTreeMap<String, (Vec2, f64)>,
+    /// Other vehicles: what the last report said and when it arrived.
+    others: BTreeMap<String, Peer>,
     /// When the last NODE_REPORT of another vehicle arrived.
     heard_at: Option<f64>,
     /// The other vehicles as the regions they can be in (built each tick).
@@ -462,7 +480,16 @@ impl GuideCore {
                     ))
                 }
                 Ok(r) if r.x.abs() <= MAX_ABS_POSITION && r.y.abs() <= MAX_ABS_POSITION => {
-                    self.others.insert(r.name, (Vec2::new(r.x, r.y), now));
+                    // SPD and HDG are finite (NodeReport::parse); a speed beyond what a vehicle
+                    // can do is taken as that
+                    let speed = r.spd.clamp(0.0, self.cfg.peer_max_speed);
+                    let course = heading_vector(compass_deg_to_paper(r.hdg));
+                    let peer = Peer {
+                        position: Vec2::new(r.x, r.y),
+                        velocity: course * speed,
+                        heard: now,
+                    };
+                    self.others.insert(r.name, peer);
                     self.heard_at = Some(now);
                 }
                 Ok(r) => ctx.run_warning(format!(
@@ -697,11 +724,31 @@ impl GuideCore {
     pub fn peer_regions(&self, now: f64) -> Vec<(String, Vec2, f64, f64)> {
         self.others
             .iter()
-            .map(|(n, (p, t))| {
-                let age = (now - t).max(0.0);
-                (n.clone(), *p, age, self.region_radius(age))
+            .map(|(n, peer)| {
+                let age = (now - peer.heard).max(0.0);
+                (n.clone(), peer.position, age, self.region_radius(age))
             })
             .collect()
+    }
+
+    /// The centres of another vehicle's region for a vehicle moving at `own` \[m/s\]: its
+    /// reported position, and the way it goes relative to this vehicle over `peer_lead_time`
+    /// (its reported velocity less `own`: a vehicle closing in is met sooner, one that keeps
+    /// pace is where it is), at most half `agent_radius` apart (so the circles' union is at
+    /// least 0.97 of `agent_radius` wide between centres; at most [`MIN_SWEEP_STEP`] apart), and
+    /// at most [`MAX_SWEEP`] + 1 of them.
+    pub fn peer_sweep(&self, peer: &Peer, own: Vec2) -> impl Iterator<Item = Vec2> + use<> {
+        let lead = (peer.velocity - own) * self.cfg.peer_lead_time;
+        let step = (0.5 * self.cfg.params.agent_radius).max(MIN_SWEEP_STEP);
+        let n = ((lead.norm() / step).ceil() as usize).min(MAX_SWEEP);
+        let p = peer.position;
+        (0..=n).map(move |k| {
+            if n == 0 {
+                p
+            } else {
+                p + lead * (k as f64 / n as f64)
+            }
+        })
     }
 
     /// One guidance sample.
@@ -723,7 +770,7 @@ impl GuideCore {
         // node_report_timeout; with it, its region is kept until it is heard again.
         if self.cfg.comms_timeout == 0.0 {
             let keep = self.cfg.node_report_timeout;
-            self.others.retain(|_, (_, t)| now - *t <= keep);
+            self.others.retain(|_, peer| now - peer.heard <= keep);
         }
 
         if let Some(deadline) = self.resume_deadline {
@@ -818,11 +865,15 @@ impl GuideCore {
         }
         self.regions.clear();
         let mut points = Vec::new();
-        for (p, t) in self.others.values() {
-            let r = self.region_radius(now - t);
-            match dcf::Circle::new(*p, r) {
-                Ok(c) => self.regions.push(Obstacle::Circle(c)),
-                Err(_) => points.push(*p), // radius 0: a point, as agent_radius = 0 asks
+        let own = heading_vector(state.heading) * state.speed.max(0.0);
+        for peer in self.others.values() {
+            // where it can be now, and where it is going (docs/fleet.md, "A vehicle moves")
+            let r = self.region_radius(now - peer.heard);
+            for p in self.peer_sweep(peer, own) {
+                match dcf::Circle::new(p, r) {
+                    Ok(c) => self.regions.push(Obstacle::Circle(c)),
+                    Err(_) => points.push(p), // radius 0: a point, as agent_radius = 0 asks
+                }
             }
         }
         let g = self.guidance.as_mut().expect("built above");

@@ -701,3 +701,78 @@ fn given_obstacles_are_planned_through() {
         }
     }
 }
+
+/// Two vehicles, each the other's region, as in the fleet: `NODE_REPORT`s every `period` ticks
+/// (one in `lose` of them lost), each vehicle on its own tick. Returns the least distance
+/// between them and whether both arrived.
+fn encounter(starts: [(Vec2, f64, Vec2); 2], period: usize, lose: usize) -> (f64, bool) {
+    let body = |w: Vec2| {
+        format!(
+            "waypoints = pts={{{},{}}}\nactive_at_start = true\nresume = false\nagent_radius = 2\n\
+             comms_timeout = 1.5\nsensor_range = 10\ncapture_radius = 1",
+            w.x, w.y
+        )
+    };
+    let mut v: Vec<Loop> = starts
+        .iter()
+        .map(|&(p, h, w)| Loop::new(&body(w), p, h))
+        .collect();
+    let names = ["charlie", "delta"];
+    let mut least = f64::INFINITY;
+    let mut sent = 0usize;
+    for k in 0..2000usize {
+        let mut mail: [Vec<Message>; 2] = [Vec::new(), Vec::new()];
+        if k.is_multiple_of(period) {
+            for i in 0..2 {
+                sent += 1;
+                if lose > 0 && sent.is_multiple_of(lose) {
+                    continue;
+                }
+                let s = &v[i].state;
+                mail[1 - i].push(msg(
+                    "NODE_REPORT",
+                    format!(
+                        "NAME={},X={:.2},Y={:.2},SPD={:.2},HDG={:.2}",
+                        names[i],
+                        s.position.x,
+                        s.position.y,
+                        s.surge.y,
+                        paper_to_compass_deg(s.heading)
+                    ),
+                ));
+            }
+        }
+        for i in 0..2 {
+            v[i].tick(true, &mail[i]);
+        }
+        least = least.min((v[0].state.position - v[1].state.position).norm());
+        if v.iter().all(|l| l.core.state() == GuideState::Complete) {
+            return (least, true);
+        }
+    }
+    (least, false)
+}
+
+/// Another vehicle moves: two vehicles that met nearly head on, stopped side by side 2.07 m apart
+/// and set off together (the fleet's charlie and delta, each wanting the other's side) must not
+/// close in on each other as they go. Each one's region covers where the other goes relative to
+/// it over peer_lead_time; with peer_lead_time = 0 (a circle where it was reported) they came
+/// within 1.82 m.
+#[test]
+fn two_vehicles_side_by_side_do_not_close_in_on_each_other() {
+    let compass = dcf_moos::nav::compass_deg_to_paper;
+    let charlie = (
+        Vec2::new(3.56, 31.05),
+        compass(283.7),
+        Vec2::new(29.0, 58.0),
+    );
+    let delta = (Vec2::new(3.58, 33.12), compass(259.2), Vec2::new(33.0, 2.0));
+    for (period, lose) in [(1, 0), (2, 5), (2, 3)] {
+        let (least, arrived) = encounter([charlie, delta], period, lose);
+        assert!(arrived, "reports every {period} ticks, 1 in {lose} lost");
+        assert!(
+            least >= 2.0,
+            "reports every {period} ticks, 1 in {lose} lost: {least:.2} m apart"
+        );
+    }
+}
