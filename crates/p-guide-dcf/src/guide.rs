@@ -223,6 +223,9 @@ pub struct GuideCore {
     others: BTreeMap<String, Peer>,
     /// When the last NODE_REPORT of another vehicle arrived.
     heard_at: Option<f64>,
+    /// This vehicle's velocity at the last guidance sample \[m/s\] (paper frame): the other
+    /// vehicles' regions are swept relative to it.
+    own_velocity: Vec2,
     /// The other vehicles as the regions they can be in (built each tick).
     regions: Vec<Obstacle>,
     anon: u64,
@@ -271,6 +274,7 @@ impl GuideCore {
             published_route: Vec::new(),
             others: BTreeMap::new(),
             heard_at: None,
+            own_velocity: Vec2::zeros(),
             regions: Vec::new(),
             anon: 0,
             scratch: Vec::new(),
@@ -731,6 +735,15 @@ impl GuideCore {
             .collect()
     }
 
+    /// How far and which way another vehicle's region is swept (the last of its centres less the
+    /// first, [`Self::peer_sweep`]) for this vehicle's velocity at the last guidance sample.
+    pub fn peer_lead(&self, name: &str) -> Option<Vec2> {
+        let peer = self.others.get(name)?;
+        let first = peer.position;
+        let last = self.peer_sweep(peer, self.own_velocity).last()?;
+        Some(last - first)
+    }
+
     /// The centres of another vehicle's region for a vehicle moving at `own` \[m/s\]: its
     /// reported position, and the way it goes relative to this vehicle over `peer_lead_time`
     /// (its reported velocity less `own`: a vehicle closing in is met sooner, one that keeps
@@ -866,6 +879,7 @@ impl GuideCore {
         self.regions.clear();
         let mut points = Vec::new();
         let own = heading_vector(state.heading) * state.speed.max(0.0);
+        self.own_velocity = own;
         for peer in self.others.values() {
             // where it can be now, and where it is going (docs/fleet.md, "A vehicle moves")
             let r = self.region_radius(now - peer.heard);

@@ -91,8 +91,18 @@ impl MoosApp for GuideDcf {
             format!("obstacles known: {}", c.contact_count()),
         ];
         for (name, p, age, r) in c.peer_regions(ctx.moos_time()) {
+            let lead = c.peer_lead(&name).unwrap_or_default();
+            let swept = if lead.norm() >= 0.05 {
+                format!(
+                    ", swept {:.1} m toward {:.0} deg",
+                    lead.norm(),
+                    dcf_moos::nav::paper_to_compass_deg(dcf::frames::bearing(lead))
+                )
+            } else {
+                String::new()
+            };
             v.push(format!(
-                "vehicle {name}: ({:.1}, {:.1}), report {age:.1} s old: a circle of {r:.1} m",
+                "vehicle {name}: ({:.1}, {:.1}), report {age:.1} s old: a circle of {r:.1} m{swept}",
                 p.x, p.y
             ));
         }

@@ -776,3 +776,56 @@ fn two_vehicles_side_by_side_do_not_close_in_on_each_other() {
         );
     }
 }
+
+/// The sweep's geometry: another vehicle's reported velocity (SPD along HDG, SPD at most
+/// peer_max_speed) less this vehicle's, times peer_lead_time; none with peer_lead_time = 0.
+#[test]
+fn another_vehicle_region_is_swept_where_it_goes_relative_to_this_one() {
+    let v_max = 3.0 * dcf::frames::KNOT;
+    for (lead_time, spd, hdg, expect) in [
+        // coming west at 1.5 m/s toward a vehicle at rest: 1.5 m west in 1 s
+        (1.0, 1.5, 270.0, Vec2::new(-1.5, 0.0)),
+        // north at 1 m/s for 2 s
+        (2.0, 1.0, 0.0, Vec2::new(0.0, 2.0)),
+        // a report faster than a vehicle can go is taken at peer_max_speed
+        (1.0, 10.0, 90.0, Vec2::new(v_max, 0.0)),
+        (0.0, 1.5, 270.0, Vec2::zeros()),
+    ] {
+        let mut l = Loop::new(
+            &format!(
+                "waypoints = pts={{100,0}}\nactive_at_start = true\nresume = false\n\
+                 agent_radius = 2\npeer_lead_time = {lead_time}"
+            ),
+            Vec2::new(0.0, 0.0),
+            0.0,
+        );
+        let b = msg(
+            "NODE_REPORT",
+            format!("NAME=b,X=20,Y=30,SPD={spd},HDG={hdg}"),
+        );
+        l.tick(true, std::slice::from_ref(&b));
+        let lead = l.core.peer_lead("b").unwrap();
+        assert!(
+            (lead - expect).norm() < 1e-9,
+            "{lead_time} s, SPD={spd} HDG={hdg}: {lead:?}"
+        );
+    }
+    // and relative to a vehicle under way: keeping pace, a circle where it is
+    let mut l = Loop::new(
+        "waypoints = pts={100,0}\nactive_at_start = true\nresume = false\nagent_radius = 2",
+        Vec2::new(0.0, 0.0),
+        0.0,
+    );
+    for _ in 0..100 {
+        l.tick(true, &[]);
+    }
+    let (spd, hdg) = (l.state.surge.y, paper_to_compass_deg(l.state.heading));
+    assert!(spd > 1.0, "{spd}");
+    let b = msg(
+        "NODE_REPORT",
+        format!("NAME=b,X=20,Y=30,SPD={spd},HDG={hdg}"),
+    );
+    l.tick(true, std::slice::from_ref(&b));
+    let lead = l.core.peer_lead("b").unwrap();
+    assert!(lead.norm() < 0.2, "{lead:?} at {spd} m/s");
+}
