@@ -53,8 +53,8 @@ pub const MAX_OBSTACLES: usize = 1_000;
 /// Changes to the given obstacles reach the route planner at most this often \[s of MOOS time\].
 pub const MAP_PERIOD: f64 = 1.0;
 
-/// Most steps another vehicle's region is swept along its course in (so at most this + 1
-/// circles for each).
+/// Most steps another vehicle's region is swept in ([`GuideCore::peer_sweep`]): at most this
+/// + 1 circles for each.
 pub const MAX_SWEEP: usize = 16;
 
 /// The step \[m\] of that sweep when `agent_radius` is below twice this.
@@ -735,13 +735,16 @@ impl GuideCore {
             .collect()
     }
 
-    /// How far and which way another vehicle's region is swept (the last of its centres less the
-    /// first, [`Self::peer_sweep`]) for this vehicle's velocity at the last guidance sample.
+    /// How far and which way another vehicle's region is swept ([`Self::peer_sweep`]) for this
+    /// vehicle's velocity at the last guidance sample.
     pub fn peer_lead(&self, name: &str) -> Option<Vec2> {
-        let peer = self.others.get(name)?;
-        let first = peer.position;
-        let last = self.peer_sweep(peer, self.own_velocity).last()?;
-        Some(last - first)
+        Some(self.lead_of(self.others.get(name)?, self.own_velocity))
+    }
+
+    /// Where another vehicle goes relative to one moving at `own` \[m/s\] over
+    /// `peer_lead_time`: its reported velocity less `own`, times that.
+    fn lead_of(&self, peer: &Peer, own: Vec2) -> Vec2 {
+        (peer.velocity - own) * self.cfg.peer_lead_time
     }
 
     /// The centres of another vehicle's region for a vehicle moving at `own` \[m/s\]: its
@@ -749,19 +752,15 @@ impl GuideCore {
     /// (its reported velocity less `own`: a vehicle closing in is met sooner, one that keeps
     /// pace is where it is), at most half `agent_radius` apart (so the circles' union is at
     /// least 0.97 of `agent_radius` wide between centres; at most [`MIN_SWEEP_STEP`] apart), and
-    /// at most [`MAX_SWEEP`] + 1 of them.
+    /// at most [`MAX_SWEEP`] + 1 of them. Each circle is an obstacle of its own, so the field
+    /// weighs a vehicle closing in more than one standing still; one polygon for the whole
+    /// sweep, weighed once, let two vehicles of the fleet come within 1.70 m (docs/fleet.md).
     pub fn peer_sweep(&self, peer: &Peer, own: Vec2) -> impl Iterator<Item = Vec2> + use<> {
-        let lead = (peer.velocity - own) * self.cfg.peer_lead_time;
+        let lead = self.lead_of(peer, own);
         let step = (0.5 * self.cfg.params.agent_radius).max(MIN_SWEEP_STEP);
         let n = ((lead.norm() / step).ceil() as usize).min(MAX_SWEEP);
         let p = peer.position;
-        (0..=n).map(move |k| {
-            if n == 0 {
-                p
-            } else {
-                p + lead * (k as f64 / n as f64)
-            }
-        })
+        (0..=n).map(move |k| p + lead * (k as f64 / n.max(1) as f64))
     }
 
     /// One guidance sample.
