@@ -212,10 +212,10 @@ fn the_guidance_replay_reproduces_its_own_recording_and_shows_a_changed_paramete
     let (_, log) = bench_log();
     let dir = log.parent().unwrap();
     let reg = dir.join("regression.mcap.out");
-    let exe = bin_dir().join("moos-mcap");
+    let exe = bin_dir().join("pGuideDCF");
     let first = Command::new(&exe)
         .args([
-            "replay-guidance",
+            "--replay",
             log.to_str().unwrap(),
             "--json",
             "--record",
@@ -234,7 +234,7 @@ fn the_guidance_replay_reproduces_its_own_recording_and_shows_a_changed_paramete
     assert_eq!(j["exact"], true, "{j}");
     assert!(first.status.success(), "{j}");
     let again = Command::new(&exe)
-        .args(["replay-guidance", reg.to_str().unwrap(), "--json"])
+        .args(["--replay", reg.to_str().unwrap(), "--json"])
         .output()
         .unwrap();
     let j2: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
@@ -247,7 +247,7 @@ fn the_guidance_replay_reproduces_its_own_recording_and_shows_a_changed_paramete
     assert_eq!(j2["mark_mismatches"], 0, "{j2}");
     let changed = Command::new(&exe)
         .args([
-            "replay-guidance",
+            "--replay",
             reg.to_str().unwrap(),
             "--json",
             "--set",

@@ -11,6 +11,7 @@ pub mod heading;
 pub mod lag;
 pub mod sonar;
 pub mod sonar_noise;
+pub mod trajectory;
 pub mod vehicle;
 
 pub use disturbance::{Disturbance, DisturbanceParams, Rng};
@@ -19,4 +20,5 @@ pub use heading::heading_control;
 pub use lag::{LagState, SecondOrderLag};
 pub use sonar::Sonar;
 pub use sonar_noise::{ContactSource, NoisySonar, SonarContact, SonarNoise};
+pub use trajectory::TrajectoryWriter;
 pub use vehicle::{DynamicsParams, Vehicle, VehicleState};

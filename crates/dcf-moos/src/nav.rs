@@ -4,7 +4,7 @@
 //! `NAV_YAW_RATE` and `DESIRED_YAWRATE` degrees per second, clockwise positive.
 //! The paper: the same x and y; heading φ in radians counter-clockwise from east; yaw rate ω
 //! in rad/s counter-clockwise.
-//! Latitude and longitude are not converted here: `moos_lite::geodesy` does it as MOOS does.
+//! Latitude and longitude are not converted here: `moos_geodesy` does it as MOOS does.
 
 pub use dcf::frames::{
     compass_deg_to_paper, compass_rate_deg_s_to_paper, paper_rate_to_compass_deg_s,

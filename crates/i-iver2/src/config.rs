@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use moos_lite::geodesy::Geodesy;
+use moos_geodesy::Geodesy;
 use moos_lite::mission::{Block, Entry, Mission, MissionError};
 
 pub const KEYS: &[&str] = &[
@@ -116,22 +116,6 @@ pub struct IverConfig {
     pub geodesy: Geodesy,
 }
 
-fn num(
-    block: &Block,
-    key: &str,
-    default: f64,
-    ok: impl Fn(f64) -> bool,
-    expected: &str,
-) -> Result<f64, MissionError> {
-    block.number(
-        key,
-        default,
-        ok,
-        expected,
-        &format!("see `iIver2 -e` for {key}"),
-    )
-}
-
 fn origin(mission: &Mission, key: &str) -> Result<f64, MissionError> {
     match mission.global(key) {
         Some(e) => e.as_f64(),
@@ -197,16 +181,16 @@ impl IverConfig {
                 &err.to_string(),
             )
         })?;
-        let baud = num(
-            block,
+        let baud = block.app_number(
+            "iIver2",
             "baud",
             19200.0,
             |v| v >= 50.0 && v.fract() == 0.0,
             "a baud rate such as 19200",
         )? as u32;
         let rate = |k: &str, d: f64| {
-            num(
-                block,
+            block.app_number(
+                "iIver2",
                 k,
                 d,
                 |v| v > 0.0 && v <= 100.0,
@@ -226,8 +210,8 @@ impl IverConfig {
             }
             None => "GCSP".into(),
         };
-        let oms_timeout = num(
-            block,
+        let oms_timeout = block.app_number(
+            "iIver2",
             "oms_timeout",
             5.0,
             |v| (1.0..=3600.0).contains(&v) && v.fract() == 0.0,
@@ -247,30 +231,30 @@ impl IverConfig {
             request_rate: rate("request_rate", 5.0)?,
             request,
             command_rate: rate("command_rate", 5.0)?,
-            command_timeout: num(
-                block,
+            command_timeout: block.app_number(
+                "iIver2",
                 "command_timeout",
                 1.0,
                 |v| v > 0.0,
                 "a positive number of seconds",
             )?,
             oms_timeout,
-            max_pitch: num(
-                block,
+            max_pitch: block.app_number(
+                "iIver2",
                 "max_pitch",
                 45.0,
                 |v| (0.0..=90.0).contains(&v),
                 "degrees between 0 and 90",
             )?,
-            depth: num(
-                block,
+            depth: block.app_number(
+                "iIver2",
                 "depth",
                 0.0,
                 |v| (0.0..=6000.0).contains(&v),
                 "metres, 0 or more",
             )?,
-            stale_time: num(
-                block,
+            stale_time: block.app_number(
+                "iIver2",
                 "stale_time",
                 1.0,
                 |v| v > 0.0,
@@ -278,8 +262,8 @@ impl IverConfig {
             )?,
             projection,
             raw_traffic: block.get_bool("raw_traffic")?.unwrap_or(false),
-            reconnect_max: num(
-                block,
+            reconnect_max: block.app_number(
+                "iIver2",
                 "reconnect_max",
                 5.0,
                 |v| v >= 0.1,

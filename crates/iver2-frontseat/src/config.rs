@@ -6,20 +6,20 @@ use std::path::PathBuf;
 
 use auv_sim::{DynamicsParams, Vehicle};
 use dcf_moos::LabeledObstacle;
-use moos_lite::geodesy::Geodesy;
-use moos_lite::ivp::parse_kv;
-use moos_lite::mission::{Block, Entry, Mission, MissionError, unknown_key_hint};
-use u_sim_auv::vehicle_config::{
-    self, StartPos, VEHICLE_KEYS, geodesy_about, load_obstacle_file, mission_relative, positive,
-    read_dynamics, read_sample_time, read_start_pos,
+use dcf_moos::vehicle_block::{
+    self, StartPos, VEHICLE_KEYS, geodesy_about, load_obstacle_file, positive, read_dynamics,
+    read_sample_time, read_start_pos,
 };
+use moos_geodesy::Geodesy;
+use moos_lite::ivp::parse_kv;
+use moos_lite::mission::{Block, Entry, Mission, MissionError};
 
 use crate::faults::{FaultKind, ScheduledFault};
 
 /// The program's name, and the default run name (the block read).
 pub const NAME: &str = "iver2-frontseat";
 
-/// The keys of the front seat's own (the vehicle keys, uSimAUV's, are added).
+/// The keys of the front seat's own (the vehicle keys, shared with uSimAUV, are added).
 const OWN_KEYS: &[&str] = &[
     "link",
     "baud",
@@ -197,31 +197,10 @@ impl Setup {
     pub fn from_mission(mission: &Mission, run_name: &str) -> Result<Setup, MissionError> {
         let block = mission.require_block(run_name)?;
         let config = FrontSeatConfig::from_block(block, mission)?;
-        let strict = match block
-            .get("StrictConfig")
-            .or_else(|| mission.global("StrictConfig"))
-        {
-            Some(e) => e.as_bool()?,
-            None => false,
-        };
-        let known = keys();
-        let mut warnings = Vec::new();
-        for e in block.unknown_keys(&known) {
-            let err = MissionError::UnknownKey {
-                at: e.at.clone(),
-                key: e.key.clone(),
-                block: block.name.clone(),
-                hint: unknown_key_hint(&e.key, &known, NAME),
-            };
-            if strict {
-                return Err(err);
-            }
-            warnings.push(format!(
-                "{err} [a warning; StrictConfig = true refuses it instead]"
-            ));
-        }
+        let strict = mission.strict_config(block)?;
+        let warnings = block.check_keys(&keys(), NAME, strict)?;
         let vehicle = Vehicle::new(&config.dynamics, config.sample_time)
-            .map_err(|e| vehicle_config::dynamics_error(block, e))?;
+            .map_err(|e| vehicle_block::dynamics_error(block, e))?;
         let obstacles = load_obstacle_file(config.obstacle_file.as_ref())?;
         let geodesy =
             geodesy_about(Some(config.origin), block, mission)?.expect("an origin was given");
@@ -279,7 +258,7 @@ fn parse_link(e: &Entry, mission: &Mission, baud: u32) -> Result<LinkSpec, Missi
         if p.is_empty() {
             return Err(bad("name the symlink, e.g. pty:/tmp/iver2/ttyIver2"));
         }
-        return Ok(LinkSpec::Pty(mission_relative(mission, p)));
+        return Ok(LinkSpec::Pty(mission.relative_path(p)));
     }
     if let Some(p) = v.strip_prefix("serial:") {
         if p.is_empty() {
@@ -457,15 +436,15 @@ impl FrontSeatConfig {
             water_depth: positive(block, "water_depth", 30.0)?,
             mode,
             on_oms_timeout,
-            obstacle_file: vehicle_config::obstacle_file(block, mission),
-            trajectory_file: vehicle_config::trajectory_file(block, mission),
+            obstacle_file: vehicle_block::obstacle_file(block, mission),
+            trajectory_file: vehicle_block::trajectory_file(block, mission),
             origin,
             time_warp: mission.time_warp()?,
             seed,
             garble_fraction,
             bad_checksum_fraction,
             faults: read_faults(block)?,
-            disturbance: vehicle_config::read_disturbance(block)?,
+            disturbance: vehicle_block::read_disturbance(block)?,
         })
     }
 }

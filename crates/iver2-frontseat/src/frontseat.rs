@@ -1,13 +1,13 @@
 //! The front seat itself, as plain state: lines in, lines out, time passed in. No I/O.
 
 use auv_sim::{Disturbance, Vehicle, VehicleState, heading_control};
+use dcf::route::clearance;
 use dcf_moos::LabeledObstacle;
 use dcf_moos::nav::{compass_deg_to_paper, paper_to_compass_deg};
 use iver2::{
     Compass, Mode, Oms, Osd, Osi, Parsed, Rmc, RmcDate, RmcStatus, Sentence, SentenceError, UtcTime,
 };
-use moos_lite::geodesy::Geodesy;
-use u_sim_auv::vehicle_config::clearance;
+use moos_geodesy::Geodesy;
 
 use crate::config::{FrontSeatConfig, OnTimeout, Setup};
 use crate::faults::{self, Damage, FaultKind, Rng, ScheduledFault};
@@ -617,7 +617,7 @@ impl FrontSeat {
             t,
             state: self.state,
             depth: self.depth,
-            clearance: clearance(&self.geometry, x),
+            clearance: clearance(x, &self.geometry),
         });
     }
 }

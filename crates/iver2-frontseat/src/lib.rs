@@ -20,10 +20,10 @@ pub mod link;
 
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
+use dcf_moos::vehicle_block::create_trajectory;
 use iver2::LineReader;
 use moos_lite::mission::MissionError;
 use tokio::signal::unix::{SignalKind, signal};
-use u_sim_auv::vehicle_config::TrajectoryWriter;
 
 pub use config::{FrontSeatConfig, LinkSpec, OnTimeout, Setup};
 pub use frontseat::{Counters, FrontSeat, Helm, LinkChange, Sample};
@@ -77,7 +77,7 @@ pub async fn serve(setup: Setup) -> Result<Counters, FrontSeatError> {
         source,
     };
     let mut trajectory = match &cfg.trajectory_file {
-        Some(p) => Some(TrajectoryWriter::create_for(p, &setup.block)?),
+        Some(p) => Some(create_trajectory(p, &setup.block)?),
         None => None,
     };
     let mut sigint = signal(SignalKind::interrupt()).map_err(FrontSeatError::Runtime)?;

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use iver2::{LineReader, Osd, Osi, Parsed, Sentence};
-use moos_lite::geodesy::Geodesy;
+use moos_geodesy::Geodesy;
 use nix::sys::signal::{Signal, kill};
 use nix::sys::termios::{SetArg, SpecialCharacterIndices, cfmakeraw, tcgetattr, tcsetattr};
 use nix::unistd::Pid;

@@ -1,7 +1,6 @@
 //! moos-lite: the MOOS V10 protocol in Rust.
 //!
 //! - [`app`]: the MOOS app runtime (command line, AppTick, status, AppCast);
-//! - [`geodesy`]: latitude/longitude <-> local metres as MOOS's `CMOOSGeodesy` computes them;
 //! - [`ivp`]: MOOS-IvP string formats (polygons, node reports, AppCast);
 //! - [`launch`]: the ANTLER block (which processes a mission runs);
 //! - [`local_time`]: wall-clock dates as `ctime` prints them;
@@ -10,13 +9,15 @@
 //! - [`db`]: the variable store and subscription rules of a MOOSDB (pure state);
 //! - [`server`]: a MOOSDB-compatible TCP server;
 //! - [`client`]: an async MOOS client with heart-beat, skew and reconnect.
+//!
+//! Latitude and longitude are not the bus's business: the `moos-geodesy` crate converts them
+//! as MOOS's own MOOSGeodesy library does.
 
 #![forbid(unsafe_code)]
 
 pub mod app;
 pub mod client;
 pub mod db;
-pub mod geodesy;
 pub mod ivp;
 pub mod launch;
 pub mod local_time;

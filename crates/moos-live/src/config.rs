@@ -134,7 +134,7 @@ impl LiveConfig {
             },
         };
         let obstacle_file = match block.get_str("obstacle_file") {
-            Some(v) => Some(moos_mcap::logger::mission_relative(mission, v)),
+            Some(v) => Some(mission.relative_path(v)),
             None => moos_mcap::derive::mission_obstacle_file(mission),
         };
         Ok(LiveConfig {

@@ -278,7 +278,7 @@ impl Deriver {
         if m.time.is_finite() && m.time > self.moos_now {
             self.moos_now = m.time;
         }
-        let pub_ns = crate::writer::moos_time_ns(m.time);
+        let pub_ns = crate::time::moos_time_ns(m.time);
         if m.data_type == DataType::DOUBLE {
             self.nav(m, ns, pub_ns, out);
         } else if m.data_type == DataType::STRING {
@@ -588,10 +588,10 @@ pub fn load_outlines(path: &std::path::Path) -> Result<Vec<Outline>, String> {
 /// The obstacle file a mission names: the first `obstacle_file` of any block, relative to the
 /// mission file's folder.
 pub fn mission_obstacle_file(mission: &moos_lite::mission::Mission) -> Option<std::path::PathBuf> {
-    mission.blocks.iter().find_map(|b| {
-        b.get_str("obstacle_file")
-            .map(|v| crate::logger::mission_relative(mission, v))
-    })
+    mission
+        .blocks
+        .iter()
+        .find_map(|b| b.get_str("obstacle_file").map(|v| mission.relative_path(v)))
 }
 
 #[cfg(test)]

@@ -7,19 +7,19 @@
 //! - [`reader`]: reading whole or truncated files; [`recover`]: rewriting them complete;
 //! - [`alog`]: pLogger's `.alog` text, both ways;
 //! - [`replay`]: republishing a log into a running MOOSDB;
-//! - [`guidance`]: the guidance regression replay through `p_guide_dcf::GuideCore`;
+//! - [`time`]: MOOS time as the log's nanoseconds;
 //! - [`logger`]: the pLogMCAP app.
 
 pub mod alog;
 pub mod derive;
 pub mod foxglove;
-pub mod guidance;
 pub mod logger;
 pub mod reader;
 pub mod record;
 pub mod recover;
 pub mod replay;
 pub mod sink;
+pub mod time;
 pub mod writer;
 
 /// Wall clock, ns since the Unix epoch.

@@ -97,16 +97,6 @@ pub fn wanted(include: &[String], omit: &[String], key: &[u8]) -> bool {
         && !omit.iter().any(|p| wild_cmp(p.as_bytes(), key))
 }
 
-/// A path from the block, relative to the mission file's folder.
-pub fn mission_relative(mission: &Mission, value: &str) -> PathBuf {
-    let p = PathBuf::from(value);
-    if p.is_absolute() {
-        p
-    } else {
-        mission.path.parent().unwrap_or(Path::new(".")).join(p)
-    }
-}
-
 impl LoggerConfig {
     /// The framework's error type (as every app's config reader returns it).
     #[allow(clippy::result_large_err)]
@@ -148,7 +138,7 @@ impl LoggerConfig {
             return Err(e.bad_value("a file name (no folder)", "put the folder in log_dir"));
         }
         Ok(LoggerConfig {
-            dir: mission_relative(mission, block.get_str("log_dir").unwrap_or(".")),
+            dir: mission.relative_path(block.get_str("log_dir").unwrap_or(".")),
             pattern,
             include,
             omit: patterns(block, "WildCardOmitPattern"),

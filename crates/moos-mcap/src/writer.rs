@@ -12,6 +12,7 @@ use moos_lite::wire::{DataType, Message};
 use crate::derive::{DeriveOptions, Derived, Deriver, Outline, Topic};
 use crate::foxglove;
 use crate::record;
+use crate::time::moos_time_ns;
 
 /// Why a log cannot be written.
 #[derive(Debug, thiserror::Error)]
@@ -322,14 +323,5 @@ impl<W: Write + Seek> LogWriter<W> {
         let mut w = self.mcap.into_inner();
         w.flush()?;
         Ok(self.stats)
-    }
-}
-
-/// MOOS time (s) as ns since the epoch; negative or non-finite times are 0.
-pub fn moos_time_ns(t: f64) -> u64 {
-    if t.is_finite() && t > 0.0 {
-        (t * 1e9).round() as u64
-    } else {
-        0
     }
 }

@@ -219,28 +219,12 @@ pub struct GuideConfig {
     pub given: Vec<(String, dcf::Obstacle)>,
 }
 
-fn num(
-    block: &Block,
-    key: &str,
-    default: f64,
-    ok: impl Fn(f64) -> bool,
-    expected: &str,
-) -> Result<f64, MissionError> {
-    block.number(
-        key,
-        default,
-        ok,
-        expected,
-        "see pGuideDCF -e for the usual values",
-    )
-}
-
 fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
-    num(block, key, default, |v| v > 0.0, "a positive number")
+    block.app_number("pGuideDCF", key, default, |v| v > 0.0, "a positive number")
 }
 
 fn nonneg(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
-    num(block, key, default, |v| v >= 0.0, "a number >= 0")
+    block.app_number("pGuideDCF", key, default, |v| v >= 0.0, "a number >= 0")
 }
 
 fn choice<T: Copy>(
@@ -290,17 +274,17 @@ impl GuideConfig {
         )?;
         let mut p = GuidanceParams::for_profile(profile);
         p.dt = 1.0 / app_tick;
-        p.a_s = num(block, "a_s", p.a_s, f64::is_finite, "a number")?;
-        p.a_r = num(block, "a_r", p.a_r, f64::is_finite, "a number")?;
-        p.a_minus = num(
-            block,
+        p.a_s = block.app_number("pGuideDCF", "a_s", p.a_s, f64::is_finite, "a number")?;
+        p.a_r = block.app_number("pGuideDCF", "a_r", p.a_r, f64::is_finite, "a number")?;
+        p.a_minus = block.app_number(
+            "pGuideDCF",
             "a_minus",
             p.a_minus,
             |v| v > 0.0,
             "a positive number",
         )?;
         p.r = positive(block, "r", p.r)?;
-        p.d0 = num(block, "d0", p.d0, f64::is_finite, "a number")?;
+        p.d0 = block.app_number("pGuideDCF", "d0", p.d0, f64::is_finite, "a number")?;
         p.capture_radius = positive(block, "capture_radius", p.capture_radius)?;
         p.sensor_range = positive(block, "sensor_range", p.sensor_range)?;
         p.occlusion = choice(
@@ -371,15 +355,15 @@ impl GuideConfig {
             rp.side_hysteresis.to_degrees(),
         )?);
         rp.drift_time = nonneg(block, "drift_time", rp.drift_time)?;
-        rp.nav_filter_gain = num(
-            block,
+        rp.nav_filter_gain = block.app_number(
+            "pGuideDCF",
             "nav_filter_gain",
             rp.nav_filter_gain,
             |v| v > 0.0 && v <= 1.0,
             "a number in (0, 1] (1 takes every fix as it is)",
         )?;
-        rp.heading_filter_gain = num(
-            block,
+        rp.heading_filter_gain = block.app_number(
+            "pGuideDCF",
             "heading_filter_gain",
             rp.heading_filter_gain,
             |v| v > 0.0 && v <= 1.0,

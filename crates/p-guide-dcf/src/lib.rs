@@ -2,11 +2,13 @@
 //! non-holonomic AUV" as a MOOS app. It reads navigation, sonar contacts, known obstacles and
 //! other vehicles' reports, runs [`dcf::Guidance`] once per AppTick (T = 1/AppTick of MOOS time),
 //! and publishes DESIRED_SPEED, DESIRED_YAWRATE and DESIRED_HEADING, each tick after a
-//! DCF_TICK marker of what the tick used (so a log replays exactly). Frames are converted in
-//! `dcf_moos::nav`, once.
+//! DCF_TICK marker of what the tick used (so a log replays exactly: [`replay`], run as
+//! `pGuideDCF --replay LOG`). Frames are converted in `dcf_moos::nav`, once.
 
 pub mod config;
 pub mod guide;
+pub mod replay;
+pub mod replay_cli;
 
 use moos_lite::app::{AppContext, AppInfo, MoosApp};
 use moos_lite::mission::{Block, Mission, MissionError};
@@ -14,6 +16,16 @@ use moos_lite::wire::Message;
 
 pub use config::GuideConfig;
 pub use guide::{GuideCore, GuideState};
+
+/// The program: the MOOS app, or with `--replay LOG` the guidance regression replay of a log.
+pub fn main() -> std::process::ExitCode {
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if replay_cli::wants_replay(&args) {
+        replay_cli::main(args)
+    } else {
+        moos_lite::app::run::<GuideDcf>()
+    }
+}
 
 /// The block read with its AppTick (T = 1/AppTick).
 fn config_of(block: &Block) -> Result<GuideConfig, MissionError> {
@@ -32,7 +44,7 @@ impl MoosApp for GuideDcf {
     fn info() -> AppInfo {
         AppInfo {
             name: "pGuideDCF",
-            about: "Decentralized Control Functions guidance: NAV_* and contacts in, DESIRED_SPEED/YAWRATE/HEADING out",
+            about: "Decentralized Control Functions guidance: NAV_* and contacts in, DESIRED_SPEED/YAWRATE/HEADING out (pGuideDCF --replay LOG replays a log through it; --replay LOG --help says how)",
             version: env!("CARGO_PKG_VERSION"),
             example: config::EXAMPLE,
             interface: config::INTERFACE,

@@ -1,3 +1,3 @@
 fn main() -> std::process::ExitCode {
-    moos_lite::app::run::<p_guide_dcf::GuideDcf>()
+    p_guide_dcf::main()
 }

@@ -6,25 +6,14 @@ use auv_sim::DynamicsParams;
 use dcf::{Occlusion, Vec2};
 use moos_lite::mission::{Block, Entry, Mission, MissionError};
 
-use crate::vehicle_config::{
-    mission_origin, non_negative, obstacle_file, positive, read_disturbance, read_dynamics,
-    read_sample_time, read_start_pos, trajectory_file,
+use dcf_moos::vehicle_block::{
+    VEHICLE_KEYS, mission_origin, non_negative, obstacle_file, positive, read_disturbance,
+    read_dynamics, read_sample_time, read_start_pos, trajectory_file,
 };
 
-pub const KEYS: &[&str] = &[
+/// uSimAUV's own keys; the vehicle's ([`VEHICLE_KEYS`]) are added in [`KEYS`].
+const OWN_KEYS: &[&str] = &[
     "mode",
-    "start_pos",
-    "sample_time",
-    "t_v",
-    "zeta_v",
-    "t_w",
-    "zeta_w",
-    "max_speed",
-    "max_accel",
-    "max_yaw_rate",
-    "max_yaw_accel",
-    "steerage_speed",
-    "obstacle_file",
     "sonar_range",
     "sonar_period",
     "occlusion",
@@ -34,21 +23,16 @@ pub const KEYS: &[&str] = &[
     "node_report",
     "vehicle_name",
     "vehicle_type",
-    "trajectory_file",
     "command_timeout",
-    "current_east",
-    "current_north",
-    "current_sigma",
-    "current_tau",
-    "position_sigma",
-    "drift_rate",
-    "heading_sigma_deg",
-    "disturbance_seed",
     "sonar_range_sigma",
     "sonar_miss_prob",
     "sonar_false_rate",
     "sonar_false_radius",
 ];
+
+/// Every key the block may hold: uSimAUV's own and the vehicle's.
+pub static KEYS: std::sync::LazyLock<Vec<&'static str>> =
+    std::sync::LazyLock::new(|| VEHICLE_KEYS.iter().chain(OWN_KEYS).copied().collect());
 
 pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
 {

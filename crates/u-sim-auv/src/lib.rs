@@ -12,7 +12,6 @@
 #![allow(clippy::result_large_err)]
 
 mod config;
-pub mod vehicle_config;
 
 use auv_sim::{ContactSource, Disturbance, NoisySonar, Vehicle, VehicleState, heading_control};
 use dcf::Vec2;
@@ -21,14 +20,15 @@ use dcf_moos::nav::{
     paper_to_compass_deg, wrap,
 };
 use dcf_moos::{LabeledObstacle, format_contact, view_polygon};
+use moos_geodesy::Geodesy;
 use moos_lite::app::{AppContext, AppInfo, MoosApp};
-use moos_lite::geodesy::Geodesy;
 use moos_lite::ivp::NodeReport;
 use moos_lite::mission::{Block, Mission, MissionError};
 use moos_lite::wire::Message;
 
+use auv_sim::TrajectoryWriter;
 pub use config::{SimConfig, SimMode};
-use vehicle_config::{TrajectoryWriter, geodesy_about, load_obstacle_file};
+use dcf_moos::vehicle_block::{self, create_trajectory, geodesy_about, load_obstacle_file};
 
 /// Steps taken in one iterate at most: past this the simulation is too far behind MOOS time
 /// (a stopped process, a jump of the clock) and jumps ahead with a run warning instead.
@@ -104,7 +104,7 @@ pub struct USimAuv {
 
 impl USimAuv {
     fn clearance(&self, x: Vec2) -> f64 {
-        vehicle_config::clearance(&self.obstacle_geom, x)
+        dcf::route::clearance(x, &self.obstacle_geom)
     }
 
     fn sonar_only(&self) -> bool {
@@ -328,7 +328,7 @@ impl MoosApp for USimAuv {
             version: env!("CARGO_PKG_VERSION"),
             example: config::EXAMPLE,
             interface: config::INTERFACE,
-            keys: config::KEYS,
+            keys: &config::KEYS,
             default_app_tick: 20.0,
         }
     }
@@ -353,7 +353,7 @@ impl MoosApp for USimAuv {
                 ));
                 None
             }
-            (Some(p), SimMode::Dynamics) => Some(TrajectoryWriter::create_for(p, block)?),
+            (Some(p), SimMode::Dynamics) => Some(create_trajectory(p, block)?),
             (None, _) => None,
         };
         let mut state = VehicleState::at_rest(cfg.start_position, cfg.start_heading);
@@ -601,7 +601,7 @@ fn read_config(
     let cfg = SimConfig::from_block(block, mission)?;
     let geodesy = geodesy_about(cfg.origin, block, mission)?;
     let vehicle = Vehicle::new(&cfg.dynamics, cfg.sample_time)
-        .map_err(|e| vehicle_config::dynamics_error(block, e))?;
+        .map_err(|e| vehicle_block::dynamics_error(block, e))?;
     let obstacles = load_obstacle_file(cfg.obstacle_file.as_ref())?;
     Ok((cfg, vehicle, obstacles, geodesy))
 }

@@ -3,8 +3,8 @@
 
 #![allow(clippy::result_large_err)] // moos-lite's MissionError, built once
 
+use moos_geodesy::Geodesy;
 use moos_lite::app::{AppContext, MoosApp, Outgoing};
-use moos_lite::geodesy::Geodesy;
 use moos_lite::mission::{Mission, MissionError};
 use moos_lite::wire::Value;
 use u_sim_auv::USimAuv;

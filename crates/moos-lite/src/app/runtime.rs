@@ -9,7 +9,7 @@ use crate::app::held::HeldPosts;
 use crate::app::status::{ProcessStats, status_string};
 use crate::client::{Client, ClientConfig, Event, NotifyOptions, wall_clock};
 use crate::ivp::{AppCast, AppCastRequest};
-use crate::mission::{Block, Mission, MissionError, unknown_key_hint};
+use crate::mission::{Block, Mission, MissionError};
 use crate::wire::Message;
 
 /// Keys every app's block may hold besides its own (CMOOSApp's).
@@ -227,18 +227,6 @@ impl From<MissionError> for RunError {
     }
 }
 
-/// `StrictConfig` of the block, else of the mission's globals (default false): whether an
-/// unknown parameter stops the app (exit code 2) instead of being a config warning.
-fn strict_config(mission: &Mission, block: &Block) -> Result<bool, MissionError> {
-    match block
-        .get("StrictConfig")
-        .or_else(|| mission.global("StrictConfig"))
-    {
-        Some(e) => e.as_bool(),
-        None => Ok(false),
-    }
-}
-
 /// The AppTick of a block, checked.
 fn app_tick(block: &Block, default: f64) -> Result<f64, MissionError> {
     match block.get("AppTick") {
@@ -387,23 +375,9 @@ fn prepare(
             v
         }
     };
-    let strict = strict_config(&mission, &block)?;
+    let strict = mission.strict_config(&block)?;
     let known: Vec<&str> = info.keys.iter().chain(STANDARD_KEYS).copied().collect();
-    let mut warnings = Vec::new();
-    for e in block.unknown_keys(&known) {
-        let err = MissionError::UnknownKey {
-            at: e.at.clone(),
-            key: e.key.clone(),
-            block: block.name.clone(),
-            hint: unknown_key_hint(&e.key, &known, info.name),
-        };
-        if strict {
-            return Err(err);
-        }
-        warnings.push(format!(
-            "{err} [a warning; StrictConfig = true stops the app instead]"
-        ));
-    }
+    let warnings = block.check_keys(&known, info.name, strict)?;
     Ok(Prepared {
         mission,
         run_name,
@@ -451,28 +425,19 @@ async fn run_app<A: MoosApp>(
 ) -> Result<(), RunError> {
     // Everything in the block is checked before the app touches the bus: a refused
     // configuration never connects (no partial start).
-    let Prepared {
-        mission,
-        run_name,
-        block,
-        warp,
-        host,
-        port,
-        tick,
-        iterate_mode,
-        max_tick,
-        warnings,
-    } = prepare(info, args, path)?;
-    let mut ctx = AppContext::new(info.name, &run_name, wall_clock() * warp);
+    let p = prepare(info, args, path)?;
+    let (warp, tick, port) = (p.warp, p.tick, p.port);
+    let (host, run_name) = (p.host.as_str(), p.run_name.as_str());
+    let mut ctx = AppContext::new(info.name, run_name, wall_clock() * warp);
     ctx.set_start(wall_clock() * warp, warp);
-    for w in warnings {
-        ctx.config_warning(w);
+    for w in &p.warnings {
+        ctx.config_warning(w.clone());
     }
-    let mut app = A::on_startup(&mut ctx, &block, &mission)?;
+    let mut app = A::on_startup(&mut ctx, &p.block, &p.mission)?;
 
     let cfg = app.client_config(
-        ClientConfig::new(run_name.clone())
-            .server(host.clone(), port)
+        ClientConfig::new(run_name.to_string())
+            .server(host.to_string(), port)
             .time_warp(warp),
     );
     let (client, mut mail) = Client::start(cfg).map_err(|e| RunError::Other(e.into()))?;
@@ -499,11 +464,13 @@ async fn run_app<A: MoosApp>(
     stats.cpu_load(wall_clock());
     let mut held = HeldPosts::default();
     let mut pending_dropped: u64 = 0;
-    let comms_driven = iterate_mode.map_or_else(|| app.iterate_on_mail(), |m| m == 1);
-    let max_tick = if max_tick < 0.0 {
+    let comms_driven = p
+        .iterate_mode
+        .map_or_else(|| app.iterate_on_mail(), |m| m == 1);
+    let max_tick = if p.max_tick < 0.0 {
         app.default_max_app_tick()
     } else {
-        max_tick
+        p.max_tick
     };
     let wake = ctx.wake_handle();
     // iterates driven by mail or wakes come at most this often (wall time)
@@ -554,7 +521,7 @@ async fn run_app<A: MoosApp>(
                             if m.key.as_ref() == b"APPCAST_REQ" {
                                 match AppCastRequest::parse(&m.sval_str())
                                     .filter(|_| !m.is_double() && std::str::from_utf8(&m.sval).is_ok()) {
-                                    Some(r) if r.is_for(ctx.community(), &run_name) => {
+                                    Some(r) if r.is_for(ctx.community(), run_name) => {
                                         appcast_until = ctx.moos_time() + r.duration;
                                         last_appcast = f64::NEG_INFINITY;
                                     }
@@ -595,13 +562,13 @@ async fn run_app<A: MoosApp>(
                     last_status = now;
                     ctx.published.insert(status_key.clone());
                     let load = stats.cpu_load(wall_clock());
-                    let s = status_string(ctx.uptime(), load, &run_name, &ctx.published, &ctx.subscribed);
+                    let s = status_string(ctx.uptime(), load, run_name, &ctx.published, &ctx.subscribed);
                     ctx.notify(&status_key, s);
                 }
                 if now <= appcast_until && now - last_appcast >= 1.0 {
                     last_appcast = now;
                     let cast = AppCast {
-                        proc: run_name.clone(),
+                        proc: run_name.to_string(),
                         iter: ctx.iteration(),
                         node: ctx.community().to_string(),
                         messages: app.build_report(&ctx),

@@ -137,8 +137,53 @@ impl Block {
         }
     }
 
+    /// [`Block::number`] with the hint an app gives for its own keys: where to read about
+    /// the key (`see `app -e` for key`).
+    pub fn app_number(
+        &self,
+        app: &str,
+        key: &str,
+        default: f64,
+        ok: impl Fn(f64) -> bool,
+        expected: &str,
+    ) -> Result<f64, MissionError> {
+        self.number(
+            key,
+            default,
+            ok,
+            expected,
+            &format!("see `{app} -e` for {key}"),
+        )
+    }
+
     pub fn get_bool(&self, key: &str) -> Result<Option<bool>, MissionError> {
         self.get(key).map(Entry::as_bool).transpose()
+    }
+
+    /// The unknown keys of the block (not in `known`, case-insensitive) as `app` reports them:
+    /// under `strict` the first is the error, otherwise each is a warning's text.
+    pub fn check_keys(
+        &self,
+        known: &[&str],
+        app: &str,
+        strict: bool,
+    ) -> Result<Vec<String>, MissionError> {
+        let mut warnings = Vec::new();
+        for e in self.unknown_keys(known) {
+            let err = MissionError::UnknownKey {
+                at: e.at.clone(),
+                key: e.key.clone(),
+                block: self.name.clone(),
+                hint: unknown_key_hint(&e.key, known, app),
+            };
+            if strict {
+                return Err(err);
+            }
+            warnings.push(format!(
+                "{err} [a warning; StrictConfig = true refuses it instead]"
+            ));
+        }
+        Ok(warnings)
     }
 
     /// Entries whose key is not in `known` (case-insensitive): the app reports these as
@@ -172,6 +217,29 @@ impl Mission {
     /// Parses mission text; `path` names it in errors and anchors relative includes.
     pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Mission, MissionError> {
         parse::parse(text, path.as_ref(), |p| std::env::var(p).ok())
+    }
+
+    /// A path written in the mission (a log folder, an obstacle file), relative to the mission
+    /// file's folder unless it is absolute.
+    pub fn relative_path(&self, value: &str) -> PathBuf {
+        let p = PathBuf::from(value);
+        if p.is_absolute() {
+            p
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+
+    /// `StrictConfig` of `block`, else the mission's global (default false): whether unknown
+    /// keys are errors rather than warnings.
+    pub fn strict_config(&self, block: &Block) -> Result<bool, MissionError> {
+        match block
+            .get("StrictConfig")
+            .or_else(|| self.global("StrictConfig"))
+        {
+            Some(e) => e.as_bool(),
+            None => Ok(false),
+        }
     }
 
     /// The first global parameter with this key (case-insensitive).

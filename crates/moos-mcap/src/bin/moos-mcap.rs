@@ -1,5 +1,5 @@
 //! moos-mcap: the offline tool for MOOS logs in MCAP — info, cat, recover, alog conversion,
-//! replay into a live MOOSDB, and the guidance regression replay.
+//! replay into a live MOOSDB. The guidance regression replay is pGuideDCF's (`pGuideDCF --replay`).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
@@ -9,13 +9,13 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use moos_lite::db::filter::wild_cmp;
 use moos_mcap::reader::LogFile;
-use moos_mcap::{alog, guidance, recover, replay, writer};
+use moos_mcap::{alog, recover, replay, writer};
 
 #[derive(Parser)]
 #[command(
     name = "moos-mcap",
     version,
-    about = "MOOS logs in MCAP: info, cat, recover, alog conversion, replay, guidance regression replay"
+    about = "MOOS logs in MCAP: info, cat, recover, alog conversion, replay (the guidance regression replay is pGuideDCF --replay)"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -94,26 +94,6 @@ enum Cmd {
         #[arg(long, default_value = "uPlayback")]
         name: String,
         /// Print the throughput as JSON at the end.
-        #[arg(long)]
-        json: bool,
-    },
-    /// Feeds the log's NAV_* and contacts through pGuideDCF's code with the recorded
-    /// configuration, tick by tick as its DCF_TICK markers say, and compares with the recorded
-    /// DESIRED_*. Exit code 1 when they differ or a tick's inputs are not where its marker says.
-    ReplayGuidance {
-        file: PathBuf,
-        /// The guidance's run name (block and source).
-        #[arg(long, default_value = "pGuideDCF")]
-        name: String,
-        /// Overrides a parameter of the recorded block (key=value; repeatable).
-        #[arg(long = "set")]
-        sets: Vec<String>,
-        /// Writes the replay as a regression log (per tick: inputs, DCF_TICK, commands).
-        #[arg(long)]
-        record: Option<PathBuf>,
-        /// How many differences to list.
-        #[arg(long, default_value_t = 10)]
-        show: usize,
         #[arg(long)]
         json: bool,
     },
@@ -224,68 +204,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Cmd::ReplayGuidance {
-            file,
-            name,
-            sets,
-            record,
-            show,
-            json,
-        } => {
-            let f = open(&file)?;
-            let rep = guidance::replay_guidance(&f, &name, &sets, show)?;
-            if let Some(out) = record {
-                let text =
-                    guidance::edited_mission(&f.mission_text().unwrap_or_default(), &name, &sets)?;
-                guidance::write_record(&f, &rep, &name, text, &out)?;
-            }
-            if json {
-                let diffs: Vec<_> = rep.diffs.iter().map(|d| serde_json::json!({"time": d.time, "key": d.key, "recorded": d.recorded, "replayed": d.replayed})).collect();
-                println!(
-                    "{}",
-                    serde_json::json!({"ticks": rep.ticks, "ticks_from": rep.ticks_from, "inputs": rep.inputs, "mark_mismatches": rep.mark_mismatches, "marks_not_found": rep.marks_not_found, "connections": rep.connections, "divergent_ticks": rep.divergent_ticks, "exact": rep.exact(), "max_abs": rep.max_abs, "first_diffs": diffs})
-                );
-            } else {
-                println!(
-                    "{} ticks (from {}), {} inputs delivered, {} ticks differ",
-                    rep.ticks, rep.ticks_from, rep.inputs, rep.divergent_ticks
-                );
-                if rep.mark_mismatches > 0 {
-                    println!(
-                        "  {} ticks did not get the inputs their {} names (resynchronised; {} of those inputs not in the log)",
-                        rep.mark_mismatches,
-                        guidance::TICK_MARK,
-                        rep.marks_not_found
-                    );
-                }
-                for (k, v) in &rep.max_abs {
-                    println!("  {k:<16} max |recorded - replayed| = {v:.3e}");
-                }
-                let t0 = rep.trace.first().map_or(0.0, |t| t.0);
-                for d in &rep.diffs {
-                    println!(
-                        "  t={:>9.3} s  {:<16} recorded {:>12}  replayed {:>12}",
-                        d.time - t0,
-                        d.key,
-                        fmt(d.recorded),
-                        fmt(d.replayed)
-                    );
-                }
-                if rep.exact() {
-                    println!("reproduced exactly");
-                }
-            }
-            Ok(if rep.exact() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
-        }
     }
-}
-
-fn fmt(v: Option<f64>) -> String {
-    v.map_or("-".into(), |v| format!("{v:.6}"))
 }
 
 fn info(file: &PathBuf, json: bool, short: bool) -> Result<ExitCode> {
@@ -489,7 +408,7 @@ fn from_alog(input: &PathBuf, output: &PathBuf, community: &str) -> Result<ExitC
     let text =
         std::fs::read_to_string(input).with_context(|| format!("reading {}", input.display()))?;
     let (h, entries) = alog::parse(&text).with_context(|| input.display().to_string())?;
-    let start_ns = writer::moos_time_ns(h.logstart);
+    let start_ns = moos_mcap::time::moos_time_ns(h.logstart);
     let run = writer::RunInfo {
         community: community.to_string(),
         time_warp: 1.0,
@@ -516,7 +435,7 @@ fn from_alog(input: &PathBuf, output: &PathBuf, community: &str) -> Result<ExitC
         let m = e.to_message(&h, community);
         doubles += m.is_double() as usize;
         keys.insert(e.key.clone());
-        let ns = writer::moos_time_ns(m.time).max(last + 1);
+        let ns = moos_mcap::time::moos_time_ns(m.time).max(last + 1);
         last = ns;
         w.write_moos(&m, ns)?;
     }

@@ -1,12 +1,12 @@
-//! `replay-guidance`: the recorded navigation and contacts fed through pGuideDCF's own code
-//! (`p_guide_dcf::GuideCore`) with the recorded configuration (the mission attachment), tick
+//! `pGuideDCF --replay LOG`: the recorded navigation and contacts fed through pGuideDCF's own code
+//! ([`GuideCore`]) with the recorded configuration (the mission attachment), tick
 //! by tick, and the commands compared with the recorded `DESIRED_*`.
 //!
 //! The inputs are the variables pGuideDCF subscribes to, from any other source, in log order.
 //! The MOOSDB sends every message to all its subscribers in one order, so the logger's order
 //! of these inputs is the order in which pGuideDCF received them; what a log cannot show by
 //! itself is where each tick of the app began. pGuideDCF says so: every tick it posts
-//! `DCF_TICK` (`p_guide_dcf::guide::TickMark`) before its commands — the tick's MOOS time as
+//! `DCF_TICK` ([`TickMark`]) before its commands — the tick's MOOS time as
 //! the core saw it, how many inputs it had taken since the previous tick, and the key and MOOS
 //! time of the last of them. Its first inputs after a connection are the MOOSDB's answers to
 //! its subscriptions (each variable's current value), which the log holds earlier, as they were
@@ -43,21 +43,21 @@ use bytes::Bytes;
 use moos_lite::app::{AppContext, Outgoing};
 use moos_lite::mission::{Mission, MissionError};
 use moos_lite::wire::{Message, Value};
-use p_guide_dcf::guide::TickMark;
-use p_guide_dcf::{GuideConfig, GuideCore};
+use moos_mcap::reader::LogFile;
 
-use crate::reader::LogFile;
+use crate::guide::TickMark;
+use crate::{GuideConfig, GuideCore};
 
 /// The guidance's inputs: exactly what pGuideDCF subscribes to.
-pub const INPUTS: &[&str] = p_guide_dcf::guide::SUBSCRIPTIONS;
+pub const INPUTS: &[&str] = crate::guide::SUBSCRIPTIONS;
 
 pub const COMMANDS: &[&str] = &["DESIRED_SPEED", "DESIRED_YAWRATE", "DESIRED_HEADING"];
 
 /// The variable pGuideDCF marks each tick with (what the tick used).
-pub const TICK_MARK: &str = p_guide_dcf::guide::TICK_VAR;
+pub const TICK_MARK: &str = crate::guide::TICK_VAR;
 
 /// The variable pGuideDCF posts right after subscribing (the variables, in that order).
-pub const SUBSCRIBED_MARK: &str = p_guide_dcf::guide::SUBSCRIBED_VAR;
+pub const SUBSCRIBED_MARK: &str = crate::guide::SUBSCRIBED_VAR;
 
 /// The variable an older regression log marks each tick with (the tick's index, at its time).
 pub const LEGACY_TICK_MARK: &str = "DCF_REPLAY_TICK";
@@ -81,7 +81,7 @@ pub enum GuidanceError {
     #[error("record {index}: {source}")]
     Record {
         index: usize,
-        source: crate::record::RecordError,
+        source: moos_mcap::record::RecordError,
     },
 }
 
@@ -430,11 +430,11 @@ pub fn write_record(
     run_name: &str,
     mission_text: String,
     path: &std::path::Path,
-) -> Result<(), crate::writer::WriteError> {
+) -> Result<(), moos_mcap::writer::WriteError> {
     let file = std::io::BufWriter::new(std::fs::File::create(path)?);
     let meta = f.moos_metadata().cloned().unwrap_or_default();
     let community = meta.get("community").cloned().unwrap_or_default();
-    let run = crate::writer::RunInfo {
+    let run = moos_mcap::writer::RunInfo {
         community: community.clone(),
         time_warp: meta
             .get("time_warp")
@@ -445,13 +445,13 @@ pub fn write_record(
         mission_path: meta.get("mission_file").cloned().unwrap_or_default(),
         mission_text: Some(mission_text),
         writer: format!("moos-mcap {} replay-guidance", env!("CARGO_PKG_VERSION")),
-        start_ns: crate::writer::moos_time_ns(rep.trace.first().map_or(0.0, |t| t.0)),
+        start_ns: moos_mcap::time::moos_time_ns(rep.trace.first().map_or(0.0, |t| t.0)),
         extra: Default::default(),
     };
-    let mut w = crate::writer::LogWriter::new(file, &run, Default::default())?;
+    let mut w = moos_mcap::writer::LogWriter::new(file, &run, Default::default())?;
     let mut last = 0u64;
     let mut stamp = |t: f64| {
-        let ns = crate::writer::moos_time_ns(t).max(last + 1);
+        let ns = moos_mcap::time::moos_time_ns(t).max(last + 1);
         last = ns;
         ns
     };
@@ -476,7 +476,7 @@ pub fn write_record(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::writer::{LayoutOptions, LogWriter, RunInfo};
+    use moos_mcap::writer::{LayoutOptions, LogWriter, RunInfo};
 
     const MISSION: &str = "Community = auv1\n\nProcessConfig = pGuideDCF\n{\n  AppTick = 10\n  waypoints = pts={40,8:80,0}\n  active_at_start = true\n  vehicle_name = auv1\n}\n";
     const T0: f64 = 1_765_630_000.0;
@@ -556,7 +556,7 @@ mod tests {
             time_warp: 1.0,
             mission_text: Some(MISSION.into()),
             writer: "test".into(),
-            start_ns: crate::writer::moos_time_ns(T0),
+            start_ns: moos_mcap::time::moos_time_ns(T0),
             ..Default::default()
         };
         let mut w = LogWriter::new(
@@ -566,7 +566,7 @@ mod tests {
         )
         .unwrap();
         for (i, m) in msgs.iter().enumerate() {
-            w.write_moos(m, crate::writer::moos_time_ns(T0) + i as u64)
+            w.write_moos(m, moos_mcap::time::moos_time_ns(T0) + i as u64)
                 .unwrap();
         }
         LogFile::parse(&w.finish_into_inner().unwrap().into_inner()).unwrap()

@@ -1,20 +1,20 @@
-//! The parts of uSimAUV's block that describe the simulated Iver 2 itself — start pose,
+//! The keys of a simulator's block that describe the simulated Iver 2 itself — start pose,
 //! dynamics, sample time, obstacle and trajectory files, the water it is in and how wrong its
-//! navigation is — and the trajectory file's writer.
-//! Public so that every simulator of the vehicle (uSimAUV, the simulated front seat
-//! `iver2-frontseat`) reads the same keys with the same defaults and writes the same file,
-//! which `mission-report` reads.
+//! navigation is. Every simulator of the vehicle (uSimAUV, the simulated front seat
+//! `iver2-frontseat`) reads them here, so that both take the same keys with the same defaults;
+//! the trajectory file they write is `auv_sim::trajectory`'s.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+use auv_sim::trajectory::TrajectoryWriter;
 use auv_sim::{DynamicsParams, VehicleState};
 use dcf::Vec2;
-use dcf_moos::LabeledObstacle;
-use dcf_moos::nav::{compass_deg_to_paper, paper_rate_to_compass_deg_s, paper_to_compass_deg};
-use moos_lite::geodesy::{Geodesy, GeodesyError};
+use moos_geodesy::{Geodesy, GeodesyError};
 use moos_lite::ivp::parse_kv;
 use moos_lite::mission::{Block, Entry, Mission, MissionError};
+
+use crate::LabeledObstacle;
+use crate::nav::compass_deg_to_paper;
 
 /// The keys read here (each simulator adds its own).
 pub const VEHICLE_KEYS: &[&str] = &[
@@ -147,16 +147,6 @@ pub fn read_disturbance(block: &Block) -> Result<auv_sim::DisturbanceParams, Mis
     })
 }
 
-/// A path relative to the mission file's folder.
-pub fn mission_relative(mission: &Mission, value: &str) -> PathBuf {
-    let p = PathBuf::from(value);
-    if p.is_absolute() {
-        p
-    } else {
-        mission.path.parent().unwrap_or(Path::new(".")).join(p)
-    }
-}
-
 /// The dynamics keys (Table I and III defaults): `t_v`, `zeta_v`, `t_w`, `zeta_w` (dampings
 /// below 1), `max_speed` \[kt\], `max_accel` \[kt/s\], `max_yaw_rate` \[deg/s\],
 /// `max_yaw_accel` \[deg/s²\], and `steerage_speed` \[m/s\] (0: the paper's vehicle, which
@@ -261,14 +251,14 @@ pub fn dynamics_error(block: &Block, e: auv_sim::SimError) -> MissionError {
 pub fn obstacle_file(block: &Block, mission: &Mission) -> Option<(PathBuf, Entry)> {
     block
         .get("obstacle_file")
-        .map(|e| (mission_relative(mission, &e.value), e.clone()))
+        .map(|e| (mission.relative_path(&e.value), e.clone()))
 }
 
 /// `trajectory_file`, mission-relative, if the block names one.
 pub fn trajectory_file(block: &Block, mission: &Mission) -> Option<PathBuf> {
     block
         .get_str("trajectory_file")
-        .map(|v| mission_relative(mission, v))
+        .map(|v| mission.relative_path(v))
 }
 
 /// Reads the obstacle file (dcf-moos's format, docs/obstacles.md); an unreadable or malformed
@@ -277,7 +267,7 @@ pub fn load_obstacle_file(
     file: Option<&(PathBuf, Entry)>,
 ) -> Result<Vec<LabeledObstacle>, MissionError> {
     match file {
-        Some((path, entry)) => dcf_moos::load_obstacles(path).map_err(|e| MissionError::BadValue {
+        Some((path, entry)) => crate::load_obstacles(path).map_err(|e| MissionError::BadValue {
             at: entry.at.clone(),
             key: entry.key.clone(),
             value: entry.value.clone(),
@@ -330,65 +320,16 @@ pub fn mission_origin(mission: &Mission) -> Result<Option<(f64, f64)>, MissionEr
     )
 }
 
-/// The signed distance from `x` to the nearest obstacle (negative inside one; infinite
-/// without obstacles): the trajectory file's `clearance`.
-pub fn clearance(obstacles: &[dcf::Obstacle], x: Vec2) -> f64 {
-    obstacles
-        .iter()
-        .map(|o| o.signed_distance(x))
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// The trajectory file, on the simulated truth: one row per published state, in the layout
-/// `mission-report` reads.
-#[derive(Debug)]
-pub struct TrajectoryWriter {
-    out: std::io::BufWriter<std::fs::File>,
-}
-
-impl TrajectoryWriter {
-    /// The header line.
-    pub const HEADER: &'static str = "t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance";
-
-    /// Creates the file (and its folder) and writes the header.
-    pub fn create(path: &Path) -> std::io::Result<TrajectoryWriter> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)?;
-        }
-        let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-        writeln!(out, "{}", Self::HEADER)?;
-        Ok(TrajectoryWriter { out })
-    }
-
-    /// [`TrajectoryWriter::create`], its failure an error at the block's `trajectory_file`.
-    pub fn create_for(path: &Path, block: &Block) -> Result<TrajectoryWriter, MissionError> {
-        Self::create(path).map_err(|e| MissionError::BadValue {
-            at: block
-                .get("trajectory_file")
-                .map(|e| e.at.clone())
-                .unwrap_or(block.at.clone()),
-            key: "trajectory_file".into(),
-            value: path.display().to_string(),
-            expected: "a writable file".into(),
-            hint: e.to_string(),
-        })
-    }
-
-    /// One row: time `t` \[s\], the state in MOOS units (compass heading, clockwise yaw
-    /// rate), and the clearance \[m\].
-    pub fn row(&mut self, t: f64, s: &VehicleState, clearance: f64) -> std::io::Result<()> {
-        writeln!(
-            self.out,
-            "{t},{},{},{},{},{},{clearance}",
-            s.position.x,
-            s.position.y,
-            paper_to_compass_deg(s.heading),
-            s.surge.y,
-            paper_rate_to_compass_deg_s(s.yaw.y),
-        )
-    }
-
-    pub fn flush(&mut self) -> std::io::Result<()> {
-        self.out.flush()
-    }
+/// [`TrajectoryWriter::create`], its failure an error at the block's `trajectory_file`.
+pub fn create_trajectory(path: &Path, block: &Block) -> Result<TrajectoryWriter, MissionError> {
+    TrajectoryWriter::create(path).map_err(|e| MissionError::BadValue {
+        at: block
+            .get("trajectory_file")
+            .map(|e| e.at.clone())
+            .unwrap_or(block.at.clone()),
+        key: "trajectory_file".into(),
+        value: path.display().to_string(),
+        expected: "a writable file".into(),
+        hint: e.to_string(),
+    })
 }

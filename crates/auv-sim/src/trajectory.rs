@@ -1,0 +1,50 @@
+//! The trajectory file, on the simulated truth: one CSV row per published state, in the layout
+//! `mission-report` reads. Every simulator of the vehicle writes it (uSimAUV, the simulated
+//! front seat).
+
+use std::io::Write as _;
+use std::path::Path;
+
+use dcf::frames::{paper_rate_to_compass_deg_s, paper_to_compass_deg};
+
+use crate::VehicleState;
+
+/// The trajectory file, on the simulated truth: one row per published state, in the layout
+/// `mission-report` reads.
+#[derive(Debug)]
+pub struct TrajectoryWriter {
+    out: std::io::BufWriter<std::fs::File>,
+}
+
+impl TrajectoryWriter {
+    /// The header line.
+    pub const HEADER: &'static str = "t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance";
+
+    /// Creates the file (and its folder) and writes the header.
+    pub fn create(path: &Path) -> std::io::Result<TrajectoryWriter> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(out, "{}", Self::HEADER)?;
+        Ok(TrajectoryWriter { out })
+    }
+
+    /// One row: time `t` \[s\], the state in MOOS units (compass heading, clockwise yaw
+    /// rate), and the clearance \[m\].
+    pub fn row(&mut self, t: f64, s: &VehicleState, clearance: f64) -> std::io::Result<()> {
+        writeln!(
+            self.out,
+            "{t},{},{},{},{},{},{clearance}",
+            s.position.x,
+            s.position.y,
+            paper_to_compass_deg(s.heading),
+            s.surge.y,
+            paper_rate_to_compass_deg_s(s.yaw.y),
+        )
+    }
+
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
