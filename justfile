@@ -4,7 +4,7 @@
 test:
     bash scripts/test.sh
 
-# What CI runs: the suite, from a clean clone, without incremental compilation (the fuzz smoke run is `just fuzz-smoke`)
+# What CI runs: the suite, from a clean clone, without incremental compilation, then the fuzz smoke run (5 s a target) and clippy
 ci:
     bash .ci/run
 

@@ -7,8 +7,8 @@
 # sentences written by hand, moos-share's are the C++ pShare's datagrams and damaged copies,
 # moos-live's are viewers' posts and requests written by hand, dcf-moos's are contact strings and
 # obstacle files written by hand, moos-mcap's are pLogger files (the head of one by the C++ pLogger,
-# others by hand, one found by fuzzing). It is not part of CI (.ci/run says why): run it before a change
-# to a codec or a parser lands.
+# others by hand, one found by fuzzing). CI runs it after the tests with FUZZ_SECONDS=5 (.ci/run), so
+# a change to a codec or a parser never lands unfuzzed.
 #
 #   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
 #   FUZZ_SECONDS=180 FUZZ_RELEASE=1 bash scripts/fuzz-smoke.sh decode_packet
