@@ -214,6 +214,10 @@ fn map_page_draws_the_vehicle_and_the_obstacles_in_chromium() {
         r["panel"]["navage"].as_str().unwrap().ends_with("s ago"),
         "{r}"
     );
+    // the panel keeps every value inside its edge: DCF_STATUS one key=value a line
+    assert!(r["dcf_lines"].as_u64().unwrap() >= 5, "{r}");
+    assert_eq!(r["overflowing"], serde_json::json!([]), "{r}");
+    assert_eq!(r["panel_scrolls_sideways"], false, "{r}");
     // the picture is a real PNG of the page's size
     let png = std::fs::read(&shot).unwrap();
     assert_eq!(&png[1..4], b"PNG");

@@ -24,6 +24,27 @@ fn tick_step(span: f64) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
+/// How the map tells its paths apart.
+#[derive(Debug, Clone, Copy)]
+pub enum Legend<'a> {
+    /// One colour per run (a sweep: `labels` names the runs) or, with one run, one colour per
+    /// vehicle (`labels` names the vehicles).
+    Labels(&'a [String]),
+    /// One colour per vehicle, the same in every run, and one line style per run (the first
+    /// solid, the second dashed, the third dotted): the same vehicles in several runs, such as
+    /// a fleet on the buses beside dcf-sim's run of it.
+    VehiclesByRun {
+        vehicles: &'a [String],
+        runs: &'a [String],
+    },
+}
+
+/// The stroke pattern of run `i` in [`Legend::VehiclesByRun`]: solid, dashed, dotted, and
+/// round again.
+fn run_dash(i: usize) -> &'static str {
+    ["", ";stroke-dasharray:7,4", ";stroke-dasharray:2,3"][i % 3]
+}
+
 /// Renders the scenario map with `paths[run]\[vehicle\]` as SVG text.
 pub fn plot_svg(
     scn: &Scenario,
@@ -31,9 +52,19 @@ pub fn plot_svg(
     title: &str,
     labels: &[String],
 ) -> String {
+    plot_svg_with(scn, paths, title, Legend::Labels(labels))
+}
+
+/// [`plot_svg`] with any [`Legend`].
+pub fn plot_svg_with(
+    scn: &Scenario,
+    paths: &[Vec<Vec<Vec2>>],
+    title: &str,
+    legend: Legend,
+) -> String {
     let (w, h) = layout(scn, paths).size();
     let mut svg = Svg::new(w.round(), h.round());
-    draw(&mut svg, scn, paths, title, labels);
+    draw(&mut svg, scn, paths, title, legend);
     svg.finish()
 }
 
@@ -45,7 +76,7 @@ pub fn plot_png(
 ) -> anyhow::Result<()> {
     let (w, h) = layout(scn, paths).size();
     let mut r = Raster::new(w.round() as u32, h.round() as u32);
-    draw(&mut r, scn, paths, "", &[]);
+    draw(&mut r, scn, paths, "", Legend::Labels(&[]));
     r.save(path)
 }
 
@@ -57,9 +88,20 @@ pub fn plot_png_titled(
     labels: &[String],
     path: &std::path::Path,
 ) -> anyhow::Result<()> {
+    plot_png_with(scn, paths, title, Legend::Labels(labels), path)
+}
+
+/// [`plot_png_titled`] with any [`Legend`].
+pub fn plot_png_with(
+    scn: &Scenario,
+    paths: &[Vec<Vec<Vec2>>],
+    title: &str,
+    legend: Legend,
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
     let (w, h) = layout(scn, paths).size();
     let mut r = Raster::new(w.round() as u32, h.round() as u32);
-    draw(&mut r, scn, paths, title, labels);
+    draw(&mut r, scn, paths, title, legend);
     r.save(path)
 }
 
@@ -131,7 +173,7 @@ fn draw(
     scn: &Scenario,
     paths: &[Vec<Vec<Vec2>>],
     title: &str,
-    labels: &[String],
+    legend: Legend,
 ) {
     let l = layout(scn, paths);
     let (lo, hi, scale, ml, mt) = (l.lo, l.hi, l.scale, l.ml, l.mt);
@@ -184,7 +226,8 @@ fn draw(
     }
     // Paths.
     let n_runs = paths.len();
-    let per_run = n_runs > 1;
+    let by_vehicle = matches!(legend, Legend::VehiclesByRun { .. });
+    let per_run = n_runs > 1 && !by_vehicle;
     for (ri, run) in paths.iter().enumerate() {
         for (vi, path) in run.iter().enumerate() {
             let colour = if per_run {
@@ -192,7 +235,9 @@ fn draw(
             } else {
                 categorical(vi).to_owned()
             };
-            let style = format!("fill:none;stroke:{colour};stroke-width:1.3;stroke-opacity:0.9");
+            let dash = if by_vehicle { run_dash(ri) } else { "" };
+            let style =
+                format!("fill:none;stroke:{colour};stroke-width:1.3;stroke-opacity:0.9{dash}");
             // Thin long paths for the SVG's size: at most ~1500 points.
             let every = (path.len() / 1500).max(1);
             let mut pts = path
@@ -246,6 +291,10 @@ fn draw(
     } else {
         paths.first().map_or(0, |r| r.len())
     };
+    let labels = match legend {
+        Legend::Labels(l) => l,
+        Legend::VehiclesByRun { vehicles, .. } => vehicles,
+    };
     for i in 0..n_items {
         let colour = if per_run {
             ramp(i, n_runs)
@@ -262,6 +311,20 @@ fn draw(
         let label = labels.get(i).cloned().unwrap_or_else(|| i.to_string());
         svg.text(lx + 28.0, ly, 11.0, "start", &label);
         ly += 15.0;
+    }
+    if let Legend::VehiclesByRun { runs, .. } = legend {
+        ly += 8.0;
+        for (i, run) in runs.iter().enumerate() {
+            svg.line(
+                lx,
+                ly - 4.0,
+                lx + 22.0,
+                ly - 4.0,
+                &format!("stroke:#333;stroke-width:2{}", run_dash(i)),
+            );
+            svg.text(lx + 28.0, ly, 11.0, "start", run);
+            ly += 15.0;
+        }
     }
     ly += 8.0;
     svg.rect(

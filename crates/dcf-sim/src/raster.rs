@@ -12,6 +12,8 @@ struct Style {
     fill: Option<RGBColor>,
     stroke: Option<RGBColor>,
     width: u32,
+    /// `stroke-dasharray: on,off` in pixels: the stroke drawn in dashes.
+    dash: Option<(f64, f64)>,
 }
 
 fn colour(s: &str) -> Option<RGBColor> {
@@ -39,6 +41,15 @@ fn parse(style: &str) -> Style {
         match k.trim() {
             "fill" => s.fill = colour(v),
             "stroke" => s.stroke = colour(v),
+            "stroke-dasharray" => {
+                let mut n = v.split(',').map(|x| x.trim().parse::<f64>().ok());
+                if let (Some(Some(on)), Some(Some(off))) = (n.next(), n.next())
+                    && on > 0.0
+                    && off > 0.0
+                {
+                    s.dash = Some((on, off));
+                }
+            }
             "stroke-width" => {
                 s.width = v
                     .trim()
@@ -127,8 +138,14 @@ impl Raster {
                         if *closed && !p.is_empty() {
                             p.push(p[0]);
                         }
-                        root.draw(&PathElement::new(p, s.stroke_width(st.width)))
-                            .map_err(e)?;
+                        let pieces = match st.dash {
+                            Some((on, off)) => dashes(&p, on, off),
+                            None => vec![p],
+                        };
+                        for piece in pieces {
+                            root.draw(&PathElement::new(piece, s.stroke_width(st.width)))
+                                .map_err(e)?;
+                        }
                     }
                 }
                 Shape::Text(x, y, size, anchor, text, rotated) => {
@@ -148,6 +165,53 @@ impl Raster {
         root.present().map_err(e)?;
         Ok(())
     }
+}
+
+/// A polyline cut into dashes `on` pixels long with gaps of `off`, the pattern running on
+/// across its corners (as SVG's `stroke-dasharray` draws it).
+fn dashes(pts: &[(i32, i32)], on: f64, off: f64) -> Vec<Vec<(i32, i32)>> {
+    let mut out = Vec::new();
+    let mut current: Vec<(i32, i32)> = Vec::new();
+    // where in the pattern the next point falls: [0, on) draws, [on, on + off) does not
+    let mut phase = 0.0;
+    let at = |a: (i32, i32), b: (i32, i32), f: f64| {
+        (
+            (a.0 as f64 + (b.0 - a.0) as f64 * f).round() as i32,
+            (a.1 as f64 + (b.1 - a.1) as f64 * f).round() as i32,
+        )
+    };
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = (((b.0 - a.0) as f64).powi(2) + ((b.1 - a.1) as f64).powi(2)).sqrt();
+        let mut s = 0.0;
+        while s < len {
+            let drawing = phase < on;
+            let left = if drawing {
+                on - phase
+            } else {
+                on + off - phase
+            };
+            let step = left.min(len - s);
+            if drawing {
+                if current.is_empty() {
+                    current.push(at(a, b, s / len));
+                }
+                current.push(at(a, b, (s + step) / len));
+            }
+            s += step;
+            phase += step;
+            if phase >= on && drawing {
+                out.push(std::mem::take(&mut current));
+            }
+            if phase >= on + off {
+                phase = 0.0;
+            }
+        }
+    }
+    if current.len() > 1 {
+        out.push(current);
+    }
+    out
 }
 
 impl Canvas for Raster {

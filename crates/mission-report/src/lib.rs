@@ -398,18 +398,27 @@ pub fn plot_fleet(
             .map(|(_, _, rows)| rows.iter().map(|r| r.p).collect())
             .collect::<Vec<Vec<Vec2>>>(),
     ];
-    let mut labels = vec!["on the buses".to_string()];
+    let mut runs = vec!["on the buses".to_string()];
     if let Some(sim) = sim {
+        // dcf-sim's vehicles come in the order of the mission files, so each keeps its colour
         paths.push(
             sim.iter()
                 .map(|(_, rows)| rows.iter().map(|r| r.p).collect())
                 .collect(),
         );
-        labels.push("dcf-sim".to_string());
+        runs.push("dcf-sim".to_string());
     }
-    std::fs::write(svg, dcf_sim::plot::plot_svg(&scn, &paths, title, &labels))
-        .with_context(|| format!("cannot write {}", svg.display()))?;
-    dcf_sim::plot::plot_png_titled(&scn, &paths, title, &labels, png)
+    let vehicles: Vec<String> = fleet.iter().map(|(n, _, _)| n.clone()).collect();
+    let legend = dcf_sim::plot::Legend::VehiclesByRun {
+        vehicles: &vehicles,
+        runs: &runs,
+    };
+    std::fs::write(
+        svg,
+        dcf_sim::plot::plot_svg_with(&scn, &paths, title, legend),
+    )
+    .with_context(|| format!("cannot write {}", svg.display()))?;
+    dcf_sim::plot::plot_png_with(&scn, &paths, title, legend, png)
 }
 
 #[cfg(test)]

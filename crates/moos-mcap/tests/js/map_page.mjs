@@ -41,6 +41,17 @@ try {
     frames: Number(document.body.dataset.frames || 0),
     panel: Object.fromEntries(["conn", "speed", "heading", "desired", "dcf", "navage", "deployed"]
       .map((id) => [id, document.getElementById(id).textContent])),
+    // DCF_STATUS one key=value a line
+    dcf_lines: document.querySelectorAll("#dcf div").length,
+    // whatever in the panel reaches past its right edge (a value cut off)
+    overflowing: (() => {
+      const panel = document.getElementById("panel"), edge = panel.getBoundingClientRect().right;
+      return [...panel.querySelectorAll("*")]
+        .filter((e) => e.getBoundingClientRect().right > edge + 0.5)
+        .map((e) => e.id || e.tagName.toLowerCase());
+    })(),
+    panel_scrolls_sideways: document.getElementById("panel").scrollWidth
+      > document.getElementById("panel").clientWidth,
   })));
   await page.screenshot({ path: shot });
   await page.click("#stop");
