@@ -80,6 +80,49 @@ fn random_obstacle(
     Polygon::new(vs).ok().map(Obstacle::Polygon)
 }
 
+/// Where a generated field's vehicle starts, heading where, and its way-point: the start on
+/// the west side (x = 5 m), the way-point on the east (x = 75 m), each at y in [15, 35] m, the
+/// heading within 60° of east.
+#[derive(Debug, Clone, Copy)]
+struct Ends {
+    start: Vec2,
+    goal: Vec2,
+    heading_deg: f64,
+}
+
+impl Ends {
+    fn draw(rng: &mut Rng) -> Ends {
+        let start = Vec2::new(5.0, rng.uniform(15.0, 35.0));
+        let goal = Vec2::new(75.0, rng.uniform(15.0, 35.0));
+        let heading_deg = 90.0 + rng.uniform(-60.0, 60.0);
+        Ends {
+            start,
+            goal,
+            heading_deg,
+        }
+    }
+}
+
+/// A generated field's scenario: one vehicle `auv` from `ends` among `obstacles`, the paper
+/// profile, 200 s.
+fn one_vehicle(name: String, ends: Ends, obstacles: Vec<ObstacleSpec>) -> Scenario {
+    Scenario {
+        name: Some(name),
+        profile: Profile::Paper,
+        dt: None,
+        t_max: Some(200.0),
+        obstacles,
+        vehicles: vec![VehicleSpec {
+            name: Some("auv".into()),
+            start: ends.start,
+            heading_deg: ends.heading_deg,
+            waypoints: vec![ends.goal],
+        }],
+        settings: Vec::new(),
+        sweep: None,
+    }
+}
+
 /// The dense family: as [`field`]'s water-space, start and way-point, with 25 to 40 obstacles
 /// of 0.8 to 2.8 m kept [`DENSE_MIN_GAP`] apart (rejection sampling; a field that cannot take
 /// its count in 20 000 draws keeps what it has, which never happened on seeds 1 and 2).
@@ -87,9 +130,8 @@ pub fn dense_field(seed: u64, index: usize) -> Scenario {
     let mut rng = Rng::new(
         (seed ^ 0x5DE5_E0F1_E1D5_0000) ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
     );
-    let start = Vec2::new(5.0, rng.uniform(15.0, 35.0));
-    let goal = Vec2::new(75.0, rng.uniform(15.0, 35.0));
-    let heading_deg = 90.0 + rng.uniform(-60.0, 60.0);
+    let ends = Ends::draw(&mut rng);
+    let (start, goal) = (ends.start, ends.goal);
     let n = 25 + (rng.next_u64() % 16) as usize;
     let mut obstacles: Vec<ObstacleSpec> = Vec::with_capacity(n);
     let mut draws = 0;
@@ -113,29 +155,14 @@ pub fn dense_field(seed: u64, index: usize) -> Scenario {
             });
         }
     }
-    Scenario {
-        name: Some(format!("dense-{seed}-{index}")),
-        profile: Profile::Paper,
-        dt: None,
-        t_max: Some(200.0),
-        obstacles,
-        vehicles: vec![VehicleSpec {
-            name: Some("auv".into()),
-            start,
-            heading_deg,
-            waypoints: vec![goal],
-        }],
-        settings: Vec::new(),
-        sweep: None,
-    }
+    one_vehicle(format!("dense-{seed}-{index}"), ends, obstacles)
 }
 
 /// Random field number `index` of the family `seed`.
 pub fn field(seed: u64, index: usize) -> Scenario {
     let mut rng = Rng::new(seed ^ (index as u64).wrapping_mul(0xA24B_AED4_963E_E407));
-    let start = Vec2::new(5.0, rng.uniform(15.0, 35.0));
-    let goal = Vec2::new(75.0, rng.uniform(15.0, 35.0));
-    let heading_deg = 90.0 + rng.uniform(-60.0, 60.0);
+    let ends = Ends::draw(&mut rng);
+    let (start, goal) = (ends.start, ends.goal);
     let n = 10 + (rng.next_u64() % 13) as usize;
     let mut obstacles = Vec::with_capacity(n);
     while obstacles.len() < n {
@@ -151,21 +178,7 @@ pub fn field(seed: u64, index: usize) -> Scenario {
             label: None,
         });
     }
-    Scenario {
-        name: Some(format!("field-{seed}-{index}")),
-        profile: Profile::Paper,
-        dt: None,
-        t_max: Some(200.0),
-        obstacles,
-        vehicles: vec![VehicleSpec {
-            name: Some("auv".into()),
-            start,
-            heading_deg,
-            waypoints: vec![goal],
-        }],
-        settings: Vec::new(),
-        sweep: None,
-    }
+    one_vehicle(format!("field-{seed}-{index}"), ends, obstacles)
 }
 
 /// Whether a path keeping `SOLVABLE_CLEARANCE` from every obstacle joins the

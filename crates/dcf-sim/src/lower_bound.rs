@@ -186,6 +186,21 @@ pub fn speeding_up_loss(v: f64, a: f64, current: Vec2, horizon: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bound at the tests' usual margin (1 m), capture radius (1 m), default limits and
+    /// 0.25 m cells.
+    fn bound(obs: &[Obstacle], start: Vec2, heading_deg: f64, goal: Vec2) -> Option<LowerBound> {
+        lower_bound(
+            obs,
+            start,
+            heading_deg,
+            &[goal],
+            1.0,
+            1.0,
+            &Limits::default(),
+            0.25,
+        )
+    }
     use dcf::Circle;
     use dcf::route::sees;
 
@@ -323,17 +338,7 @@ mod tests {
     #[test]
     fn open_water_is_the_straight_line() {
         let lim = Limits::default();
-        let b = lower_bound(
-            &[],
-            Vec2::new(0.0, 0.0),
-            90.0,
-            &[Vec2::new(30.0, 0.0)],
-            1.0,
-            1.0,
-            &lim,
-            0.25,
-        )
-        .unwrap();
+        let b = bound(&[], Vec2::new(0.0, 0.0), 90.0, Vec2::new(30.0, 0.0)).unwrap();
         assert!((b.length - 29.0).abs() < 1e-9, "{}", b.length);
         assert_eq!(b.path.len(), 2);
         assert_eq!(b.t_turn, 0.0);
@@ -377,31 +382,9 @@ mod tests {
                 circle(30.0 + r * a.cos(), r * a.sin(), 1.0)
             })
             .collect();
-        assert!(
-            lower_bound(
-                &wall,
-                Vec2::new(0.0, 0.0),
-                90.0,
-                &[Vec2::new(30.0, 0.0)],
-                1.0,
-                1.0,
-                &lim,
-                0.25
-            )
-            .is_none()
-        );
+        assert!(bound(&wall, Vec2::new(0.0, 0.0), 90.0, Vec2::new(30.0, 0.0)).is_none());
         // heading north, way-point east: a 90 degree turn first
-        let b = lower_bound(
-            &[],
-            Vec2::new(0.0, 0.0),
-            0.0,
-            &[Vec2::new(30.0, 0.0)],
-            1.0,
-            1.0,
-            &lim,
-            0.25,
-        )
-        .unwrap();
+        let b = bound(&[], Vec2::new(0.0, 0.0), 0.0, Vec2::new(30.0, 0.0)).unwrap();
         let t = turn_time(std::f64::consts::FRAC_PI_2, lim.w_max, lim.alpha_max);
         assert!((b.t_turn - t).abs() < 1e-9 && t > 2.0, "{t}");
     }

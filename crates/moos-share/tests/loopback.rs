@@ -29,6 +29,15 @@ async fn client(name: &str, port: u16) -> (Client, MailReceiver) {
     Client::start(ClientConfig::new(name).server("127.0.0.1", port)).unwrap()
 }
 
+/// A client that watches `keys` (every change).
+async fn watcher(name: &str, port: u16, keys: &[&str]) -> (Client, MailReceiver) {
+    let (c, mail) = client(name, port).await;
+    for k in keys {
+        c.register(k, 0.0).await.unwrap();
+    }
+    (c, mail)
+}
+
 /// The first mail within `within` that `f` accepts.
 async fn until(
     mail: &mut MailReceiver,
@@ -129,14 +138,14 @@ async fn shares_cross_communities_keeping_their_source_past_bad_datagrams_and_de
     );
 
     let (sim, _sim_mail) = client("uSimAUV", port_a).await;
-    let (watch_a, mut mail_a) = client("watch_a", port_a).await;
-    let (watch_b, mut mail_b) = client("watch_b", port_b).await;
-    for k in ["PSHARE_OUTPUT_SUMMARY", "APPCAST"] {
-        watch_a.register(k, 0.0).await.unwrap();
-    }
-    for k in ["NAV_X_A", "PSHARE_INPUT_SUMMARY", "APPCAST"] {
-        watch_b.register(k, 0.0).await.unwrap();
-    }
+    let (watch_a, mut mail_a) =
+        watcher("watch_a", port_a, &["PSHARE_OUTPUT_SUMMARY", "APPCAST"]).await;
+    let (watch_b, mut mail_b) = watcher(
+        "watch_b",
+        port_b,
+        &["NAV_X_A", "PSHARE_INPUT_SUMMARY", "APPCAST"],
+    )
+    .await;
 
     // A NAV_X written by uSimAUV in alpha arrives in bravo as NAV_X_A, under uSimAUV's name
     // and alpha's community.
@@ -435,13 +444,9 @@ async fn multicast_inside_the_namespace() {
         &format!("{common}  input = route = multicast_7"),
     );
     let (sim, _sim_mail) = client("uSimAUV", port_a).await;
-    let (watch_b, mut mail_b) = client("watch_b", port_b).await;
-    let (watch_c, mut mail_c) = client("watch_c", port_c).await;
-    for w in [&watch_b, &watch_c] {
-        for k in ["NAV_X_A", "PSHARE_INPUT_SUMMARY"] {
-            w.register(k, 0.0).await.unwrap();
-        }
-    }
+    let keys = ["NAV_X_A", "PSHARE_INPUT_SUMMARY"];
+    let (_watch_b, mut mail_b) = watcher("watch_b", port_b, &keys).await;
+    let (_watch_c, mut mail_c) = watcher("watch_c", port_c, &keys).await;
     let m = post_until(
         &sim,
         "NAV_X",

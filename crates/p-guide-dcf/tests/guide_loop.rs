@@ -93,6 +93,16 @@ impl Loop {
     }
 
     /// One 0.1 s tick: nav in (unless `nav` is false), guidance, vehicle step.
+    /// Fails with the vehicle's position unless the guidance has completed.
+    fn assert_complete(&self) {
+        assert_eq!(
+            self.core.state(),
+            GuideState::Complete,
+            "at {:?}",
+            self.state.position
+        );
+    }
+
     fn tick(&mut self, nav: bool, extra: &[Message]) {
         self.ctx.set_now(self.t);
         if nav {
@@ -150,12 +160,7 @@ fn reaches_its_waypoints_around_a_contact() {
             break;
         }
     }
-    assert_eq!(
-        l.core.state(),
-        GuideState::Complete,
-        "at {:?}",
-        l.state.position
-    );
+    l.assert_complete();
     assert!(min_clear > 0.0, "min clearance {min_clear}");
     assert!(
         l.published
@@ -560,12 +565,7 @@ fn the_vehicle_keeps_clear_of_a_silent_vehicle_region() {
             break;
         }
     }
-    assert_eq!(
-        l.core.state(),
-        GuideState::Complete,
-        "at {:?}",
-        l.state.position
-    );
+    l.assert_complete();
     assert!(min_clear > 0.9, "{min_clear} m from the grown region");
 }
 
@@ -598,12 +598,7 @@ fn a_heading_loop_follows_desired_heading_around_a_contact() {
             break;
         }
     }
-    assert_eq!(
-        l.core.state(),
-        GuideState::Complete,
-        "at {:?}",
-        l.state.position
-    );
+    l.assert_complete();
     assert!(checked > 100, "{checked}");
     assert!(min_clear >= 1.0, "clearance {min_clear}");
     // heading_loop_gain = 0: DESIRED_HEADING is phi_c, not the feed-forward
