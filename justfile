@@ -15,7 +15,7 @@ db *ARGS:
 fmt:
     cargo fmt --all
 
-# Each fuzz target (moos-lite's four, iver2's, moos-share's, moos-live's two, dcf-moos's, moos-mcap's) for FUZZ_SECONDS (default 10), built with cargo (no cargo-fuzz install)
+# Each fuzz target (moos-lite's four, iver2's, moos-share's, moos-live's two, dcf-moos's, moos-mcap's, auv-sim's) for FUZZ_SECONDS (default 10), built with cargo (no cargo-fuzz install)
 fuzz-smoke *TARGETS:
     bash scripts/fuzz-smoke.sh {{TARGETS}}
 

@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Runs each fuzz target (crates/moos-lite/fuzz, crates/iver2/fuzz, crates/moos-share/fuzz,
-# crates/moos-live/fuzz, crates/dcf-moos/fuzz and crates/moos-mcap/fuzz, cargo-fuzz's layout) for a few seconds
+# crates/moos-live/fuzz, crates/dcf-moos/fuzz, crates/moos-mcap/fuzz and crates/auv-sim/fuzz,
+# cargo-fuzz's layout) for a few seconds
 # (FUZZ_SECONDS, default 10), one process and one thread each, starting from the committed
 # seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py) and, for parse_mission,
 # are this repository's mission files and two written by hand; iver2's are
 # sentences written by hand, moos-share's are the C++ pShare's datagrams and damaged copies,
 # moos-live's are viewers' posts and requests written by hand, dcf-moos's are contact strings and
 # obstacle files written by hand, moos-mcap's are pLogger files (the head of one by the C++ pLogger,
-# others by hand, one found by fuzzing). CI runs it after the tests with FUZZ_SECONDS=5 (.ci/run), so
+# others by hand, one found by fuzzing), auv-sim's are ESRI ASCII grids written by hand. CI runs it after the tests with FUZZ_SECONDS=5 (.ci/run), so
 # a change to a codec or a parser never lands unfuzzed.
 #
 #   bash scripts/fuzz-smoke.sh                                  # every target, 10 s each
@@ -28,7 +29,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${FUZZ_SECONDS:-10}"
-all_targets=(decode_packet server_connection db_rules parse_mission parse_sentence decode_datagram parse_payload parse_request parse_contact parse_alog)
+all_targets=(decode_packet server_connection db_rules parse_mission parse_sentence decode_datagram parse_payload parse_request parse_contact parse_alog parse_asc)
 # the crate whose fuzz/ directory holds a target
 crate_of() {
     case "$1" in
@@ -38,6 +39,7 @@ crate_of() {
         parse_payload | parse_request) echo moos-live ;;
         parse_contact) echo dcf-moos ;;
         parse_alog) echo moos-mcap ;;
+        parse_asc) echo auv-sim ;;
         *) return 1 ;;
     esac
 }

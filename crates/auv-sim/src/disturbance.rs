@@ -6,9 +6,12 @@
 //!   `c⁺ = c·e^(−T/τ) + σ·√(1 − e^(−2T/τ))·n`, `n ~ N(0, 1)`. The vehicle's over-ground motion is
 //!   its motion through the water plus the current.
 //! - **Navigation:** the position the guidance is told is the truth plus white noise of
-//!   `position_sigma` per axis (GPS-like, at the surface) plus a drift that walks
-//!   `drift_rate` m per √s per axis (dead reckoning under water); the heading is the truth plus
-//!   white noise of `heading_sigma_deg`.
+//!   `position_sigma` per axis plus a drift that walks `drift_rate` m per √s per axis: dead
+//!   reckoning, whose error grows while the vehicle has no GPS. The GPS works only with the
+//!   antenna above water: deeper than `gps_depth` the drift walks, and once the vehicle has
+//!   been back above it for `gps_fix_time` a fix resets the drift to zero. With `gps_depth`
+//!   0 (the default) the vehicle never has a fix and the drift walks all the time. The
+//!   heading is the truth plus white noise of `heading_sigma_deg`.
 //! - **Sonar:** range noise, missed pings and false contacts, in [`crate::sonar_noise`].
 
 use crate::vehicle::{Vehicle, VehicleState};
@@ -59,6 +62,13 @@ pub struct DisturbanceParams {
     pub drift_rate: f64,
     /// White noise on the navigated heading \[deg\].
     pub heading_sigma_deg: f64,
+    /// \[m\]: shallower than this the GPS antenna is above water (0: never, so the drift
+    /// always walks).
+    pub gps_depth: f64,
+    /// \[s\]: how long the vehicle is back at the surface before the GPS gives its fix.
+    pub gps_fix_time: f64,
+    /// White noise on the measured altitude \[m\] (the altimeter).
+    pub altitude_sigma: f64,
     /// What the sonar gets wrong ([`crate::NoisySonar`], drawn from its own stream of `seed`).
     pub sonar: crate::SonarNoise,
     pub seed: u64,
@@ -73,6 +83,7 @@ impl DisturbanceParams {
             || self.position_sigma > 0.0
             || self.drift_rate > 0.0
             || self.heading_sigma_deg > 0.0
+            || self.altitude_sigma > 0.0
     }
 
     fn tau(&self) -> f64 {
@@ -93,6 +104,15 @@ pub struct Disturbance {
     variation: Vec2,
     /// The navigation's drift now \[m\].
     drift: Vec2,
+    /// Deeper than `gps_depth`: no GPS.
+    submerged: bool,
+    /// A fix taken since the vehicle last came up (the drift held at zero).
+    fixed: bool,
+    /// \[s\] back above `gps_depth` without a fix yet, and \[s\] below it since the last fix.
+    surfaced_for: f64,
+    submerged_for: f64,
+    /// Fixes taken.
+    fixes: u64,
 }
 
 impl Disturbance {
@@ -100,12 +120,74 @@ impl Disturbance {
     pub fn new(p: DisturbanceParams, stream: u64) -> Disturbance {
         let mut rng = Rng::new(p.seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03));
         let variation = Vec2::new(rng.normal(), rng.normal()) * p.current_sigma;
+        // the vehicle starts at the surface: with a fix, unless the GPS never works
+        let submerged = !(0.0 < p.gps_depth);
         Disturbance {
             p,
             rng,
             variation,
             drift: Vec2::zeros(),
+            submerged,
+            fixed: !submerged,
+            surfaced_for: 0.0,
+            submerged_for: 0.0,
+            fixes: 0,
         }
+    }
+
+    /// The vehicle is at `depth` \[m\] for the next `dt` seconds: below `gps_depth` the GPS is
+    /// lost; above it for `gps_fix_time` a fix resets the drift. True when this call took a
+    /// fix (once each time the vehicle comes up).
+    pub fn set_depth(&mut self, depth: f64, dt: f64) -> bool {
+        let dt = dt.max(0.0);
+        if depth < self.p.gps_depth {
+            if self.submerged {
+                self.submerged = false;
+                self.surfaced_for = 0.0;
+            }
+            self.surfaced_for += dt;
+            if !self.fixed && self.surfaced_for >= self.p.gps_fix_time - 1e-9 {
+                self.fixed = true;
+                self.drift = Vec2::zeros();
+                self.submerged_for = 0.0;
+                self.fixes += 1;
+                return true;
+            }
+        } else {
+            self.submerged = true;
+            self.fixed = false;
+            self.submerged_for += dt;
+        }
+        false
+    }
+
+    /// What the altimeter reads for the true `altitude`: with its noise, never below 0.
+    pub fn altimeter(&mut self, altitude: f64) -> f64 {
+        if self.p.altitude_sigma > 0.0 {
+            (altitude + self.rng.normal() * self.p.altitude_sigma).max(0.0)
+        } else {
+            altitude
+        }
+    }
+
+    /// Whether the GPS holds a fix (the drift is zero and stays so).
+    pub fn has_fix(&self) -> bool {
+        self.fixed && !self.submerged
+    }
+
+    /// The dead-reckoning error now \[m\]: what a fix would take away.
+    pub fn drift(&self) -> Vec2 {
+        self.drift
+    }
+
+    /// \[s\] since the vehicle went below `gps_depth` after its last fix.
+    pub fn submerged_for(&self) -> f64 {
+        self.submerged_for
+    }
+
+    /// Fixes taken so far.
+    pub fn fixes(&self) -> u64 {
+        self.fixes
     }
 
     /// The current now \[m/s\].
@@ -121,7 +203,7 @@ impl Disturbance {
             let n = Vec2::new(self.rng.normal(), self.rng.normal());
             self.variation = self.variation * a + n * s;
         }
-        if self.p.drift_rate > 0.0 {
+        if self.p.drift_rate > 0.0 && !self.has_fix() {
             let n = Vec2::new(self.rng.normal(), self.rng.normal());
             self.drift += n * (self.p.drift_rate * dt.sqrt());
         }
@@ -247,5 +329,57 @@ mod tests {
         let (_, s) = stats(&ends);
         assert!((s - 0.1 * 100f64.sqrt()).abs() < 0.08, "{s}");
         assert!(!DisturbanceParams::default().is_active() && p.is_active());
+    }
+
+    #[test]
+    fn the_drift_walks_under_water_and_a_surface_fix_resets_it() {
+        let p = DisturbanceParams {
+            drift_rate: 0.1,
+            gps_depth: 0.5,
+            gps_fix_time: 1.0,
+            seed: 4,
+            ..Default::default()
+        };
+        let mut d = Disturbance::new(p, 0);
+        // at the surface with a fix: no drift
+        for _ in 0..100 {
+            assert!(!d.set_depth(0.0, 0.1));
+            d.advance(0.1);
+        }
+        assert_eq!(d.drift(), Vec2::zeros());
+        assert!(d.has_fix());
+        // ten minutes at 5 m: the drift walks
+        for _ in 0..6000 {
+            d.set_depth(5.0, 0.1);
+            d.advance(0.1);
+        }
+        assert!(!d.has_fix());
+        assert!((d.submerged_for() - 600.0).abs() < 1e-6);
+        let down = d.drift();
+        assert!(down.norm() > 0.1, "{down:?}");
+        // back up: the drift holds until the fix comes, gps_fix_time later
+        let mut fixed_at = None;
+        for k in 0..30 {
+            if d.set_depth(0.2, 0.1) {
+                fixed_at = Some(k);
+            }
+            d.advance(0.1);
+        }
+        assert_eq!(fixed_at, Some(9), "1 s at the surface, in 0.1 s steps");
+        assert_eq!(d.drift(), Vec2::zeros());
+        assert_eq!(d.fixes(), 1);
+        // gps_depth 0: never a fix, the drift always walks (the model without a depth)
+        let mut always = Disturbance::new(
+            DisturbanceParams {
+                gps_depth: 0.0,
+                ..p
+            },
+            0,
+        );
+        for _ in 0..100 {
+            assert!(!always.set_depth(0.0, 0.1));
+            always.advance(0.1);
+        }
+        assert!(always.drift().norm() > 0.0);
     }
 }

@@ -26,6 +26,19 @@ impl Sonar {
         &self.seen
     }
 
+    /// [`Sonar::sense`] with the water column's rules ([`Sensor::sense_where`]).
+    pub fn sense_where(
+        &mut self,
+        x: Vec2,
+        obstacles: &[Obstacle],
+        visible: impl Fn(usize, f64) -> bool,
+        occludes: impl Fn(usize) -> bool,
+    ) -> &[usize] {
+        self.sensor
+            .sense_where(x, obstacles, &mut self.seen, visible, occludes);
+        &self.seen
+    }
+
     /// The range \[m\], to an obstacle's boundary.
     pub fn range(&self) -> f64 {
         self.sensor.range

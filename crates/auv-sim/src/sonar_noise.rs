@@ -68,6 +68,59 @@ pub enum ContactSource {
 pub struct SonarContact {
     pub source: ContactSource,
     pub obstacle: Obstacle,
+    /// The depth of its top \[m\], when the top is within the sonar's vertical beam; None:
+    /// the obstacle rises out of the beam (or spans the column), so it is full height as far
+    /// as the sonar can tell.
+    pub top: Option<f64>,
+}
+
+/// Where the sonar is in the water column: the vehicle's depth, the beam's half-angle above
+/// and below the horizontal, and each obstacle's top depth (None: it spans the column).
+#[derive(Debug, Clone, Copy)]
+pub struct BeamView<'a> {
+    pub depth: f64,
+    /// \[rad\], in (0, π/2).
+    pub half_angle: f64,
+    /// One per obstacle, in the obstacles' order.
+    pub tops: &'a [Option<f64>],
+}
+
+impl BeamView<'_> {
+    /// The half-height of the beam at horizontal distance `d` \[m\].
+    #[inline]
+    pub fn spread(&self, d: f64) -> f64 {
+        d.max(0.0) * self.half_angle.tan()
+    }
+
+    /// The beam reaches obstacle `i` at distance `d`: its top is no deeper than the beam's
+    /// lower edge there (it stands on the seabed, below the beam).
+    #[inline]
+    pub fn sees(&self, i: usize, d: f64) -> bool {
+        match self.tops.get(i).copied().flatten() {
+            None => true,
+            Some(t) => t <= self.depth + self.spread(d),
+        }
+    }
+
+    /// Obstacle `i` stands at the vehicle's depth (it can hide what is behind it).
+    #[inline]
+    pub fn blocks(&self, i: usize) -> bool {
+        self.tops
+            .get(i)
+            .copied()
+            .flatten()
+            .is_none_or(|t| t <= self.depth)
+    }
+
+    /// The top the sonar reports: the true one where it is within the beam at distance `d`.
+    #[inline]
+    pub fn reported_top(&self, i: usize, d: f64) -> Option<f64> {
+        self.tops
+            .get(i)
+            .copied()
+            .flatten()
+            .filter(|t| *t >= self.depth - self.spread(d))
+    }
 }
 
 /// The sonar of section V with [`SonarNoise`].
@@ -107,11 +160,31 @@ impl NoisySonar {
     }
 
     /// One sweep from the true position `x`, `period` seconds after the last: the contacts as
-    /// the sonar reports them.
+    /// the sonar reports them. Every obstacle spans the water column.
     pub fn sweep(&mut self, x: Vec2, obstacles: &[Obstacle], period: f64) -> &[SonarContact] {
+        self.sweep_in(x, obstacles, None, period)
+    }
+
+    /// [`NoisySonar::sweep`] in the water column: an obstacle is sensed only when part of it
+    /// is within the vertical beam at the vehicle's depth, only obstacles at that depth hide
+    /// others, and a contact carries its top when the beam sees it. Without a `view` every
+    /// obstacle spans the column.
+    pub fn sweep_in(
+        &mut self,
+        x: Vec2,
+        obstacles: &[Obstacle],
+        view: Option<BeamView>,
+        period: f64,
+    ) -> &[SonarContact] {
         self.contacts.clear();
         let range = self.sonar_range();
-        for &i in self.sonar.sense(x, obstacles) {
+        let sensed = match view {
+            None => self.sonar.sense(x, obstacles),
+            Some(v) => self
+                .sonar
+                .sense_where(x, obstacles, |i, d| v.sees(i, d), |i| v.blocks(i)),
+        };
+        for &i in sensed {
             if self.noise.miss_prob > 0.0 && self.rng.uniform(0.0, 1.0) < self.noise.miss_prob {
                 continue;
             }
@@ -128,9 +201,11 @@ impl NoisySonar {
             } else {
                 o.clone()
             };
+            let top = view.and_then(|v| v.reported_top(i, o.signed_distance(x)));
             self.contacts.push(SonarContact {
                 source: ContactSource::Obstacle(i),
                 obstacle,
+                top,
             });
         }
         if self.noise.false_rate > 0.0 {
@@ -148,6 +223,7 @@ impl NoisySonar {
                 self.contacts.push(SonarContact {
                     source: ContactSource::False(self.false_count),
                     obstacle: Obstacle::Circle(c),
+                    top: None,
                 });
                 self.false_count += 1;
             }
@@ -292,5 +368,48 @@ mod tests {
         assert_eq!(run(5, 0), run(5, 0));
         assert_ne!(run(5, 0), run(5, 1));
         assert_ne!(run(5, 0), run(6, 0));
+    }
+
+    #[test]
+    fn in_the_water_column_the_beam_sees_what_reaches_it_and_reports_the_tops_it_sees() {
+        let c = |x: f64, y: f64| Obstacle::Circle(Circle::new(Vec2::new(x, y), 1.0).unwrap());
+        // east: a low rock at 6 m, 4 m off its boundary; north: a tall rock behind a low one;
+        // west: one that rises above the beam
+        let obs = [c(5.0, 0.0), c(0.0, 4.0), c(0.0, 8.0), c(-5.0, 0.0)];
+        let tops = [Some(6.0), Some(9.0), None, Some(0.5)];
+        let half = 10f64.to_radians();
+        let mut s = NoisySonar::new(10.0, Occlusion::Cover, SonarNoise::default(), 1, 0);
+        let view = |depth| BeamView {
+            depth,
+            half_angle: half,
+            tops: &tops,
+        };
+        // at 2 m the beam's lower edge 4 m away is 2.7 m deep: the low rock is not seen; the
+        // tall one behind the low northern rock is, which does not hide it
+        let got: Vec<_> = s
+            .sweep_in(Vec2::zeros(), &obs, Some(view(2.0)), 1.0)
+            .iter()
+            .map(|c| (c.source, c.top))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                (ContactSource::Obstacle(2), None),
+                (ContactSource::Obstacle(3), None)
+            ],
+            "the western rock rises above the beam: no top reported"
+        );
+        // at 5.5 m the low eastern rock's top is inside the beam and reported
+        let got: Vec<_> = s
+            .sweep_in(Vec2::zeros(), &obs, Some(view(5.5)), 1.0)
+            .iter()
+            .map(|c| (c.source, c.top))
+            .collect();
+        assert!(
+            got.contains(&(ContactSource::Obstacle(0), Some(6.0))),
+            "{got:?}"
+        );
+        // without a view it is the 2D sonar
+        assert_eq!(s.sweep_in(Vec2::zeros(), &obs, None, 1.0).len(), 3);
     }
 }

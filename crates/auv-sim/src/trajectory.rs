@@ -9,6 +9,19 @@ use dcf::frames::{paper_rate_to_compass_deg_s, paper_to_compass_deg};
 
 use crate::VehicleState;
 
+/// A row's vertical channel.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Vertical {
+    /// \[m, positive down\].
+    pub depth: f64,
+    /// \[m\], above the seabed or a rock's top; None where not known.
+    pub altitude: Option<f64>,
+    /// \[m\]: the depth commanded.
+    pub depth_cmd: f64,
+    /// \[rad, nose up positive\].
+    pub pitch: f64,
+}
+
 /// The trajectory file, on the simulated truth: one row per published state, in the layout
 /// `mission-report` reads.
 #[derive(Debug)]
@@ -17,8 +30,11 @@ pub struct TrajectoryWriter {
 }
 
 impl TrajectoryWriter {
-    /// The header line.
-    pub const HEADER: &'static str = "t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance";
+    /// The header line. The water column's columns come last: the depth \[m, positive
+    /// down\], the altitude above whatever is below (empty where not known), the commanded
+    /// depth and the pitch \[deg, nose up positive\].
+    pub const HEADER: &'static str =
+        "t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance,depth,altitude,depth_cmd,pitch_deg";
 
     /// Creates the file (and its folder) and writes the header.
     pub fn create(path: &Path) -> std::io::Result<TrajectoryWriter> {
@@ -31,16 +47,26 @@ impl TrajectoryWriter {
     }
 
     /// One row: time `t` \[s\], the state in MOOS units (compass heading, clockwise yaw
-    /// rate), and the clearance \[m\].
-    pub fn row(&mut self, t: f64, s: &VehicleState, clearance: f64) -> std::io::Result<()> {
+    /// rate), the clearance \[m\], and the vertical channel.
+    pub fn row(
+        &mut self,
+        t: f64,
+        s: &VehicleState,
+        clearance: f64,
+        v: &Vertical,
+    ) -> std::io::Result<()> {
+        let altitude = v.altitude.map(|a| a.to_string()).unwrap_or_default();
         writeln!(
             self.out,
-            "{t},{},{},{},{},{},{clearance}",
+            "{t},{},{},{},{},{},{clearance},{},{altitude},{},{}",
             s.position.x,
             s.position.y,
             paper_to_compass_deg(s.heading),
             s.surge.y,
             paper_rate_to_compass_deg_s(s.yaw.y),
+            v.depth,
+            v.depth_cmd,
+            v.pitch.to_degrees(),
         )
     }
 

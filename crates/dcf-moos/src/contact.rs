@@ -1,6 +1,8 @@
 //! Obstacles on the bus. A `SONAR_CONTACT` or `GIVEN_OBSTACLE` is either a circle
 //! `x=,y=,radius=,label=` or a convex polygon `pts={x,y:x,y:...},label=` (MOOS-IvP XYPolygon),
-//! with an optional `expires=` (MOOS time after which the contact no longer holds).
+//! with an optional `expires=` (MOOS time after which the contact no longer holds) and an
+//! optional `top_depth=` (the depth of its top in metres, positive down: a rock rising from the
+//! seabed to there; without it the obstacle spans the water column).
 
 use dcf::{Circle, Obstacle, Polygon, Vec2};
 use moos_lite::ivp::{KvError, XYCircle, XYPolygon, format_num, format_pts};
@@ -11,6 +13,30 @@ pub struct ContactSpec {
     pub obstacle: Obstacle,
     pub label: Option<String>,
     pub expires: Option<f64>,
+    /// The depth of its top \[m, positive down\]; None: it spans the water column.
+    pub top_depth: Option<f64>,
+}
+
+/// `top_depth=`: a depth in `[0, MAX_EXTENT]` metres, or absent.
+fn top_of(extras: &[(String, String)]) -> Result<Option<f64>, KvError> {
+    match extras
+        .iter()
+        .find(|(k, _)| k.eq_ignore_ascii_case("top_depth"))
+    {
+        None => Ok(None),
+        Some((_, v)) => match v.parse::<f64>() {
+            Ok(t) if t.is_finite() && (0.0..=MAX_EXTENT).contains(&t) => Ok(Some(t)),
+            Ok(t) if t.is_finite() => Err(KvError::OutOfRange {
+                what: "top_depth (m, positive down)".into(),
+                value: t,
+                max: MAX_EXTENT,
+            }),
+            _ => Err(KvError::BadNumber {
+                key: "top_depth".into(),
+                value: v.clone(),
+            }),
+        },
+    }
 }
 
 fn expires_of(extras: &[(String, String)]) -> Result<Option<f64>, KvError> {
@@ -57,6 +83,7 @@ pub fn parse_contact(s: &str) -> Result<ContactSpec, KvError> {
             obstacle: Obstacle::Polygon(poly),
             label: p.label,
             expires: expires_of(&p.extras)?,
+            top_depth: top_of(&p.extras)?,
         })
     } else {
         let c = XYCircle::parse(s)?;
@@ -67,12 +94,24 @@ pub fn parse_contact(s: &str) -> Result<ContactSpec, KvError> {
             obstacle: Obstacle::Circle(circle),
             label: c.label,
             expires: expires_of(&c.extras)?,
+            top_depth: top_of(&c.extras)?,
         })
     }
 }
 
-/// The contact string of an obstacle.
+/// The contact string of an obstacle spanning the water column.
 pub fn format_contact(o: &Obstacle, label: &str, expires: Option<f64>) -> String {
+    format_contact_in_column(o, label, None, expires)
+}
+
+/// The contact string of an obstacle whose top is at `top_depth` \[m\] (None: it spans the
+/// water column, and the string has no `top_depth=`).
+pub fn format_contact_in_column(
+    o: &Obstacle,
+    label: &str,
+    top_depth: Option<f64>,
+    expires: Option<f64>,
+) -> String {
     let mut s = match o {
         Obstacle::Circle(c) => format!(
             "x={},y={},radius={},label={label}",
@@ -85,6 +124,9 @@ pub fn format_contact(o: &Obstacle, label: &str, expires: Option<f64>) -> String
             format!("pts={},label={label}", format_pts(&pts, 3))
         }
     };
+    if let Some(t) = top_depth {
+        s.push_str(&format!(",top_depth={}", format_num(t, 2)));
+    }
     if let Some(t) = expires {
         s.push_str(&format!(",expires={}", format_num(t, 2)));
     }
@@ -135,6 +177,29 @@ mod tests {
         assert!((p.obstacle.signed_distance(Vec2::new(2.0, 2.0)) + 2.0).abs() < 1e-12);
         let again = parse_contact(&format_contact(&p.obstacle, "box", None)).unwrap();
         assert!((again.obstacle.signed_distance(Vec2::new(7.0, 2.0)) - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_rock_with_a_top_carries_it_and_one_without_spans_the_column() {
+        let c = parse_contact("x=5,y=-2,radius=1.5,label=rock,top_depth=7.5").unwrap();
+        assert_eq!(c.top_depth, Some(7.5));
+        let s = format_contact_in_column(&c.obstacle, "rock", c.top_depth, Some(10.0));
+        assert_eq!(s, "x=5,y=-2,radius=1.5,label=rock,top_depth=7.5,expires=10");
+        assert_eq!(parse_contact(&s).unwrap().top_depth, Some(7.5));
+        assert_eq!(
+            parse_contact("x=5,y=-2,radius=1.5").unwrap().top_depth,
+            None
+        );
+        let p = parse_contact("pts={0,0:0,4:4,4:4,0},top_depth=3").unwrap();
+        assert_eq!(p.top_depth, Some(3.0));
+        for bad in [
+            "x=1,y=1,radius=1,top_depth=-1",
+            "x=1,y=1,radius=1,top_depth=deep",
+            "x=1,y=1,radius=1,top_depth=nan",
+            "x=1,y=1,radius=1,top_depth=1e9",
+        ] {
+            assert!(parse_contact(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //!   `VIEW_POLYGON`) <-> [`dcf::Obstacle`];
 //! - [`obstacle_file`]: the bench's obstacle files;
 //! - [`nav`]: MOOS navigation units and the compass frame <-> the paper's frame;
+//! - [`waypoints`]: way-point lists with their depths or altitudes;
 //! - [`vehicle_block`]: the simulated vehicle's keys in a simulator's block (uSimAUV, the
 //!   simulated front seat), read once for both.
 #![forbid(unsafe_code)]
@@ -12,6 +13,9 @@ pub mod contact;
 pub mod nav;
 pub mod obstacle_file;
 pub mod vehicle_block;
+pub mod waypoints;
 
-pub use contact::{ContactSpec, format_contact, parse_contact, view_polygon};
+pub use contact::{
+    ContactSpec, format_contact, format_contact_in_column, parse_contact, view_polygon,
+};
 pub use obstacle_file::{LabeledObstacle, ObstacleFileError, load_obstacles, parse_obstacles};

@@ -1,6 +1,7 @@
 //! Obstacle files: one obstacle per line, `circle = x=,y=,radius=[,label=]` or
 //! `polygon = pts={x,y:x,y:...}[,label=]`; `//` comments and blank lines are ignored.
-//! Unlabelled obstacles are named `obs_<line>`.
+//! Unlabelled obstacles are named `obs_<line>`. An obstacle may have `top_depth=` (a rock from
+//! the seabed up to that depth); without it, it spans the water column.
 
 use std::path::{Path, PathBuf};
 
@@ -13,6 +14,8 @@ use crate::contact::parse_contact;
 pub struct LabeledObstacle {
     pub obstacle: Obstacle,
     pub label: String,
+    /// The depth of its top \[m, positive down\]; None: it spans the water column.
+    pub top_depth: Option<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -89,6 +92,7 @@ pub fn parse_obstacles(text: &str, path: &Path) -> Result<Vec<LabeledObstacle>, 
         out.push(LabeledObstacle {
             obstacle: c.obstacle,
             label,
+            top_depth: c.top_depth,
         });
     }
     Ok(out)
@@ -100,11 +104,12 @@ mod tests {
 
     #[test]
     fn reads_circles_and_polygons() {
-        let text = "// field\ncircle = x=10,y=0,radius=2,label=a\n\npolygon = pts={20,-2:24,-2:24,2:20,2} // box\n";
+        let text = "// field\ncircle = x=10,y=0,radius=2,label=a\n\npolygon = pts={20,-2:24,-2:24,2:20,2} // box\ncircle = x=5,y=5,radius=1,top_depth=8\n";
         let obs = parse_obstacles(text, Path::new("f.txt")).unwrap();
-        assert_eq!(obs.len(), 2);
+        assert_eq!(obs.len(), 3);
         assert_eq!(obs[0].label, "a");
         assert_eq!(obs[1].label, "obs_4");
+        assert_eq!((obs[0].top_depth, obs[2].top_depth), (None, Some(8.0)));
     }
 
     #[test]

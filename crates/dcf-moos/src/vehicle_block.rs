@@ -39,7 +39,20 @@ pub const VEHICLE_KEYS: &[&str] = &[
     "drift_rate",
     "heading_sigma_deg",
     "disturbance_seed",
+    "max_pitch",
+    "max_depth_rate",
+    "depth_time_constant",
+    "buoyancy_rate",
+    "water_depth",
+    "seabed_slope",
+    "bathymetry",
+    "gps_depth",
+    "gps_fix_time",
+    "altitude_sigma",
 ];
+
+/// The GPS antenna is above water shallower than this \[m\] (the default `gps_depth`).
+pub const DEFAULT_GPS_DEPTH: f64 = 0.5;
 
 /// The largest current the keys take \[m/s\]: far beyond any an Iver 2 could make way in.
 pub const MAX_CURRENT: f64 = 10.0;
@@ -47,7 +60,7 @@ pub const MAX_CURRENT: f64 = 10.0;
 /// The default `sample_time` \[s\]: the paper's.
 pub const DEFAULT_SAMPLE_TIME: f64 = 0.1;
 
-/// Where the vehicle starts: `start_pos = x=, y=, heading=, speed=`.
+/// Where the vehicle starts: `start_pos = x=, y=, heading=, speed=, depth=`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StartPos {
     /// \[m\], x east, y north.
@@ -58,6 +71,8 @@ pub struct StartPos {
     pub heading: f64,
     /// Surge speed \[m/s\].
     pub speed: f64,
+    /// \[m, positive down\].
+    pub depth: f64,
 }
 
 impl StartPos {
@@ -107,6 +122,9 @@ pub fn non_negative(block: &Block, key: &str, default: f64) -> Result<f64, Missi
 /// - `position_sigma` \[m\]: white noise on the published position (GPS-like);
 /// - `drift_rate` \[m/√s\]: a dead-reckoning drift of the published position;
 /// - `heading_sigma_deg` \[deg\]: white noise on the published heading;
+/// - `gps_depth` \[m, default 0.5\]: shallower, the GPS works and a fix (after `gps_fix_time`
+///   \[s, default 1\] at the surface) resets the drift; deeper, the drift walks;
+/// - `altitude_sigma` \[m\]: white noise on the altimeter;
 /// - `disturbance_seed` (default 1): their draws.
 ///
 /// The published navigation is disturbed; the trajectory file and the clearance keep the
@@ -142,6 +160,9 @@ pub fn read_disturbance(block: &Block) -> Result<auv_sim::DisturbanceParams, Mis
         position_sigma: non_negative(block, "position_sigma", 0.0)?,
         drift_rate: non_negative(block, "drift_rate", 0.0)?,
         heading_sigma_deg: non_negative(block, "heading_sigma_deg", 0.0)?,
+        gps_depth: non_negative(block, "gps_depth", DEFAULT_GPS_DEPTH)?,
+        gps_fix_time: non_negative(block, "gps_fix_time", 1.0)?,
+        altitude_sigma: non_negative(block, "altitude_sigma", 0.0)?,
         sonar: auv_sim::SonarNoise::default(),
         seed,
     })
@@ -192,10 +213,10 @@ pub fn read_sample_time(block: &Block) -> Result<f64, MissionError> {
 /// `start_pos` (default all zero: at the origin, heading north, at rest); the speed must be
 /// within `[0, max_speed]` of `dynamics`.
 pub fn read_start_pos(block: &Block, dynamics: &DynamicsParams) -> Result<StartPos, MissionError> {
-    let (mut x, mut y, mut hdg, mut spd) = (0.0, 0.0, 0.0, 0.0);
+    let (mut x, mut y, mut hdg, mut spd, mut depth) = (0.0, 0.0, 0.0, 0.0, 0.0);
     if let Some(e) = block.get("start_pos") {
         let kv = parse_kv(&e.value)
-            .map_err(|err| e.bad_value("x=,y=,heading=,speed=", &err.to_string()))?;
+            .map_err(|err| e.bad_value("x=,y=,heading=,speed=,depth=", &err.to_string()))?;
         for (k, v) in kv {
             let n = v
                 .parse::<f64>()
@@ -203,7 +224,7 @@ pub fn read_start_pos(block: &Block, dynamics: &DynamicsParams) -> Result<StartP
                 .filter(|n| n.is_finite())
                 .ok_or_else(|| {
                     e.bad_value(
-                        "x=,y=,heading=,speed= with numbers",
+                        "x=,y=,heading=,speed=,depth= with numbers",
                         &format!("`{k}={v}` is not a number"),
                     )
                 })?;
@@ -212,10 +233,18 @@ pub fn read_start_pos(block: &Block, dynamics: &DynamicsParams) -> Result<StartP
                 "y" => y = n,
                 "heading" | "hdg" => hdg = n,
                 "speed" | "spd" => spd = n,
+                "depth" | "dep" if n >= 0.0 => depth = n,
+                "depth" | "dep" => {
+                    return Err(e.bad_value(
+                        "x=,y=,heading=,speed=,depth= (depth >= 0, positive down)",
+                        "depth=0 starts at the surface",
+                    ));
+                }
                 other => {
-                    return Err(
-                        e.bad_value("x=,y=,heading=,speed=", &format!("unknown field `{other}`"))
-                    );
+                    return Err(e.bad_value(
+                        "x=,y=,heading=,speed=,depth=",
+                        &format!("unknown field `{other}`"),
+                    ));
                 }
             }
         }
@@ -233,7 +262,141 @@ pub fn read_start_pos(block: &Block, dynamics: &DynamicsParams) -> Result<StartP
         heading_deg: hdg,
         heading: compass_deg_to_paper(hdg),
         speed: spd,
+        depth,
     })
+}
+
+/// The depth loop's keys (assumptions, `auv_sim::DepthParams`): `max_pitch` \[deg\],
+/// `max_depth_rate` \[m/s\], `depth_time_constant` \[s\], `buoyancy_rate` \[m/s, rising\].
+pub fn read_depth(block: &Block) -> Result<auv_sim::DepthParams, MissionError> {
+    let d = auv_sim::DepthParams::default();
+    let p = auv_sim::DepthParams {
+        max_pitch_deg: positive(block, "max_pitch", d.max_pitch_deg)?,
+        max_depth_rate: positive(block, "max_depth_rate", d.max_depth_rate)?,
+        time_constant: positive(block, "depth_time_constant", d.time_constant)?,
+        buoyancy_rate: non_negative(block, "buoyancy_rate", d.buoyancy_rate)?,
+    };
+    if let Some(e) = block.get("max_pitch")
+        && p.max_pitch_deg >= 90.0
+    {
+        return Err(e.bad_value("a pitch below 90 degrees", "the Iver 2 dives at 15 to 30"));
+    }
+    if let Err(e) = p.check() {
+        return Err(MissionError::BadValue {
+            at: block.at.clone(),
+            key: "max_pitch/max_depth_rate/depth_time_constant/buoyancy_rate".into(),
+            value: String::new(),
+            expected: "a depth loop the simulator can run".into(),
+            hint: e.to_string(),
+        });
+    }
+    Ok(p)
+}
+
+/// The seabed, or None (the water's depth unknown: no altitude is measured):
+/// - `water_depth = 30`: flat, 30 m;
+/// - with `seabed_slope = x=0.05, y=0`: a plane through `water_depth` at the origin, deeper by
+///   0.05 m per metre east;
+/// - `bathymetry = seabed.asc`: an ESRI ASCII grid of depths (mission-relative), read here;
+///   a malformed grid is an error at its key that names the grid's line.
+pub fn read_seabed(
+    block: &Block,
+    mission: &Mission,
+) -> Result<Option<auv_sim::Seabed>, MissionError> {
+    if let Some(e) = block.get("bathymetry") {
+        for k in ["water_depth", "seabed_slope"] {
+            if let Some(other) = block.get(k) {
+                return Err(other.bad_value(
+                    "no water_depth or seabed_slope beside a bathymetry grid",
+                    "the grid gives the depth everywhere; remove this line or the grid",
+                ));
+            }
+        }
+        let path = mission.relative_path(&e.value);
+        let text = std::fs::read_to_string(&path).map_err(|err| {
+            e.bad_value(
+                "a readable ESRI ASCII grid (.asc)",
+                &format!("{}: {err}", path.display()),
+            )
+        })?;
+        let grid = auv_sim::parse_asc(&text).map_err(|err| {
+            e.bad_value("an ESRI ASCII grid", &format!("{}: {err}", path.display()))
+        })?;
+        return Ok(Some(auv_sim::Seabed::Grid(grid)));
+    }
+    let depth = match block.get("water_depth") {
+        None => None,
+        Some(e) => {
+            let v = e.as_f64()?;
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(e.bad_value("a depth in metres above 0", "water_depth = 30"));
+            }
+            Some(v)
+        }
+    };
+    match (block.get("seabed_slope"), depth) {
+        (None, None) => Ok(None),
+        (None, Some(d)) => Ok(Some(auv_sim::Seabed::Flat(d))),
+        (Some(e), None) => Err(e.bad_value(
+            "a slope beside water_depth (the depth at the origin)",
+            "water_depth = 20 with seabed_slope = x=0.05, y=0",
+        )),
+        (Some(e), Some(d)) => {
+            let (mut sx, mut sy) = (0.0, 0.0);
+            let kv = parse_kv(&e.value).map_err(|err| e.bad_value("x=,y=", &err.to_string()))?;
+            for (k, v) in kv {
+                let n = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|n| n.is_finite() && n.abs() <= 10.0);
+                match (k.to_ascii_lowercase().as_str(), n) {
+                    ("x", Some(n)) => sx = n,
+                    ("y", Some(n)) => sy = n,
+                    _ => {
+                        return Err(e.bad_value(
+                            "x=,y= in metres of depth per metre east and north, within ±10",
+                            &format!("`{k}={v}`"),
+                        ));
+                    }
+                }
+            }
+            Ok(Some(auv_sim::Seabed::Plane {
+                depth: d,
+                slope: Vec2::new(sx, sy),
+            }))
+        }
+    }
+}
+
+/// The seabed must be known at every point of the mission area: a point off the grid is an
+/// error at `bathymetry`, never a silent zero.
+pub fn check_seabed_covers<'a>(
+    seabed: Option<&auv_sim::Seabed>,
+    points: impl IntoIterator<Item = &'a Vec2>,
+    block: &Block,
+    what: &str,
+) -> Result<(), MissionError> {
+    let Some(s) = seabed else { return Ok(()) };
+    match s.first_unknown(points) {
+        None => Ok(()),
+        Some(p) => {
+            let at = block.get("bathymetry").or_else(|| block.get("water_depth"));
+            let hint = format!(
+                "{what} at x={:.1}, y={:.1} is off the grid or on a NODATA cell; extend the grid",
+                p.x, p.y
+            );
+            Err(match at {
+                Some(e) => e.bad_value("a grid that covers the mission area", &hint),
+                None => MissionError::BadValue {
+                    at: block.at.clone(),
+                    key: "bathymetry".into(),
+                    value: String::new(),
+                    expected: "a grid that covers the mission area".into(),
+                    hint,
+                },
+            })
+        }
+    }
 }
 
 /// The error of dynamics that the lags cannot discretise, at the block.

@@ -1,7 +1,7 @@
 //! A whole scenario: one run per sweep value, collected into the summary, the
 //! trajectory CSV and the paths for plotting.
 
-use crate::output::{CSV_HEADER, RunSummary, Summary, write_row};
+use crate::output::{CSV_HEADER, CSV_HEADER_COLUMN, RunSummary, Summary, write_row};
 use crate::scenario::Scenario;
 use crate::sim::{RunStats, run};
 use dcf::{Profile, Vec2};
@@ -53,7 +53,9 @@ pub fn run_batch(
     opts: BatchOptions,
     mut progress: impl FnMut(usize, usize),
 ) -> anyhow::Result<BatchResult> {
-    let obstacles = scn.obstacle_list();
+    let water = scn.water()?;
+    // the depth's columns only where the scenario has depth: the paper's files stay as they are
+    let column = scn.has_water_column();
     let names: Vec<String> = scn
         .vehicles
         .iter()
@@ -63,7 +65,11 @@ pub fn run_batch(
     let runs = scn.runs();
     let mut csv = String::new();
     if opts.csv {
-        csv.push_str(CSV_HEADER);
+        csv.push_str(if column {
+            CSV_HEADER_COLUMN
+        } else {
+            CSV_HEADER
+        });
         csv.push('\n');
     }
     let mut summaries = Vec::with_capacity(runs.len());
@@ -72,9 +78,9 @@ pub fn run_batch(
     for (ri, &sv) in runs.iter().enumerate() {
         let cfg = scn.run_config(profile, sv)?;
         let mut run_paths = vec![Vec::new(); scn.vehicles.len()];
-        let (outcomes, st) = run(&cfg, &obstacles, &scn.vehicles, |s| {
+        let (outcomes, st) = run(&cfg, &water, &scn.vehicles, |s| {
             if opts.csv && s.t <= opts.csv_t_max {
-                write_row(&mut csv, ri, &names[s.vehicle], s);
+                write_row(&mut csv, ri, &names[s.vehicle], s, column);
             }
             if opts.paths {
                 run_paths[s.vehicle].push(s.state.position);

@@ -3,8 +3,8 @@
 
 use crate::batch::{BatchOptions, profile_name, run_batch};
 use crate::plot::plot_svg;
-use crate::scenario::{ObstacleSpec, Scenario, VehicleSpec};
-use dcf::{Circle, Obstacle, Polygon, Profile, Vec2};
+use crate::scenario::{ObstacleSpec, Scenario, SeabedSpec, VehicleSpec};
+use dcf::{Circle, DepthBand, DepthGoal, Obstacle, Polygon, Profile, Vec2};
 use std::collections::VecDeque;
 use std::fmt;
 use std::path::Path;
@@ -28,6 +28,11 @@ pub enum Family {
     /// 25 to 40 smaller obstacles (0.8 to 2.8 m) with gaps of at least 2.5 m between any two
     /// (between their bounding circles, so the true gap may be wider): a maze of narrow passages.
     Dense,
+    /// The water column: the classic family's obstacles as rocks with tops drawn at random
+    /// (half of them stop below the constant-depth profiles' band at [`COLUMN_DEPTH`], a quarter
+    /// reach the surface, a quarter stop between the surface and that depth), over a seabed
+    /// that shoals to the east with a shoal under the route ([`column_field`]).
+    Column,
 }
 
 impl Family {
@@ -35,6 +40,7 @@ impl Family {
         match self {
             Family::Classic => "classic",
             Family::Dense => "dense",
+            Family::Column => "column",
         }
     }
 }
@@ -44,7 +50,74 @@ pub fn field_of(family: Family, seed: u64, index: usize) -> Scenario {
     match family {
         Family::Classic => field(seed, index),
         Family::Dense => dense_field(seed, index),
+        Family::Column => column_field(seed, index),
     }
+}
+
+/// The constant-depth profiles' depth in the column family \[m\].
+pub const COLUMN_DEPTH: f64 = 4.0;
+/// The constant-altitude profile's altitude in the column family \[m\].
+pub const COLUMN_ALTITUDE: f64 = 4.0;
+/// The vertical margin the column family's rocks are drawn about \[m\] (pGuideDCF's
+/// `depth_margin`).
+pub const COLUMN_MARGIN: f64 = 1.0;
+
+/// The column family's seabed \[m, positive down\]: 14 m at x = 0, shoaling 0.05 m per metre
+/// east, and a shoal of height `h` and width `sigma` (a Gaussian) at `c`, as a 1 m grid over
+/// the water-space and 15 m around it.
+fn column_seabed(c: Vec2, h: f64, sigma: f64) -> auv_sim::Bathymetry {
+    let (x0, y0, cell) = (-15.0, -15.0, 1.0);
+    let (cols, rows) = ((WIDTH + 30.0) as usize, (HEIGHT + 30.0) as usize);
+    let depth =
+        |p: Vec2| 14.0 - 0.05 * p.x - h * (-(p - c).norm_squared() / (2.0 * sigma * sigma)).exp();
+    let mut depths = Vec::with_capacity(cols * rows);
+    for r in 0..rows {
+        // row 0 the northernmost
+        let y = y0 + (rows - 1 - r) as f64 * cell + cell / 2.0;
+        for k in 0..cols {
+            depths.push(depth(Vec2::new(x0 + k as f64 * cell + cell / 2.0, y)));
+        }
+    }
+    auv_sim::Bathymetry {
+        cols,
+        rows,
+        cell,
+        sw_centre: Vec2::new(x0 + cell / 2.0, y0 + cell / 2.0),
+        depths,
+    }
+}
+
+/// The column family: [`field`]'s obstacles (the same field for the same seed and index) as
+/// rocks with tops, over [`column_seabed`] with a shoal of 3 to 6 m, 6 to 12 m wide, centred on
+/// the straight route between 30 % and 70 % of the way. Each rock's top, drawn from its own
+/// stream: with probability 1/2 below the constant-depth band (between `COLUMN_DEPTH +
+/// COLUMN_MARGIN + 0.5` and 1 m above the seabed there, where there is room; else it reaches
+/// up as the next case), with 1/4 up to the surface (no top), with 1/4 between 0.5 m and
+/// `COLUMN_DEPTH − 0.5` (a rock a vehicle at that depth must go round).
+pub fn column_field(seed: u64, index: usize) -> Scenario {
+    let mut scn = field(seed, index);
+    scn.name = Some(format!("column-{seed}-{index}"));
+    let mut rng = Rng::new(
+        (seed ^ 0xC011_0A11_5EAB_ED00) ^ (index as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93),
+    );
+    let v = &scn.vehicles[0];
+    let (a, b) = (v.start, v.waypoints[0]);
+    let c = a + (b - a) * rng.uniform(0.3, 0.7);
+    let grid = column_seabed(c, rng.uniform(3.0, 6.0), rng.uniform(6.0, 12.0));
+    for o in &mut scn.obstacles {
+        let here = grid.depth_at(o.obstacle.location()).unwrap_or(14.0);
+        let u = rng.uniform(0.0, 1.0);
+        let low = (COLUMN_DEPTH + COLUMN_MARGIN + 0.5, here - 1.0);
+        o.top_depth = if u < 0.5 && low.1 > low.0 {
+            Some(rng.uniform(low.0, low.1))
+        } else if u < 0.75 {
+            None
+        } else {
+            Some(rng.uniform(0.5, COLUMN_DEPTH - 0.5))
+        };
+    }
+    scn.seabed = Some(SeabedSpec::Given(auv_sim::Seabed::Grid(grid)));
+    scn
 }
 
 /// The least gap between two obstacles of the dense family, between bounding circles \[m\].
@@ -117,9 +190,12 @@ fn one_vehicle(name: String, ends: Ends, obstacles: Vec<ObstacleSpec>) -> Scenar
             start: ends.start,
             heading_deg: ends.heading_deg,
             waypoints: vec![ends.goal],
+            depth_goal: None,
+            start_depth: 0.0,
         }],
         settings: Vec::new(),
         sweep: None,
+        seabed: None,
     }
 }
 
@@ -152,6 +228,7 @@ pub fn dense_field(seed: u64, index: usize) -> Scenario {
             obstacles.push(ObstacleSpec {
                 obstacle: o,
                 label: None,
+                top_depth: None,
             });
         }
     }
@@ -176,6 +253,7 @@ pub fn field(seed: u64, index: usize) -> Scenario {
         obstacles.push(ObstacleSpec {
             obstacle: o,
             label: None,
+            top_depth: None,
         });
     }
     one_vehicle(format!("field-{seed}-{index}"), ends, obstacles)
@@ -280,6 +358,8 @@ pub struct FieldStats {
     pub max_chatter_run: usize,
     /// Indices of the solvable fields that failed.
     pub failures: Vec<usize>,
+    /// The depth profile: "surface", "depth 4 m, every rock full height", ...
+    pub column: String,
     /// Mean time to reach over the successes \[s\].
     pub mean_t_reach: f64,
     /// Mean of `t_reach / t_lower_bound` over the successes (crate::lower_bound).
@@ -300,6 +380,17 @@ pub struct FieldStats {
     pub min_clearance: f64,
     /// Solvable fields whose run came closer than `margin` to an obstacle.
     pub below_margin: Vec<usize>,
+    /// In the water column: solvable fields with a collision with a rock, and with the seabed.
+    pub rock_collided: usize,
+    pub seabed_collided: usize,
+    /// The least altitude of any solvable field's run \[m\] (infinite without a seabed).
+    pub least_altitude: f64,
+    /// The mean depth-command travel per 100 m of path over the successes \[m\].
+    pub mean_depth_travel_per_100m: f64,
+    /// The mean |depth − command| over the successes' samples \[m\].
+    pub mean_depth_error: f64,
+    /// Clamps of the depth command (max depth, min altitude, surface, NaN), over all runs.
+    pub depth_clamps: u64,
 }
 
 impl FieldStats {
@@ -335,7 +426,21 @@ impl fmt::Display for FieldStats {
             self.below_margin.len(),
             FieldList(&self.below_margin),
             self.failures
-        )
+        )?;
+        if !self.column.is_empty() && self.column != "surface" {
+            write!(
+                f,
+                "; {}: rock collisions {}, seabed collisions {}, least altitude {:.2} m, depth-command travel {:.1} m per 100 m, mean depth error {:.2} m, depth clamps {}",
+                self.column,
+                self.rock_collided,
+                self.seabed_collided,
+                self.least_altitude,
+                self.mean_depth_travel_per_100m,
+                self.mean_depth_error,
+                self.depth_clamps
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -385,6 +490,9 @@ struct FieldOutcome {
     t_lower_bound: Option<f64>,
     t_drive: Option<f64>,
     stats: crate::sim::RunStats,
+    rock_hits: u64,
+    seabed_hits: u64,
+    min_altitude: f64,
 }
 
 /// Runs `profile` on fields `0..count` of family `seed` (two threads).
@@ -425,6 +533,12 @@ pub struct FieldOptions {
     pub steerage_speed: Option<f64>,
     /// The law's `steerage_speed` \[m/s\] (`guidance.steerage_speed`); None: the profile's (0).
     pub law_steerage_speed: Option<f64>,
+    /// What the vertical channel holds (the vehicle's `depth` or `altitude`); None: the
+    /// surface.
+    pub depth_goal: Option<DepthGoal>,
+    /// `guidance.depth_band`: only rocks that reach the vehicle's depth band count (the
+    /// default); false: every rock is full height.
+    pub depth_band: Option<bool>,
 }
 
 /// Field `i` of `seed` in `opts.family`, with the options' settings (interface, margin,
@@ -462,6 +576,15 @@ fn field_with(opts: &FieldOptions, seed: u64, i: usize) -> Scenario {
         scn.settings.push((
             "guidance.margin".into(),
             crate::scenario::Setting::Number(m),
+        ));
+    }
+    if let Some(g) = opts.depth_goal {
+        scn.vehicles[0].depth_goal = Some(g);
+    }
+    if let Some(b) = opts.depth_band {
+        scn.settings.push((
+            "guidance.depth_band".into(),
+            crate::scenario::Setting::Bool(b),
         ));
     }
     if opts.disturbance.is_active() || opts.disturbance.sonar.is_active() {
@@ -519,7 +642,7 @@ pub fn evaluate_with(
             .lower_bound
             .then(|| {
                 crate::lower_bound::lower_bound(
-                    &scn.obstacle_list(),
+                    &bound_obstacles(&scn),
                     spec.start,
                     spec.heading_deg,
                     &spec.waypoints,
@@ -541,6 +664,9 @@ pub fn evaluate_with(
             t_lower_bound: lb.as_ref().map(|b| b.time),
             t_drive: lb.as_ref().map(|b| b.t_drive),
             stats: st,
+            rock_hits: v.rock_hits,
+            seabed_hits: v.seabed_hits,
+            min_altitude: v.min_altitude.unwrap_or(f64::INFINITY),
         }))
     };
     let threads = 2;
@@ -582,6 +708,21 @@ pub fn evaluate_with(
                 ),
             },
         fields: count,
+        column: match (opts_in.depth_goal, opts_in.depth_band) {
+            (None, _) => "surface".into(),
+            (Some(g), band) => format!(
+                "{}, {}",
+                match g {
+                    DepthGoal::Depth(d) => format!("depth {d} m"),
+                    DepthGoal::Altitude(a) => format!("altitude {a} m"),
+                },
+                if band == Some(false) {
+                    "every rock full height"
+                } else {
+                    "depth band"
+                }
+            ),
+        },
         ..Default::default()
     };
     let mut t_sum = 0.0;
@@ -590,6 +731,8 @@ pub fn evaluate_with(
     st.lb_ratio_range = (f64::INFINITY, f64::NEG_INFINITY);
     st.margin = margin.unwrap_or(SOLVABLE_CLEARANCE - 0.5);
     st.min_clearance = f64::INFINITY;
+    st.least_altitude = f64::INFINITY;
+    let (mut travel_sum, mut err_sum) = (0.0, 0.0);
     for (i, r) in results.into_iter().enumerate() {
         let Some(f) = r? else {
             continue;
@@ -601,6 +744,10 @@ pub fn evaluate_with(
         }
         st.chatter_steps += f.stats.chatter_steps;
         st.steps += f.stats.steps;
+        st.rock_collided += (f.rock_hits > 0) as usize;
+        st.seabed_collided += (f.seabed_hits > 0) as usize;
+        st.least_altitude = st.least_altitude.min(f.min_altitude);
+        st.depth_clamps += f.stats.depth_clamps;
         st.max_chatter_run = st.max_chatter_run.max(f.stats.max_chatter_run);
         if f.ok {
             st.succeeded += 1;
@@ -614,6 +761,8 @@ pub fn evaluate_with(
             }
             yaw_sum += f.stats.yaw_cmd_change_deg_s / f.path_length.max(1e-9);
             sign_sum += f.stats.heading_error_sign_changes;
+            travel_sum += 100.0 * f.stats.depth_cmd_travel / f.path_length.max(1e-9);
+            err_sum += f.stats.depth_error_sum / f.stats.steps.max(1) as f64;
         } else {
             st.failures.push(i);
         }
@@ -628,7 +777,98 @@ pub fn evaluate_with(
     }
     st.mean_yaw_change_per_m = yaw_sum / st.succeeded.max(1) as f64;
     st.mean_sign_changes = sign_sum as f64 / st.succeeded.max(1) as f64;
+    st.mean_depth_travel_per_100m = travel_sum / st.succeeded.max(1) as f64;
+    st.mean_depth_error = err_sum / st.succeeded.max(1) as f64;
     Ok(st)
+}
+
+/// The water column's profiles ([`Family::Column`], the robust law, lower bounds on): at
+/// [`COLUMN_DEPTH`] with every rock full height (the 2D law's view), the same with the depth
+/// band, and at [`COLUMN_ALTITUDE`] with the depth band.
+pub fn water_column_profiles() -> Vec<(&'static str, FieldOptions)> {
+    let base = FieldOptions {
+        family: Family::Column,
+        lower_bound: true,
+        depth_goal: Some(DepthGoal::Depth(COLUMN_DEPTH)),
+        ..Default::default()
+    };
+    vec![
+        (
+            "2D, constant depth, every rock full height",
+            FieldOptions {
+                depth_band: Some(false),
+                ..base
+            },
+        ),
+        ("2D, constant depth, depth band", base),
+        (
+            "2D, constant altitude, depth band",
+            FieldOptions {
+                depth_goal: Some(DepthGoal::Altitude(COLUMN_ALTITUDE)),
+                ..base
+            },
+        ),
+    ]
+}
+
+/// The water column's table, in Markdown.
+pub fn water_column_table(rows: &[(&str, FieldStats)]) -> String {
+    use std::fmt::Write;
+    let mut s = String::from(
+        "| profile | solvable | success | rock collisions | seabed collisions | least altitude | mean arrival | t_reach / t_lower_bound | depth-command travel per 100 m | mean depth error | depth clamps |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for (name, st) in rows {
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {}/{} ({:.1} %) | {} | {} | {:.2} m | {:.1} s | {:.3} | {:.1} m | {:.2} m | {} |",
+            st.solvable,
+            st.succeeded,
+            st.solvable,
+            100.0 * st.success_rate(),
+            st.rock_collided,
+            st.seabed_collided,
+            st.least_altitude,
+            st.mean_t_reach,
+            st.mean_lb_ratio,
+            st.mean_depth_travel_per_100m,
+            st.mean_depth_error,
+            st.depth_clamps
+        );
+    }
+    s
+}
+
+/// One row of the water column's table as JSON.
+pub fn water_column_json(name: &str, st: &FieldStats) -> serde_json::Value {
+    serde_json::json!({
+        "profile": name,
+        "fields": st.fields,
+        "solvable": st.solvable,
+        "succeeded": st.succeeded,
+        "rock_collided": st.rock_collided,
+        "seabed_collided": st.seabed_collided,
+        "not_reached": st.not_reached,
+        "least_altitude": st.least_altitude,
+        "mean_t_reach": st.mean_t_reach,
+        "mean_lb_ratio": st.mean_lb_ratio,
+        "lb_ratio_range": [st.lb_ratio_range.0, st.lb_ratio_range.1],
+        "mean_depth_travel_per_100m": st.mean_depth_travel_per_100m,
+        "mean_depth_error": st.mean_depth_error,
+        "depth_clamps": st.depth_clamps,
+        "failures": st.failures,
+    })
+}
+
+/// The obstacles a field's lower bound goes round: every one, or in the water column those
+/// whose top reaches the constant-depth band ([`COLUMN_DEPTH`] ± [`COLUMN_MARGIN`]), the same
+/// for every profile of a field.
+fn bound_obstacles(scn: &Scenario) -> Vec<Obstacle> {
+    let band = DepthBand::around(COLUMN_DEPTH, COLUMN_DEPTH, COLUMN_MARGIN);
+    scn.obstacles
+        .iter()
+        .filter(|o| dcf::column::reaches(o.top_depth, band))
+        .map(|o| o.obstacle.clone())
+        .collect()
 }
 
 /// Writes `field-I.svg` and `field-I.png` maps of the profile's path on the fields `indices`, and

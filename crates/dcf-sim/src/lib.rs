@@ -5,6 +5,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod batch;
+pub mod depth_plot;
 pub mod fields;
 pub mod guidance_figures;
 pub mod lower_bound;

@@ -40,6 +40,7 @@ impl From<ProfileArg> for Profile {
 enum FamilyArg {
     Classic,
     Dense,
+    Column,
 }
 
 impl From<FamilyArg> for dcf_sim::fields::Family {
@@ -47,6 +48,7 @@ impl From<FamilyArg> for dcf_sim::fields::Family {
         match f {
             FamilyArg::Classic => dcf_sim::fields::Family::Classic,
             FamilyArg::Dense => dcf_sim::fields::Family::Dense,
+            FamilyArg::Column => dcf_sim::fields::Family::Column,
         }
     }
 }
@@ -171,6 +173,29 @@ enum Cmd {
         /// turn on the spot, as the paper's vehicle can).
         #[arg(long, value_name = "M_S")]
         law_steerage_speed: Option<f64>,
+        /// The water column: hold this depth [m] (the vehicle starts at the surface and dives).
+        #[arg(long, value_name = "METRES", conflicts_with = "altitude")]
+        depth: Option<f64>,
+        /// The water column: hold this altitude above the seabed [m].
+        #[arg(long, value_name = "METRES")]
+        altitude: Option<f64>,
+        /// Every rock counts at its full height (no depth band).
+        #[arg(long)]
+        full_height: bool,
+    },
+    /// The water column compared: on the column family (rocks with random tops over a sloping
+    /// seabed with a shoal), the robust profile at a constant depth with every rock full
+    /// height, the same with the depth band, and at a constant altitude with the depth band;
+    /// prints the table (success, collisions with rocks and the seabed, least altitude, arrival
+    /// against the lower bound, depth-command activity).
+    WaterColumn {
+        #[arg(long, default_value_t = 1000)]
+        count: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also write the table as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
 }
 
@@ -200,10 +225,8 @@ fn run(
     plot: Option<PathBuf>,
     profile: Option<ProfileArg>,
 ) -> Result<()> {
-    let text = std::fs::read_to_string(&scenario)
-        .with_context(|| format!("reading scenario {}", scenario.display()))?;
-    let mut scn = Scenario::from_json(&text)
-        .with_context(|| format!("in scenario {}", scenario.display()))?;
+    let mut scn =
+        Scenario::load(&scenario).with_context(|| format!("in scenario {}", scenario.display()))?;
     if scn.name.is_none() {
         scn.name = scenario
             .file_stem()
@@ -323,7 +346,15 @@ fn dispatch(cli: Cli) -> Result<()> {
             given_map,
             steerage_speed,
             law_steerage_speed,
+            depth,
+            altitude,
+            full_height,
         } => {
+            for (name, v) in [("--depth", depth), ("--altitude", altitude)] {
+                if let Some(v) = v.filter(|v| !(*v >= 0.0 && v.is_finite())) {
+                    anyhow::bail!("{name} takes metres >= 0, got {v}");
+                }
+            }
             if let Some(k) = heading_gain.filter(|k| !(*k > 0.0 && k.is_finite())) {
                 anyhow::bail!("--heading-gain must be a positive number of 1/s, got {k}");
             }
@@ -380,8 +411,20 @@ fn dispatch(cli: Cli) -> Result<()> {
                 given_map,
                 steerage_speed,
                 law_steerage_speed,
+                depth_goal: depth
+                    .map(dcf::DepthGoal::Depth)
+                    .or(altitude.map(dcf::DepthGoal::Altitude)),
+                depth_band: full_height.then_some(false),
             };
-            let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {})?;
+            let pb = progress_bar(count);
+            let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {
+                if let Some(pb) = &pb {
+                    pb.inc(1);
+                }
+            })?;
+            if let Some(pb) = pb {
+                pb.finish_and_clear();
+            }
             println!("{stats}");
             if let Some(dir) = plot_dir {
                 let which = if plot.is_empty() {
@@ -390,6 +433,34 @@ fn dispatch(cli: Cli) -> Result<()> {
                     plot
                 };
                 dcf_sim::fields::plot_fields(&dir, &which, seed, profile.into(), &opts)?;
+            }
+            Ok(())
+        }
+        Cmd::WaterColumn { count, seed, json } => {
+            let rows = dcf_sim::fields::water_column_profiles();
+            let mut table = Vec::new();
+            for (name, opts) in rows {
+                eprintln!("{name}: {count} fields");
+                let pb = progress_bar(count);
+                let st =
+                    dcf_sim::fields::evaluate_with(count, seed, Profile::Robust, opts, |_| {
+                        if let Some(pb) = &pb {
+                            pb.inc(1);
+                        }
+                    })?;
+                if let Some(pb) = pb {
+                    pb.finish_and_clear();
+                }
+                eprintln!("{st}");
+                table.push((name, st));
+            }
+            println!("{}", dcf_sim::fields::water_column_table(&table));
+            if let Some(p) = json {
+                let doc: Vec<_> = table
+                    .iter()
+                    .map(|(n, st)| dcf_sim::fields::water_column_json(n, st))
+                    .collect();
+                write(&p, &(serde_json::to_string_pretty(&doc)? + "\n"))?;
             }
             Ok(())
         }

@@ -60,11 +60,16 @@ pub struct VehicleOutcomeIn {
 /// The trajectory CSV header.
 pub const CSV_HEADER: &str = "run,vehicle,t,x,y,heading_deg,speed,yaw_rate_deg_s";
 
+/// The header of a scenario in the water column: the depth \[m, positive down\], the
+/// altitude (empty where not known) and the commanded depth come last.
+pub const CSV_HEADER_COLUMN: &str =
+    "run,vehicle,t,x,y,heading_deg,speed,yaw_rate_deg_s,depth,altitude,depth_cmd";
+
 /// Appends one CSV row: numbers as Rust's shortest round-trip text (`{:?}`,
-/// which keeps a `.0` on integral values).
-pub fn write_row(out: &mut String, run: usize, vehicle: &str, s: &Sample) {
+/// which keeps a `.0` on integral values); with `column`, the water column's too.
+pub fn write_row(out: &mut String, run: usize, vehicle: &str, s: &Sample, column: bool) {
     let st = &s.state;
-    let _ = writeln!(
+    let _ = write!(
         out,
         "{run},{vehicle},{:?},{:?},{:?},{:?},{:?},{:?}",
         s.t,
@@ -74,6 +79,11 @@ pub fn write_row(out: &mut String, run: usize, vehicle: &str, s: &Sample) {
         st.surge.y,
         paper_rate_to_compass_deg_s(st.yaw.y),
     );
+    if column {
+        let altitude = s.altitude.map(|a| format!("{a:?}")).unwrap_or_default();
+        let _ = write!(out, ",{:?},{altitude},{:?}", s.depth, s.depth_cmd);
+    }
+    out.push('\n');
 }
 
 /// A row of a trajectory CSV as read back.
@@ -92,17 +102,18 @@ pub struct Row {
 /// Parses a trajectory CSV (header checked).
 pub fn parse_csv(text: &str) -> Result<Vec<Row>, String> {
     let mut lines = text.lines();
-    match lines.next() {
-        Some(h) if h.trim() == CSV_HEADER => {}
+    let fields = match lines.next() {
+        Some(h) if h.trim() == CSV_HEADER => 8,
+        Some(h) if h.trim() == CSV_HEADER_COLUMN => 11,
         other => return Err(format!("bad header: {other:?}")),
-    }
+    };
     lines
         .filter(|l| !l.trim().is_empty())
         .enumerate()
         .map(|(i, l)| {
             let f: Vec<&str> = l.split(',').collect();
-            if f.len() != 8 {
-                return Err(format!("row {}: expected 8 fields", i + 1));
+            if f.len() != fields {
+                return Err(format!("row {}: expected {fields} fields", i + 1));
             }
             let num = |j: usize| {
                 f[j].trim()

@@ -1,9 +1,12 @@
 //! Scenario files (`shared/dcf/scenario.schema.json`): parsed and validated by
 //! hand so that every error names the offending field.
 
-use auv_sim::DynamicsParams;
+use auv_sim::{DepthParams, DynamicsParams, Seabed};
 use dcf::frames::compass_deg_to_paper;
-use dcf::{Circle, GuidanceParams, Obstacle, Occlusion, Polygon, Profile, SpeedCmd, Vec2, YawLaw};
+use dcf::{
+    Circle, DepthGoal, DepthLimits, GuidanceParams, Obstacle, Occlusion, Polygon, Profile,
+    SpeedCmd, Vec2, YawLaw,
+};
 use serde_json::{Map, Value};
 use thiserror::Error;
 
@@ -22,11 +25,22 @@ fn err<T>(field: impl Into<String>, message: impl Into<String>) -> Result<T, Sce
     })
 }
 
-/// An obstacle and its optional label.
+/// An obstacle, its optional label and its top.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObstacleSpec {
     pub obstacle: Obstacle,
     pub label: Option<String>,
+    /// `top_depth` \[m, positive down\]: a rock from the seabed up to there; None: it spans
+    /// the water column (the paper's obstacles).
+    pub top_depth: Option<f64>,
+}
+
+/// The scenario's seabed: given, or an ESRI ASCII grid file to read (relative to the
+/// scenario file).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SeabedSpec {
+    Given(Seabed),
+    File(std::path::PathBuf),
 }
 
 /// A vehicle: start, compass heading, way-points.
@@ -36,6 +50,11 @@ pub struct VehicleSpec {
     pub start: Vec2,
     pub heading_deg: f64,
     pub waypoints: Vec<Vec2>,
+    /// What the vertical channel holds on every leg (`depth` or `altitude`); None: the
+    /// surface, as in the paper.
+    pub depth_goal: Option<DepthGoal>,
+    /// \[m, positive down\].
+    pub start_depth: f64,
 }
 
 impl VehicleSpec {
@@ -79,6 +98,38 @@ pub struct Scenario {
     /// `guidance.*` and `dynamics.*` keys set by the file, in file order.
     pub settings: Vec<(String, Setting)>,
     pub sweep: Option<Sweep>,
+    /// None: the water's depth unknown (no altitude).
+    pub seabed: Option<SeabedSpec>,
+}
+
+/// The water column of a run (this project's extension; the defaults leave a 2D scenario
+/// as the paper's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColumnConfig {
+    /// The depth loop (`dynamics.max_pitch_deg`, `max_depth_rate`, `depth_time_constant`,
+    /// `buoyancy_rate`).
+    pub depth: DepthParams,
+    /// Only obstacles whose top reaches the vehicle's depth band count in the horizontal
+    /// field (`guidance.depth_band`, default true); false: every rock full height.
+    pub depth_band: bool,
+    /// \[m\]: the band's margin either way (`guidance.depth_margin`, default 1).
+    pub depth_margin: f64,
+    /// `guidance.max_depth`, `min_altitude`, `seabed_filter`, `depth_rate_limit`.
+    pub limits: DepthLimits,
+    /// \[deg\]: the sonar beam's full height (`guidance.sonar_vertical_beam`, default 20).
+    pub beam_deg: f64,
+}
+
+impl Default for ColumnConfig {
+    fn default() -> Self {
+        ColumnConfig {
+            depth: DepthParams::default(),
+            depth_band: true,
+            depth_margin: 1.0,
+            limits: DepthLimits::default(),
+            beam_deg: 20.0,
+        }
+    }
 }
 
 /// Everything one run needs: guidance and dynamics parameters, the water's and the
@@ -103,6 +154,8 @@ pub struct RunConfig {
     /// (`dcf::Guidance::set_map`); it still reacts to what its sonar senses.
     /// (`guidance.given_map`, default false.)
     pub given_map: bool,
+    /// The water column.
+    pub column: ColumnConfig,
 }
 
 const GUIDANCE_NUMBERS: &[&str] = &[
@@ -122,6 +175,13 @@ const GUIDANCE_NUMBERS: &[&str] = &[
     "heading_filter_gain",
     "margin_sigmas",
     "steerage_speed",
+    "depth_margin",
+    "max_depth",
+    "min_altitude",
+    "seabed_filter",
+    "depth_rate_limit",
+    "depth_lead_time",
+    "sonar_vertical_beam",
 ];
 /// Keys of the `disturbance` section (auv_sim::DisturbanceParams).
 const DISTURBANCE_NUMBERS: &[&str] = &[
@@ -136,6 +196,9 @@ const DISTURBANCE_NUMBERS: &[&str] = &[
     "sonar_miss_prob",
     "sonar_false_rate",
     "sonar_false_radius",
+    "gps_depth",
+    "gps_fix_time",
+    "altitude_sigma",
     "seed",
 ];
 const DYNAMICS_NUMBERS: &[&str] = &[
@@ -149,6 +212,10 @@ const DYNAMICS_NUMBERS: &[&str] = &[
     "alpha_max_deg_s2",
     "heading_gain",
     "steerage_speed",
+    "max_pitch_deg",
+    "max_depth_rate",
+    "depth_time_constant",
+    "buoyancy_rate",
 ];
 
 fn number(v: &Value, field: &str) -> Result<f64, ScenarioError> {
@@ -236,9 +303,24 @@ fn obstacle(v: &Value, field: &str) -> Result<ObstacleSpec, ScenarioError> {
         Some(l) => Some(string(l, &format!("{field}.label"))?),
         None => None,
     };
+    let top_depth = match m.get("top_depth") {
+        Some(t) => {
+            let f = format!("{field}.top_depth");
+            let t = number(t, &f)?;
+            if t < 0.0 {
+                return err(f, format!("a depth, positive down, >= 0; got {t}"));
+            }
+            Some(t)
+        }
+        None => None,
+    };
     let obstacle = match ty.as_str() {
         "circle" => {
-            only_keys(m, &["type", "center", "radius", "label"], field)?;
+            only_keys(
+                m,
+                &["type", "center", "radius", "label", "top_depth"],
+                field,
+            )?;
             let c = point(required(m, "center", field)?, &format!("{field}.center"))?;
             let f = format!("{field}.radius");
             let r = positive(number(required(m, "radius", field)?, &f)?, &f)?;
@@ -248,7 +330,7 @@ fn obstacle(v: &Value, field: &str) -> Result<ObstacleSpec, ScenarioError> {
             })?)
         }
         "polygon" => {
-            only_keys(m, &["type", "vertices", "label"], field)?;
+            only_keys(m, &["type", "vertices", "label", "top_depth"], field)?;
             let f = format!("{field}.vertices");
             let vs = array(required(m, "vertices", field)?, &f)?;
             if vs.len() < 3 {
@@ -271,12 +353,28 @@ fn obstacle(v: &Value, field: &str) -> Result<ObstacleSpec, ScenarioError> {
             );
         }
     };
-    Ok(ObstacleSpec { obstacle, label })
+    Ok(ObstacleSpec {
+        obstacle,
+        label,
+        top_depth,
+    })
 }
 
 fn vehicle(v: &Value, field: &str) -> Result<VehicleSpec, ScenarioError> {
     let m = object(v, field)?;
-    only_keys(m, &["name", "start", "heading_deg", "waypoints"], field)?;
+    only_keys(
+        m,
+        &[
+            "name",
+            "start",
+            "heading_deg",
+            "waypoints",
+            "depth",
+            "altitude",
+            "start_depth",
+        ],
+        field,
+    )?;
     let name = match m.get("name") {
         Some(n) => Some(string(n, &format!("{field}.name"))?),
         None => None,
@@ -296,12 +394,65 @@ fn vehicle(v: &Value, field: &str) -> Result<VehicleSpec, ScenarioError> {
         .enumerate()
         .map(|(i, p)| point(p, &format!("{f}[{i}]")))
         .collect::<Result<Vec<_>, _>>()?;
+    let nonneg = |key: &str| -> Result<Option<f64>, ScenarioError> {
+        match m.get(key) {
+            None => Ok(None),
+            Some(v) => {
+                let f = format!("{field}.{key}");
+                let x = number(v, &f)?;
+                if x < 0.0 {
+                    return err(f, format!("must be >= 0 m, got {x}"));
+                }
+                Ok(Some(x))
+            }
+        }
+    };
+    let depth_goal = match (nonneg("depth")?, nonneg("altitude")?) {
+        (Some(_), Some(_)) => {
+            return err(
+                format!("{field}.altitude"),
+                "a vehicle holds a depth or an altitude, not both",
+            );
+        }
+        (Some(d), None) => Some(DepthGoal::Depth(d)),
+        (None, Some(a)) => Some(DepthGoal::Altitude(a)),
+        (None, None) => None,
+    };
     Ok(VehicleSpec {
         name,
         start,
         heading_deg,
         waypoints,
+        depth_goal,
+        start_depth: nonneg("start_depth")?.unwrap_or(0.0),
     })
+}
+
+/// `seabed`: `{"depth": 30}`, `{"depth": 20, "slope": [0.05, 0]}` (deeper by 0.05 m per metre
+/// east) or `{"file": "seabed.asc"}`.
+fn seabed(v: &Value) -> Result<SeabedSpec, ScenarioError> {
+    let m = object(v, "seabed")?;
+    only_keys(m, &["depth", "slope", "file"], "seabed")?;
+    if let Some(f) = m.get("file") {
+        if m.len() > 1 {
+            return err(
+                "seabed.file",
+                "a grid file stands alone (no depth or slope beside it)",
+            );
+        }
+        return Ok(SeabedSpec::File(string(f, "seabed.file")?.into()));
+    }
+    let depth = positive(
+        number(required(m, "depth", "seabed")?, "seabed.depth")?,
+        "seabed.depth",
+    )?;
+    Ok(SeabedSpec::Given(match m.get("slope") {
+        None => Seabed::Flat(depth),
+        Some(s) => Seabed::Plane {
+            depth,
+            slope: point(s, "seabed.slope")?,
+        },
+    }))
 }
 
 fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError> {
@@ -332,12 +483,17 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                 _ => SpeedCmd::Proj,
             })
         }
-        ("guidance", "rotor_cutoff" | "heading_feedforward" | "estimate_current" | "given_map") => {
-            match v.as_bool() {
-                Some(b) => Setting::Bool(b),
-                None => return err(field, format!("expected true or false, got {v}")),
-            }
-        }
+        (
+            "guidance",
+            "rotor_cutoff"
+            | "heading_feedforward"
+            | "estimate_current"
+            | "given_map"
+            | "depth_band",
+        ) => match v.as_bool() {
+            Some(b) => Setting::Bool(b),
+            None => return err(field, format!("expected true or false, got {v}")),
+        },
         ("guidance", k) if GUIDANCE_NUMBERS.contains(&k) => Setting::Number(number(v, &field)?),
         ("dynamics", k) if DYNAMICS_NUMBERS.contains(&k) => Setting::Number(number(v, &field)?),
         ("disturbance", k) if DISTURBANCE_NUMBERS.contains(&k) => {
@@ -356,6 +512,7 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                         "heading_feedforward",
                         "estimate_current",
                         "given_map",
+                        "depth_band",
                     ])
                     .collect(),
                 "disturbance" => DISTURBANCE_NUMBERS.to_vec(),
@@ -398,6 +555,59 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.heading_feedforward", Setting::Bool(b)) => cfg.heading_feedforward = *b,
         ("guidance.given_map", Setting::Bool(b)) => cfg.given_map = *b,
         ("guidance.estimate_current", Setting::Bool(b)) => g.robust.estimate_current = *b,
+        ("guidance.depth_band", Setting::Bool(b)) => cfg.column.depth_band = *b,
+        ("guidance.depth_margin", Setting::Number(x)) => {
+            cfg.column.depth_margin = if *x >= 0.0 {
+                *x
+            } else {
+                return err(key, format!("must be >= 0 m, got {x}"));
+            }
+        }
+        ("guidance.max_depth", Setting::Number(x)) => {
+            cfg.column.limits.max_depth = positive(*x, key)?
+        }
+        ("guidance.min_altitude", Setting::Number(x)) => {
+            cfg.column.limits.min_altitude = if *x >= 0.0 {
+                *x
+            } else {
+                return err(key, format!("must be >= 0 m, got {x}"));
+            }
+        }
+        ("guidance.seabed_filter", Setting::Number(x)) => {
+            cfg.column.limits.seabed_filter = positive(*x, key)?
+        }
+        ("guidance.depth_rate_limit", Setting::Number(x)) => {
+            cfg.column.limits.rate_limit = positive(*x, key)?
+        }
+        ("guidance.depth_lead_time", Setting::Number(x)) => {
+            cfg.column.limits.lead_time = if *x >= 0.0 {
+                *x
+            } else {
+                return err(key, format!("must be >= 0 s, got {x}"));
+            }
+        }
+        ("guidance.sonar_vertical_beam", Setting::Number(x)) if *x > 0.0 && *x < 180.0 => {
+            cfg.column.beam_deg = *x
+        }
+        ("guidance.sonar_vertical_beam", Setting::Number(x)) => {
+            return err(key, format!("degrees in (0, 180), got {x}"));
+        }
+        ("dynamics.max_pitch_deg", Setting::Number(x)) => {
+            cfg.column.depth.max_pitch_deg = positive(*x, key)?
+        }
+        ("dynamics.max_depth_rate", Setting::Number(x)) => {
+            cfg.column.depth.max_depth_rate = positive(*x, key)?
+        }
+        ("dynamics.depth_time_constant", Setting::Number(x)) => {
+            cfg.column.depth.time_constant = positive(*x, key)?
+        }
+        ("dynamics.buoyancy_rate", Setting::Number(x)) => {
+            cfg.column.depth.buoyancy_rate = if *x >= 0.0 {
+                *x
+            } else {
+                return err(key, format!("must be >= 0 m/s, got {x}"));
+            }
+        }
         ("dynamics.heading_gain", Setting::Number(x)) => {
             cfg.heading_gain = match *x {
                 0.0 => None,
@@ -448,6 +658,9 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
                 "sonar_miss_prob" => return err(key, format!("must be in [0, 1], got {x}")),
                 "sonar_false_rate" => w.sonar.false_rate = nonneg(*x)?,
                 "sonar_false_radius" => w.sonar.false_radius = nonneg(*x)?,
+                "gps_depth" => w.gps_depth = nonneg(*x)?,
+                "gps_fix_time" => w.gps_fix_time = nonneg(*x)?,
+                "altitude_sigma" => w.altitude_sigma = nonneg(*x)?,
                 "seed" if *x >= 0.0 && x.fract() == 0.0 => w.seed = *x as u64,
                 _ => return err(key, "cannot be set to this value"),
             }
@@ -483,6 +696,7 @@ impl Scenario {
                 "dynamics",
                 "disturbance",
                 "sweep",
+                "seabed",
             ],
             "",
         )?;
@@ -564,6 +778,7 @@ impl Scenario {
                 Some(Sweep { parameter, values })
             }
         };
+        let seabed = m.get("seabed").map(seabed).transpose()?;
         Ok(Scenario {
             name,
             profile,
@@ -573,6 +788,70 @@ impl Scenario {
             vehicles,
             settings,
             sweep,
+            seabed,
+        })
+    }
+
+    /// [`Scenario::from_json`] of a file; a seabed grid it names is read relative to it.
+    pub fn load(path: &std::path::Path) -> anyhow::Result<Scenario> {
+        use anyhow::Context as _;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let mut scn = Scenario::from_json(&text).with_context(|| path.display().to_string())?;
+        if let Some(SeabedSpec::File(f)) = &scn.seabed {
+            let file = path.parent().unwrap_or(std::path::Path::new(".")).join(f);
+            let grid = std::fs::read_to_string(&file)
+                .with_context(|| format!("{}: seabed.file", path.display()))
+                .and_then(|t| {
+                    auv_sim::parse_asc(&t).with_context(|| format!("{}", file.display()))
+                })?;
+            scn.seabed = Some(SeabedSpec::Given(Seabed::Grid(grid)));
+        }
+        Ok(scn)
+    }
+
+    /// Whether anything here has a depth: a seabed, an obstacle with a top, a vehicle that
+    /// holds a depth or an altitude or starts below the surface.
+    pub fn has_water_column(&self) -> bool {
+        self.seabed.is_some()
+            || self.obstacles.iter().any(|o| o.top_depth.is_some())
+            || self
+                .vehicles
+                .iter()
+                .any(|v| v.depth_goal.is_some() || v.start_depth > 0.0)
+    }
+
+    /// The water of a run: the obstacles with their tops, and the seabed (an error when a
+    /// seabed file was not read: [`Scenario::load`] reads it). The seabed must be known under
+    /// every start and way-point.
+    pub fn water(&self) -> anyhow::Result<auv_sim::Water> {
+        let seabed = match &self.seabed {
+            None => None,
+            Some(SeabedSpec::Given(s)) => Some(s.clone()),
+            Some(SeabedSpec::File(f)) => {
+                anyhow::bail!(
+                    "seabed.file {}: not read (load the scenario from its file)",
+                    f.display()
+                )
+            }
+        };
+        if let Some(s) = &seabed {
+            let points = self
+                .vehicles
+                .iter()
+                .flat_map(|v| std::iter::once(&v.start).chain(&v.waypoints));
+            if let Some(p) = s.first_unknown(points) {
+                anyhow::bail!(
+                    "the seabed is not known at x={:.1}, y={:.1} (off the grid or NODATA): the mission area must be on it",
+                    p.x,
+                    p.y
+                );
+            }
+        }
+        Ok(auv_sim::Water {
+            obstacles: self.obstacle_list(),
+            tops: self.obstacles.iter().map(|o| o.top_depth).collect(),
+            seabed,
         })
     }
 
@@ -597,6 +876,7 @@ impl Scenario {
             heading_gain: None,
             heading_feedforward: true,
             given_map: false,
+            column: ColumnConfig::default(),
         };
         for (k, s) in &self.settings {
             apply(&mut cfg, k, s)?;

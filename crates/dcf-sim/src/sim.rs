@@ -1,10 +1,18 @@
 //! One run of a scenario: every vehicle sensed, guided and stepped in the
 //! order of CONVENTIONS.md "One step, in order", with the outcome measures.
+//!
+//! In the water column (this project's extension) each vehicle also holds its leg's depth or
+//! altitude through the front seat's depth loop, its sonar sees through a vertical beam, and
+//! (with `guidance.depth_band`) only obstacles that reach its depth band count in the
+//! horizontal field; a scenario without depth runs as the paper's, sample for sample.
 
 use crate::scenario::{RunConfig, VehicleSpec};
-use auv_sim::{ContactSource, NoisySonar, Sonar, Vehicle, VehicleState};
+use auv_sim::{
+    BeamView, ContactSource, DepthChannel, Hit, NoisySonar, SimVehicle, Sonar, Vehicle,
+    VehicleState, Water,
+};
 use dcf::frames::rad_to_deg;
-use dcf::{Guidance, Obstacle, Vec2};
+use dcf::{DepthBand, DepthCommander, DepthGoal, Guidance, Obstacle, Vec2};
 use serde::Serialize;
 
 /// Outcome measures of one vehicle in one run (CONVENTIONS.md).
@@ -17,6 +25,19 @@ pub struct VehicleOutcome {
     pub min_clearance: Option<f64>,
     pub path_length: f64,
     pub max_abs_yaw_rate_cmd_deg_s: f64,
+    /// \[m\]: the least altitude above the seabed or a rock's top (with a seabed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_altitude: Option<f64>,
+    /// Obstacles entered (a rock's side, or its top from above).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub rock_hits: u64,
+    /// Times the vehicle touched the seabed.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub seabed_hits: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// One trajectory sample (a row of the trajectory CSV), paper frame.
@@ -26,6 +47,12 @@ pub struct Sample {
     pub step: usize,
     pub t: f64,
     pub state: VehicleState,
+    /// \[m, positive down\].
+    pub depth: f64,
+    /// \[m\], where known.
+    pub altitude: Option<f64>,
+    /// \[m\]: the depth commanded in this step.
+    pub depth_cmd: f64,
 }
 
 /// How long the guidance holds a contact of the noisy sonar after its last sighting \[s\]:
@@ -36,26 +63,34 @@ pub const CONTACT_LIFETIME: f64 = 1.0;
 /// source's latest report, until [`CONTACT_LIFETIME`] after it came.
 #[derive(Debug, Default)]
 struct ContactHold {
-    held: Vec<(ContactSource, Obstacle, f64)>,
+    /// (source, obstacle, its reported top, expires)
+    held: Vec<(ContactSource, Obstacle, Option<f64>, f64)>,
 }
 
 impl ContactHold {
     fn update(&mut self, sonar: &NoisySonar, t: f64) {
-        self.held.retain(|h| h.2 >= t);
+        self.held.retain(|h| h.3 >= t);
         for c in sonar.last() {
             let expires = t + CONTACT_LIFETIME;
             match self.held.iter_mut().find(|h| h.0 == c.source) {
                 Some(h) => {
                     h.1 = c.obstacle.clone();
-                    h.2 = expires;
+                    h.2 = c.top;
+                    h.3 = expires;
                 }
-                None => self.held.push((c.source, c.obstacle.clone(), expires)),
+                None => self
+                    .held
+                    .push((c.source, c.obstacle.clone(), c.top, expires)),
             }
         }
     }
 
-    fn obstacles(&self) -> impl Iterator<Item = &Obstacle> + Clone {
-        self.held.iter().map(|h| &h.1)
+    /// The held contacts that reach `band`.
+    fn obstacles(&self, band: DepthBand) -> impl Iterator<Item = &Obstacle> + Clone {
+        self.held
+            .iter()
+            .filter(move |h| dcf::column::reaches(h.2, band))
+            .map(|h| &h.1)
     }
 }
 
@@ -81,34 +116,70 @@ pub struct RunStats {
     /// Smoothness: how often the heading error (commanded heading less the heading) changed
     /// sign, counting only errors over 1° (a dead band against noise), summed over vehicles.
     pub heading_error_sign_changes: usize,
+    /// Depth-command activity: the total |change of the depth command| from one sample to
+    /// the next \[m\], summed over vehicles (the dive to the first depth included).
+    pub depth_cmd_travel: f64,
+    /// Depth tracking: |depth − depth command| at every sample, summed \[m\], and the most.
+    pub depth_error_sum: f64,
+    pub depth_error_max: f64,
+    /// The limits' clamps of the depth command (max depth, min altitude, surface, NaN).
+    pub depth_clamps: u64,
 }
 
-/// Runs one configuration; `on_sample` sees every sample (t = 0 and after each
-/// step of each vehicle not yet done).
+/// Runs one configuration in `water` (its obstacles, their tops, the seabed); `on_sample`
+/// sees every sample (t = 0 and after each step of each vehicle not yet done).
 pub fn run(
     cfg: &RunConfig,
-    obstacles: &[Obstacle],
+    water: &Water,
     vehicles: &[VehicleSpec],
     mut on_sample: impl FnMut(&Sample),
 ) -> anyhow::Result<(Vec<VehicleOutcome>, RunStats)> {
+    let obstacles = &water.obstacles;
     let n = vehicles.len();
     let model = Vehicle::new(&cfg.dynamics, cfg.dt)?;
-    let mut states = Vec::with_capacity(n);
+    let depth_channel = DepthChannel::new(cfg.column.depth, cfg.dt)?;
+    let in_column = water.has_depth() || vehicles.iter().any(|v| v.depth_goal.is_some());
+    let mut sims: Vec<SimVehicle> = Vec::with_capacity(n);
     let mut guides = Vec::with_capacity(n);
     let mut sonars = Vec::with_capacity(n);
-    let mut water: Vec<auv_sim::Disturbance> = (0..n)
-        .map(|i| auv_sim::Disturbance::new(cfg.disturbance, i as u64))
-        .collect();
-    let disturbed = cfg.disturbance.is_active();
+    let mut depth_cmds: Vec<DepthCommander> = Vec::with_capacity(n);
+    let mut goals: Vec<DepthGoal> = Vec::with_capacity(n);
     // The noisy sonar, when it is on: the guidance then holds its contacts as pGuideDCF does.
     let noisy_sonar = cfg.disturbance.sonar.is_active();
     let mut noisy: Vec<(NoisySonar, ContactHold)> = Vec::new();
-    for v in vehicles {
+    let half_beam = (cfg.column.beam_deg / 2.0).to_radians();
+    for (i, v) in vehicles.iter().enumerate() {
         let phi0 = v.initial_heading();
-        states.push(VehicleState::at_rest(v.start, phi0));
+        sims.push(SimVehicle::new(
+            model,
+            depth_channel,
+            VehicleState::at_rest(v.start, phi0),
+            v.start_depth,
+            cfg.disturbance,
+            i as u64,
+            water,
+        ));
+        let goal = v.depth_goal.unwrap_or(DepthGoal::SURFACE);
+        goals.push(goal);
+        depth_cmds.push(DepthCommander::new(cfg.column.limits));
         let mut g = Guidance::new(cfg.guidance, v.waypoints.clone(), phi0)?;
         if cfg.given_map {
-            g.set_map(obstacles.to_vec());
+            // the map of what reaches the leg's depth (every obstacle at an altitude, where
+            // the depth changes along the way)
+            let band = match goal {
+                DepthGoal::Depth(d) if cfg.column.depth_band => {
+                    DepthBand::around(d, d, cfg.column.depth_margin)
+                }
+                _ => DepthBand::whole_column(),
+            };
+            g.set_map(
+                obstacles
+                    .iter()
+                    .zip(&water.tops)
+                    .filter(|(_, t)| dcf::column::reaches(**t, band))
+                    .map(|(o, _)| o.clone())
+                    .collect(),
+            );
         }
         guides.push(g);
         sonars.push(Sonar::new(
@@ -128,36 +199,38 @@ pub fn run(
             ));
         }
     }
-    let mut min_clear: Vec<f64> = states
-        .iter()
-        .map(|s| clearance(s.position, obstacles))
-        .collect();
-    let mut path = vec![0.0; n];
     let mut max_w = vec![0.0f64; n];
     let mut t_reach: Vec<Option<f64>> = vec![None; n];
     let mut done = vec![false; n];
     let mut w_hist = vec![[0.0f64; 3]; n];
     let mut run_len = vec![0usize; n];
     let mut err_sign = vec![0.0f64; n];
+    let mut last_depth_cmd: Vec<f64> = sims.iter().map(|s| s.vertical.depth).collect();
+    let mut rock_hits = vec![0u64; n];
+    let mut seabed_hits = vec![0u64; n];
     let mut stats = RunStats::default();
-    for (i, s) in states.iter().enumerate() {
+    for (i, s) in sims.iter().enumerate() {
         on_sample(&Sample {
             vehicle: i,
             step: 0,
             t: 0.0,
-            state: *s,
+            state: s.state,
+            depth: s.vertical.depth,
+            altitude: s.altitude(water),
+            depth_cmd: s.vertical.depth,
         });
     }
     let steps = (cfg.t_max / cfg.dt).round() as usize;
-    let mut snapshot: Vec<Vec2> = states.iter().map(|s| s.position).collect();
+    let mut snapshot: Vec<Vec2> = sims.iter().map(|s| s.state.position).collect();
     let mut stepped = vec![false; n];
+    let mut cmds_this_step = vec![0.0f64; n];
     for k in 0..steps {
         if done.iter().all(|&d| d) {
             break;
         }
         stats.steps = k + 1;
-        for (p, s) in snapshot.iter_mut().zip(&states) {
-            *p = s.position;
+        for (p, s) in snapshot.iter_mut().zip(&sims) {
+            *p = s.state.position;
         }
         for i in 0..n {
             stepped[i] = !done[i];
@@ -169,19 +242,53 @@ pub fn run(
                 .enumerate()
                 .filter(|&(j, _)| j != i)
                 .map(|(_, &p)| p);
-            // the guidance is told the navigated position and heading; the obstacles stay
-            // where the map has them
-            let mut seen = states[i].measured();
-            if disturbed {
-                let (p, h) = water[i].navigate(seen.position, seen.heading);
-                seen.position = p;
-                seen.heading = h;
-            }
+            // the guidance is told the navigated position and heading (and depth and
+            // altitude); the obstacles stay where the map has them
+            let nav = sims[i].navigate(water);
+            let mut seen = sims[i].state.measured();
+            seen.position = nav.position;
+            seen.heading = nav.heading;
+            // the vertical channel: the leg's depth or altitude, within the limits
+            let depth_cmd = if in_column {
+                depth_cmds[i].step(goals[i], Some(nav.depth), nav.altitude, cfg.dt)
+            } else {
+                0.0
+            };
+            cmds_this_step[i] = depth_cmd;
+            let band = if cfg.column.depth_band {
+                DepthBand::around(nav.depth, depth_cmd, cfg.column.depth_margin)
+            } else {
+                DepthBand::whole_column()
+            };
+            let view = water.has_depth().then(|| BeamView {
+                depth: sims[i].vertical.depth,
+                half_angle: half_beam,
+                tops: &water.tops,
+            });
             let cmd = if noisy_sonar {
                 let (sonar, hold) = &mut noisy[i];
-                sonar.sweep(snapshot[i], obstacles, cfg.dt);
+                sonar.sweep_in(snapshot[i], obstacles, view, cfg.dt);
                 hold.update(sonar, k as f64 * cfg.dt);
-                guides[i].step(&seen, hold.obstacles(), others)
+                guides[i].step(&seen, hold.obstacles(band), others)
+            } else if let Some(view) = view {
+                let sensed = sonars[i].sense_where(
+                    snapshot[i],
+                    obstacles,
+                    |j, d| view.sees(j, d),
+                    |j| view.blocks(j),
+                );
+                let x = snapshot[i];
+                guides[i].step(
+                    &seen,
+                    sensed
+                        .iter()
+                        .filter(|&&j| {
+                            let top = view.reported_top(j, obstacles[j].signed_distance(x));
+                            dcf::column::reaches(top, band)
+                        })
+                        .map(|&j| &obstacles[j]),
+                    others,
+                )
             } else {
                 let sensed = sonars[i].sense(snapshot[i], obstacles);
                 guides[i].step(&seen, sensed.iter().map(|&j| &obstacles[j]), others)
@@ -192,7 +299,7 @@ pub fn run(
             if k >= 1 {
                 stats.yaw_cmd_change_deg_s += rad_to_deg((h[2] - h[1]).abs());
             }
-            let e = dcf::frames::wrap(cmd.heading - states[i].heading);
+            let e = dcf::frames::wrap(cmd.heading - sims[i].state.heading);
             if e.abs() > dcf::frames::deg_to_rad(1.0) {
                 let sign = e.signum();
                 if err_sign[i] != 0.0 && sign != err_sign[i] {
@@ -232,26 +339,30 @@ pub fn run(
                     auv_sim::heading_control(
                         k,
                         target,
-                        states[i].heading,
+                        sims[i].state.heading,
                         cfg.guidance.limits.w_max,
                     )
                 }
                 None => cmd.yaw_rate,
             };
-            let next = if disturbed {
-                water[i].step(&model, &states[i], cmd.speed, yaw_rate)
-            } else {
-                model.step(&states[i], cmd.speed, yaw_rate)
-            };
-            path[i] += (next.position - states[i].position).norm();
-            states[i] = next;
+            stats.depth_cmd_travel += (depth_cmd - last_depth_cmd[i]).abs();
+            last_depth_cmd[i] = depth_cmd;
+            let events = sims[i].step(water, cmd.speed, yaw_rate, depth_cmd, 90.0);
+            for hit in events.hits {
+                match hit {
+                    Hit::Obstacle(_) => rock_hits[i] += 1,
+                    Hit::Seabed => seabed_hits[i] += 1,
+                }
+            }
+            let err = (sims[i].vertical.depth - depth_cmd).abs();
+            stats.depth_error_sum += err;
+            stats.depth_error_max = stats.depth_error_max.max(err);
         }
         for i in 0..n {
             if !stepped[i] {
                 continue;
             }
-            let p = states[i].position;
-            min_clear[i] = min_clear[i].min(clearance(p, obstacles));
+            let p = sims[i].state.position;
             if guides[i].check_arrival(p).is_some() && guides[i].is_done() {
                 done[i] = true;
                 t_reach[i] = Some(((k + 1) as f64 * cfg.dt * 1e10).round() / 1e10);
@@ -260,19 +371,29 @@ pub fn run(
                 vehicle: i,
                 step: k + 1,
                 t: (k + 1) as f64 * cfg.dt,
-                state: states[i],
+                state: sims[i].state,
+                depth: sims[i].vertical.depth,
+                altitude: sims[i].altitude(water),
+                depth_cmd: cmds_this_step[i],
             });
         }
     }
+    stats.depth_clamps = depth_cmds.iter().map(|c| c.clamps.total()).sum();
     let outcomes = (0..n)
-        .map(|i| VehicleOutcome {
-            name: vehicles[i].display_name(i),
-            reached: done[i],
-            t_reach: t_reach[i],
-            collided: min_clear[i] < 0.0,
-            min_clearance: min_clear[i].is_finite().then_some(min_clear[i]),
-            path_length: path[i],
-            max_abs_yaw_rate_cmd_deg_s: rad_to_deg(max_w[i]),
+        .map(|i| {
+            let s = &sims[i];
+            VehicleOutcome {
+                name: vehicles[i].display_name(i),
+                reached: done[i],
+                t_reach: t_reach[i],
+                collided: s.min_clearance < 0.0 || seabed_hits[i] > 0,
+                min_clearance: s.min_clearance.is_finite().then_some(s.min_clearance),
+                path_length: s.path_length,
+                max_abs_yaw_rate_cmd_deg_s: rad_to_deg(max_w[i]),
+                min_altitude: s.min_altitude.is_finite().then_some(s.min_altitude),
+                rock_hits: rock_hits[i],
+                seabed_hits: seabed_hits[i],
+            }
         })
         .collect();
     Ok((outcomes, stats))

@@ -46,6 +46,7 @@ fn fields_are_seeded_and_varied() {
                 dcf::Circle::new(dcf::Vec2::new(40.0, -20.0 + 2.5 * k as f64), 2.0).unwrap(),
             ),
             label: None,
+            top_depth: None,
         })
         .collect();
     assert!(!solvable(&wall));

@@ -17,6 +17,8 @@
 //! - [`sensor`]: sensor range and occlusion (section V);
 //! - [`command`]: the command law (eqs 19-21);
 //! - [`robust`]: the `robust` profile's command law;
+//! - [`column`]: the water column: obstacles with a top, the depth band, 3D clearance;
+//! - [`depth_command`]: a leg's depth or altitude as the depth command, within the limits;
 //! - [`route`]: the shortest way through known obstacles, and following it;
 //! - [`current`]: the water current estimated from the navigated track;
 //! - [`nav_filter`]: the navigated position, dead-reckoned and corrected toward each fix;
@@ -27,9 +29,11 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod acceleration;
+pub mod column;
 pub mod command;
 pub mod control;
 pub mod current;
+pub mod depth_command;
 pub mod error;
 pub mod features;
 pub mod frames;
@@ -46,7 +50,9 @@ pub mod sensor;
 /// A vector in the paper's frame (x east, y north), metres or m/s or m/s².
 pub type Vec2 = nalgebra::Vector2<f64>;
 
+pub use column::{ColumnObstacle, DepthBand};
 pub use command::Command;
+pub use depth_command::{DepthCommander, DepthGoal, DepthLimits};
 pub use error::{GeometryError, ParamError};
 pub use features::{Circle, Contact, Obstacle, Polygon};
 pub use guidance::{Guidance, MeasuredState};

@@ -104,11 +104,26 @@ impl Sensor {
     /// obstacles sensed from `x`: candidates with `d_i ≤ range`, minus those a
     /// nearer candidate hides. Writes into `out` (cleared first).
     pub fn sense(&mut self, x: Vec2, obstacles: &[Obstacle], out: &mut Vec<usize>) {
+        self.sense_where(x, obstacles, out, |_, _| true, |_| true);
+    }
+
+    /// [`Sensor::sense`] in the water column: a candidate within range is sensed only where
+    /// `visible(i, d_i)` (the sonar's vertical beam reaches it at that distance), and only
+    /// candidates that `occludes(i)` (they stand where the beam is, at the vehicle's depth)
+    /// hide farther ones. With both always true it is [`Sensor::sense`].
+    pub fn sense_where(
+        &mut self,
+        x: Vec2,
+        obstacles: &[Obstacle],
+        out: &mut Vec<usize>,
+        visible: impl Fn(usize, f64) -> bool,
+        occludes: impl Fn(usize) -> bool,
+    ) {
         out.clear();
         self.scratch.clear();
         for (i, o) in obstacles.iter().enumerate() {
             let d = o.signed_distance(x);
-            if d <= self.range {
+            if d <= self.range && visible(i, d) {
                 let iv = if self.occlusion == Occlusion::None {
                     None
                 } else {
@@ -119,10 +134,9 @@ impl Sensor {
         }
         for &(i, d_f, iv_f) in &self.scratch {
             let hidden = self.occlusion != Occlusion::None
-                && self
-                    .scratch
-                    .iter()
-                    .any(|&(_, d_c, iv_c)| d_c < d_f && hides(self.occlusion, iv_c, iv_f));
+                && self.scratch.iter().any(|&(c, d_c, iv_c)| {
+                    d_c < d_f && occludes(c) && hides(self.occlusion, iv_c, iv_f)
+                });
             if !hidden {
                 out.push(i);
             }

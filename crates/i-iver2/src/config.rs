@@ -15,6 +15,7 @@ pub const KEYS: &[&str] = &[
     "oms_timeout",
     "max_pitch",
     "depth",
+    "max_depth",
     "stale_time",
     "projection",
     "raw_traffic",
@@ -33,6 +34,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = iIver2
   oms_timeout     = 5              // s: the timeout in each $OMS; the front seat takes over then
   max_pitch       = 45             // deg: in each $OMS
   depth           = 0              // m: the depth sent while no DESIRED_DEPTH has arrived
+  max_depth       = 100            // m: no $OMS deeper, whatever DESIRED_DEPTH says (counted); the
+                                   //   Iver 2's rated depth
   stale_time      = 1.0            // s: no $OSI or compass line for this long: NAV_* stop
   projection      = utm            // utm (CMOOSGeodesy's default) | grid
   raw_traffic     = false          // true: post every line as IVER_RAW_IN / IVER_RAW_OUT
@@ -54,8 +57,12 @@ Publishes (from $OSI and the compass line):
   NAV_HEADING           double  deg        true heading, $OSI field 14, in [0, 360)
   NAV_SPEED             double  m/s        over ground
   NAV_DEPTH             double  m          positive down, $OSI field 15
+  NAV_Z                 double  m          -NAV_DEPTH
   NAV_ALTITUDE          double  m          altimeter, $OSI field 9
-  NAV_PITCH, NAV_ROLL   double  deg        from the compass line
+  NAV_PITCH, NAV_ROLL   double  rad        from the compass line (MOOS-IvP's units: radians, nose up
+                                           and starboard down positive)
+  GPS_UPDATE_RECEIVED   double  s          MOOS time of a valid $GPRMC (at most once a second): a
+                                           surface fix (void under water)
   NAV_YAW_RATE          double  deg/s      from successive headings, clockwise positive
   IVER_MODE             string  letter,name   e.g. N,normal
   IVER_STATE            string  not_connected | not_providing_data | idle |
@@ -106,6 +113,8 @@ pub struct IverConfig {
     pub max_pitch: f64,
     /// m, sent while no DESIRED_DEPTH has come.
     pub depth: f64,
+    /// m: no `$OMS` deeper.
+    pub max_depth: f64,
     /// s of MOOS time.
     pub stale_time: f64,
     pub projection: Projection,
@@ -252,6 +261,13 @@ impl IverConfig {
                 0.0,
                 |v| (0.0..=6000.0).contains(&v),
                 "metres, 0 or more",
+            )?,
+            max_depth: block.app_number(
+                "iIver2",
+                "max_depth",
+                100.0,
+                |v| v > 0.0 && v <= 6000.0,
+                "metres above 0",
             )?,
             stale_time: block.app_number(
                 "iIver2",

@@ -125,6 +125,11 @@ pub struct Counts {
     pub mission_sent: u64,
     /// DESIRED_* values that were not finite numbers (never sent).
     pub bad_commands: u64,
+    /// `$OMS` depths held at `max_depth` (a DESIRED_DEPTH deeper).
+    pub depth_clamps: u64,
+    /// Valid `$GPRMC` fixes, and void ones (no fix: under water).
+    pub gps_fixes: u64,
+    pub gps_void: u64,
 }
 
 impl Counts {
@@ -140,6 +145,8 @@ pub struct Interface {
     link_up: bool,
     /// MOOS time of the last `$OSI` or compass line.
     last_data: Option<f64>,
+    /// When GPS_UPDATE_RECEIVED was last posted.
+    last_fix: Option<f64>,
     mode: Option<Mode>,
     /// (time, true heading) of the last `$OSI`, for NAV_YAW_RATE.
     last_heading: Option<(f64, f64)>,
@@ -172,6 +179,7 @@ impl Interface {
             cfg,
             link_up: false,
             last_data: None,
+            last_fix: None,
             mode: None,
             last_heading: None,
             heading: None,
@@ -246,12 +254,20 @@ impl Interface {
                 self.counts.compass += 1;
                 self.on_compass(&c, now, out);
             }
-            Ok(Parsed::Sentence(Sentence::Rmc(_))) => self.counts.rmc += 1,
+            Ok(Parsed::Sentence(Sentence::Rmc(rmc))) => {
+                self.counts.rmc += 1;
+                self.on_rmc(&rmc, now, out);
+            }
             Ok(Parsed::Sentence(_)) => self.counts.unexpected += 1,
             Ok(Parsed::Ignored { .. }) => self.counts.ignored += 1,
             Err(e) => self.on_rejected(&e, out),
         }
         self.update_state(now, out);
+    }
+
+    /// \[m\]: no `$OMS` deeper.
+    pub fn max_depth(&self) -> f64 {
+        self.cfg.max_depth
     }
 
     /// A line the reader could not even cut (too long): counted like a bad line.
@@ -295,6 +311,7 @@ impl Interface {
         out.post("NAV_HEADING", heading);
         out.post("NAV_SPEED", osi.speed_mps);
         out.post("NAV_DEPTH", osi.depth_m);
+        out.post("NAV_Z", -osi.depth_m);
         out.post("NAV_ALTITUDE", osi.altimeter_m);
         if let Some((t0, h0)) = self.last_heading {
             let dt = now - t0;
@@ -309,8 +326,22 @@ impl Interface {
 
     fn on_compass(&mut self, c: &Compass, now: f64, out: &mut Output) {
         self.last_data = Some(now);
-        out.post("NAV_PITCH", c.pitch_deg);
-        out.post("NAV_ROLL", c.roll_deg);
+        out.post("NAV_PITCH", c.pitch_deg.to_radians());
+        out.post("NAV_ROLL", c.roll_deg.to_radians());
+    }
+
+    /// A `$GPRMC`: a valid one is a GPS fix (posted as GPS_UPDATE_RECEIVED at most once a
+    /// second, the mark BHV_PeriodicSurface waits for); a void one, no fix (under water).
+    fn on_rmc(&mut self, rmc: &iver2::Rmc, now: f64, out: &mut Output) {
+        if rmc.status == iver2::RmcStatus::Active && rmc.lat_deg.is_some() {
+            self.counts.gps_fixes += 1;
+            if self.last_fix.is_none_or(|t| now - t >= 1.0) {
+                self.last_fix = Some(now);
+                out.post("GPS_UPDATE_RECEIVED", now);
+            }
+        } else {
+            self.counts.gps_void += 1;
+        }
     }
 
     /// DESIRED_HEADING, DESIRED_SPEED or DESIRED_DEPTH from the bus. A value that is not a
@@ -489,9 +520,17 @@ impl Interface {
                 }
                 if due {
                     let (h, s) = (self.heading.expect("checked"), self.speed.expect("checked"));
+                    let wanted = self.depth.map_or(self.cfg.depth, |d| d.value).max(0.0);
+                    if wanted > self.cfg.max_depth {
+                        self.counts.depth_clamps += 1;
+                        out.warnings.push(format!(
+                            "DESIRED_DEPTH beyond max_depth ({} m): {} m sent",
+                            self.cfg.max_depth, self.cfg.max_depth
+                        ));
+                    }
                     let oms = Oms {
                         heading_deg: h.value,
-                        depth_m: self.depth.map_or(self.cfg.depth, |d| d.value).max(0.0),
+                        depth_m: wanted.min(self.cfg.max_depth),
                         max_pitch_deg: self.cfg.max_pitch,
                         speed_mps: s.value.max(0.0),
                         timeout_s: self.cfg.oms_timeout,

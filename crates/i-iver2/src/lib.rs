@@ -266,6 +266,13 @@ impl MoosApp for IIver2 {
             c.bad_commands,
             self.link.dropped_lines.load(Ordering::Relaxed)
         ));
+        v.push(format!(
+            "depth:  {} $OMS depths held at max_depth {} m; GPS {} fixes, {} void (under water)",
+            c.depth_clamps,
+            i.max_depth(),
+            c.gps_fixes,
+            c.gps_void
+        ));
         v
     }
 }

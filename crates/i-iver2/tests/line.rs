@@ -12,6 +12,17 @@ use moos_lite::client::{Client, ClientConfig, Event, MailReceiver};
 use moos_lite::server::{Server, ServerConfig};
 use moos_lite::wire::Value;
 
+/// The app, killed when the test ends, passed or not (a failed assertion must not leave it
+/// running).
+struct Killed(std::process::Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 /// FRONTSEAT.md, "The link": `$` + body + `*hh` + CR LF, hh the XOR of the body in upper-case hex.
 fn checked_body(line: &str) -> Result<&str, String> {
     let l = line.strip_suffix("\r\n").ok_or("no CR LF at the end")?;
@@ -193,11 +204,13 @@ async fn every_line_iiver2_writes_is_a_sentence_of_the_spec_and_the_answers_reac
     )
     .unwrap();
     let seat = front_seat(pty.master);
-    let mut app = std::process::Command::new(env!("CARGO_BIN_EXE_iIver2"))
-        .arg(&mission)
-        .env("RUST_LOG", "warn")
-        .spawn()
-        .unwrap();
+    let mut app = Killed(
+        std::process::Command::new(env!("CARGO_BIN_EXE_iIver2"))
+            .arg(&mission)
+            .env("RUST_LOG", "warn")
+            .spawn()
+            .unwrap(),
+    );
     let (helm, _) = Client::start(ClientConfig::new("helm").server("127.0.0.1", port)).unwrap();
     let (watch, mut mail) =
         Client::start(ClientConfig::new("watch").server("127.0.0.1", port)).unwrap();
@@ -231,7 +244,8 @@ async fn every_line_iiver2_writes_is_a_sentence_of_the_spec_and_the_answers_reac
     );
     assert_eq!(
         num(latest(&mut mail, "NAV_PITCH", Duration::from_secs(2)).await),
-        -3.89
+        (-3.89f64).to_radians(),
+        "radians, as MOOS-IvP has them"
     );
 
     // Commands of every kind, a mission start and stop, and the values that must wrap.
@@ -276,8 +290,8 @@ async fn every_line_iiver2_writes_is_a_sentence_of_the_spec_and_the_answers_reac
         latest_state(&mut mail).await.as_deref(),
         Some("front_seat_in_control")
     );
-    let _ = app.kill();
-    let _ = app.wait();
+    let _ = app.0.kill();
+    let _ = app.0.wait();
 
     let lines = seat.lines.lock().unwrap().clone();
     let mut kinds = std::collections::BTreeMap::<String, usize>::new();

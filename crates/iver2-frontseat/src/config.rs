@@ -19,13 +19,14 @@ use crate::faults::{FaultKind, ScheduledFault};
 /// The program's name, and the default run name (the block read).
 pub const NAME: &str = "iver2-frontseat";
 
+/// The water's depth \[m\] when the block gives no seabed: the altimeter always has a bottom.
+pub const DEFAULT_WATER_DEPTH: f64 = 30.0;
+
 /// The keys of the front seat's own (the vehicle keys, shared with uSimAUV, are added).
 const OWN_KEYS: &[&str] = &[
     "link",
     "baud",
     "heading_gain",
-    "depth_time_constant",
-    "water_depth",
     "mode",
     "on_oms_timeout",
     "seed",
@@ -55,7 +56,7 @@ ProcessConfig = iver2-frontseat
   link = pty:/tmp/iver2/ttyIver2
   baud = 19200                 // serial only, 8N1
 
-  start_pos = x=0, y=0, heading=90, speed=0   // m, m, compass deg, m/s (local, about the origin)
+  start_pos = x=0, y=0, heading=90, speed=0, depth=0   // m, m, compass deg, m/s, m (local, about the origin)
 
   // The vehicle: uSimAUV's keys and defaults (Table I and III)
   sample_time = 0.1            // s of its clock per dynamics step (exact ZOH)
@@ -74,8 +75,22 @@ ProcessConfig = iver2-frontseat
   // The Iver's inner loops
   heading_gain        = 1.0    // 1/s: $OMS heading -> yaw-rate command (P loop, error wrapped to
                                // +-180 deg, within max_yaw_rate; the yaw lag adds max_yaw_accel)
-  depth_time_constant = 5      // s: depth follows the $OMS depth through a first-order lag
-  water_depth         = 30     // m: the altimeter ($OSI field 9) reads water_depth - depth
+  // The depth loop, uSimAUV's keys (assumptions, docs/water-column.md): the $OMS depth is
+  // followed at a rate within speed x sin(pitch) (the lower of max_pitch and the $OMS's) and
+  // max_depth_rate; stopped, the vehicle rises at buoyancy_rate
+  max_pitch           = 20     // deg
+  max_depth_rate      = 0.5    // m/s
+  depth_time_constant = 3      // s
+  buoyancy_rate       = 0.025  // m/s
+  // The seabed, uSimAUV's keys: the altimeter ($OSI field 9) reads the height above it (or
+  // above a rock's top below). water_depth = 30, or with seabed_slope = x=, y=, or
+  // bathymetry = seabed.asc; without any, flat at 30 m
+  water_depth         = 30     // m
+  // Under water: $GPRMC is void (no fix) deeper than gps_depth, and $OSI's position dead-
+  // reckons with drift_rate until a fix gps_fix_time after coming up
+  gps_depth    = 0.5           // m
+  gps_fix_time = 1             // s
+  altitude_sigma = 0           // m: white noise on the altimeter
 
   mode = N                     // the $OSI mode at start: N normal, S stopped, P parking, M manual,
                                // mP manual parking, A servo, W mission (other letters are sent as
@@ -152,10 +167,11 @@ pub struct FrontSeatConfig {
     pub dynamics: DynamicsParams,
     /// 1/s.
     pub heading_gain: f64,
-    /// s.
-    pub depth_time_constant: f64,
-    /// m.
-    pub water_depth: f64,
+    /// The depth loop (uSimAUV's keys and defaults).
+    pub depth: auv_sim::DepthParams,
+    /// The seabed (uSimAUV's keys; without any, flat at [`DEFAULT_WATER_DEPTH`]): the
+    /// altimeter reads the height above it, or above a rock's top below.
+    pub seabed: auv_sim::Seabed,
     /// The `$OSI` mode field at start, e.g. `N`, `mP`.
     pub mode: String,
     pub on_oms_timeout: OnTimeout,
@@ -181,6 +197,7 @@ pub struct FrontSeatConfig {
 pub struct Setup {
     pub config: FrontSeatConfig,
     pub vehicle: Vehicle,
+    pub depth_channel: auv_sim::DepthChannel,
     pub obstacles: Vec<LabeledObstacle>,
     pub geodesy: Geodesy,
     /// Unknown keys (errors instead under `StrictConfig = true`).
@@ -201,12 +218,19 @@ impl Setup {
         let warnings = block.check_keys(&keys(), NAME, strict)?;
         let vehicle = Vehicle::new(&config.dynamics, config.sample_time)
             .map_err(|e| vehicle_block::dynamics_error(block, e))?;
+        let depth_channel = auv_sim::DepthChannel::new(config.depth, config.sample_time)
+            .map_err(|e| vehicle_block::dynamics_error(block, e))?;
         let obstacles = load_obstacle_file(config.obstacle_file.as_ref())?;
+        let seabed = Some(&config.seabed);
+        vehicle_block::check_seabed_covers(seabed, &[config.start.position], block, "the start")?;
+        let centres: Vec<dcf::Vec2> = obstacles.iter().map(|o| o.obstacle.location()).collect();
+        vehicle_block::check_seabed_covers(seabed, &centres, block, "an obstacle")?;
         let geodesy =
             geodesy_about(Some(config.origin), block, mission)?.expect("an origin was given");
         Ok(Setup {
             config,
             vehicle,
+            depth_channel,
             obstacles,
             geodesy,
             warnings,
@@ -432,8 +456,9 @@ impl FrontSeatConfig {
             sample_time,
             dynamics,
             heading_gain: positive(block, "heading_gain", 1.0)?,
-            depth_time_constant: positive(block, "depth_time_constant", 5.0)?,
-            water_depth: positive(block, "water_depth", 30.0)?,
+            depth: vehicle_block::read_depth(block)?,
+            seabed: vehicle_block::read_seabed(block, mission)?
+                .unwrap_or(auv_sim::Seabed::Flat(DEFAULT_WATER_DEPTH)),
             mode,
             on_oms_timeout,
             obstacle_file: vehicle_block::obstacle_file(block, mission),
@@ -486,10 +511,11 @@ mod tests {
         assert_eq!(c.dynamics, d.dynamics);
         assert_eq!(c.sample_time, 0.1);
         assert_eq!(
-            (c.heading_gain, c.depth_time_constant, c.water_depth),
-            (d.heading_gain, d.depth_time_constant, d.water_depth)
+            (c.heading_gain, c.depth, c.seabed.clone()),
+            (d.heading_gain, d.depth, d.seabed.clone())
         );
-        assert_eq!((c.heading_gain, c.depth_time_constant), (1.0, 5.0));
+        assert_eq!((c.heading_gain, c.depth.time_constant), (1.0, 3.0));
+        assert_eq!(c.seabed, auv_sim::Seabed::Flat(30.0));
         assert_eq!(c.mode, "N");
         assert_eq!(c.on_oms_timeout, OnTimeout::Stop);
         assert_eq!(

@@ -1,7 +1,7 @@
 //! The front seat itself, as plain state: lines in, lines out, time passed in. No I/O.
 
-use auv_sim::{Disturbance, Vehicle, VehicleState, heading_control};
-use dcf::route::clearance;
+use auv_sim::trajectory::Vertical;
+use auv_sim::{Hit, SimVehicle, VehicleState, Water, heading_control};
 use dcf_moos::LabeledObstacle;
 use dcf_moos::nav::{compass_deg_to_paper, paper_to_compass_deg};
 use iver2::{
@@ -19,8 +19,8 @@ const MAX_CATCH_UP_STEPS: u64 = 100_000;
 /// The compass line's temperature \[°C\]: no water model, a constant.
 pub const TEMPERATURE_C: f64 = 20.0;
 
-/// Below this speed \[m/s\] the pitch is 0 (there is no flow to pitch into).
-const MIN_PITCH_SPEED: f64 = 0.05;
+/// The deepest an `$OMS` may send the vehicle \[m\]: the Iver 2's rated depth.
+pub const RATED_DEPTH: f64 = 100.0;
 
 /// Unreadable lines from the backseat logged one by one; after these, one in a hundred.
 const LOGGED_BAD_LINES: u64 = 5;
@@ -41,7 +41,7 @@ pub struct Helm {
     pub heading: f64,
     /// \[m/s\], within `[0, max_speed]`.
     pub speed: f64,
-    /// \[m\], positive down, within `[0, water_depth]`.
+    /// \[m\], positive down, within `[0, RATED_DEPTH]`.
     pub depth: f64,
     /// \[deg\].
     pub max_pitch_deg: f64,
@@ -53,8 +53,8 @@ pub struct Sample {
     /// The front seat's clock \[s\].
     pub t: f64,
     pub state: VehicleState,
-    /// \[m\], positive down.
-    pub depth: f64,
+    /// The vertical channel (depth, altitude, the commanded depth, pitch).
+    pub vertical: Vertical,
     /// \[m\], to the nearest obstacle (infinite without obstacles).
     pub clearance: f64,
 }
@@ -85,8 +85,10 @@ pub struct Counters {
     pub silenced: u64,
     pub garbled: u64,
     pub bad_checksums: u64,
-    /// Obstacles entered.
+    /// Obstacles (and the seabed) entered.
     pub collisions: u64,
+    /// GPS fixes taken at the surface.
+    pub gps_fixes: u64,
 }
 
 /// A point of the fault timeline.
@@ -104,14 +106,11 @@ enum Edge {
 #[derive(Debug, Clone)]
 pub struct FrontSeat {
     cfg: FrontSeatConfig,
-    vehicle: Vehicle,
+    /// The vehicle in its water (dynamics, depth loop, navigation's errors, collisions).
+    sim: SimVehicle,
+    water: Water,
     geodesy: Geodesy,
     obstacles: Vec<LabeledObstacle>,
-    geometry: Vec<dcf::Obstacle>,
-    inside: Vec<bool>,
-    state: VehicleState,
-    depth: f64,
-    depth_rate: f64,
     start: f64,
     steps: u64,
     /// Where the step count starts (moved forward by a jump of the clock).
@@ -129,8 +128,6 @@ pub struct FrontSeat {
     log: Vec<String>,
     samples: Vec<Sample>,
     no_latlon_logged: bool,
-    /// The water and the navigation's errors.
-    water: Disturbance,
 }
 
 impl FrontSeat {
@@ -138,13 +135,20 @@ impl FrontSeat {
     /// mode, without a command.
     pub fn new(setup: &Setup, now: f64) -> FrontSeat {
         let cfg = setup.config.clone();
-        let geometry: Vec<dcf::Obstacle> =
-            setup.obstacles.iter().map(|o| o.obstacle.clone()).collect();
-        let state = cfg.start.state();
-        let inside = geometry
-            .iter()
-            .map(|o| o.signed_distance(state.position) < 0.0)
-            .collect();
+        let water = Water {
+            obstacles: setup.obstacles.iter().map(|o| o.obstacle.clone()).collect(),
+            tops: setup.obstacles.iter().map(|o| o.top_depth).collect(),
+            seabed: Some(cfg.seabed.clone()),
+        };
+        let sim = SimVehicle::new(
+            setup.vehicle,
+            setup.depth_channel,
+            cfg.start.state(),
+            cfg.start.depth,
+            cfg.disturbance,
+            0,
+            &water,
+        );
         let mut timeline = Vec::new();
         for (i, f) in cfg.faults.iter().enumerate() {
             timeline.push((now + f.at, Edge::Begin(i)));
@@ -155,14 +159,10 @@ impl FrontSeat {
         // stable: a fault that ends when the next begins ends first
         timeline.sort_by(|a, b| a.0.total_cmp(&b.0));
         FrontSeat {
-            vehicle: setup.vehicle,
+            sim,
+            water,
             geodesy: setup.geodesy,
             obstacles: setup.obstacles.clone(),
-            geometry,
-            inside,
-            state,
-            depth: 0.0,
-            depth_rate: 0.0,
             start: now,
             steps: 0,
             step_origin: now,
@@ -178,7 +178,6 @@ impl FrontSeat {
             log: Vec::new(),
             samples: Vec::new(),
             no_latlon_logged: false,
-            water: Disturbance::new(cfg.disturbance, 0),
             cfg,
         }
     }
@@ -275,16 +274,13 @@ impl FrontSeat {
 
     /// The lines a `$OSD` asking for `requests` gets at `now`, undamaged (also in a silence).
     pub fn reports(&mut self, requests: &Osd, now: f64) -> Vec<String> {
-        let s = &self.state;
         // What the navigation says: the truth, or the truth with its errors (one draw for all
-        // the lines of one answer).
-        let (position, heading) = if self.cfg.disturbance.is_active() {
-            self.water.navigate(s.position, s.heading)
-        } else {
-            (s.position, s.heading)
-        };
+        // the lines of one answer): dead reckoning under water, GPS at the surface.
+        let nav = self.sim.navigate(&self.water);
+        let (position, heading) = (nav.position, nav.heading);
         let heading_deg = paper_to_compass_deg(heading);
-        let speed = s.surge.y;
+        let speed = self.sim.state.surge.y;
+        let depth = self.sim.vertical.depth;
         let latlon = self.geodesy.utm_to_latlon(position.x, position.y).ok();
         if latlon.is_none() && !self.no_latlon_logged {
             self.no_latlon_logged = true;
@@ -306,13 +302,14 @@ impl FrontSeat {
                     speed_mps: speed,
                     distance_to_next_waypoint: None,
                     error_code: String::new(),
-                    altimeter_m: (self.cfg.water_depth - self.depth).max(0.0),
+                    // no bottom in the altimeter's view: 0, as UVC sends it
+                    altimeter_m: nav.altitude.unwrap_or(0.0),
                     park_time: None,
                     magnetic_declination_deg: Some(0.0),
                     mission_name: self.mission.clone(),
                     remaining_mission_time: None,
                     true_heading_deg: heading_deg,
-                    depth_m: self.depth,
+                    depth_m: depth,
                     srp_active: Some(false),
                 }
                 .into(),
@@ -325,25 +322,32 @@ impl FrontSeat {
                     pitch_deg: self.pitch_deg(),
                     roll_deg: 0.0,
                     temperature_c: TEMPERATURE_C,
-                    depth_m: self.depth,
+                    depth_m: depth,
                 }
                 .into(),
             );
         }
         if let (true, Some((lat, lon))) = (requests.requests('G'), latlon) {
             let wall = now / self.cfg.time_warp;
+            // Under water the antenna has no sky: a void sentence with no position, as a GPS
+            // receiver sends it without a fix.
+            let fix = nav.gps;
             sentences.push(
                 Rmc {
                     talker: *b"GP",
                     time: UtcTime::from_seconds_of_day(wall),
-                    status: RmcStatus::Active,
-                    lat_deg: Some(lat),
-                    lon_deg: Some(lon),
-                    speed_mps: Some(speed),
-                    course_deg: Some(heading_deg),
+                    status: if fix {
+                        RmcStatus::Active
+                    } else {
+                        RmcStatus::Void
+                    },
+                    lat_deg: fix.then_some(lat),
+                    lon_deg: fix.then_some(lon),
+                    speed_mps: fix.then_some(speed),
+                    course_deg: fix.then_some(heading_deg),
                     date: utc_date(wall),
                     magnetic_variation_deg: None,
-                    mode_indicator: Some('A'),
+                    mode_indicator: Some(if fix { 'A' } else { 'N' }),
                     nav_status: None,
                 }
                 .into(),
@@ -365,12 +369,22 @@ impl FrontSeat {
     }
 
     pub fn state(&self) -> &VehicleState {
-        &self.state
+        &self.sim.state
     }
 
     /// \[m\], positive down.
     pub fn depth(&self) -> f64 {
-        self.depth
+        self.sim.vertical.depth
+    }
+
+    /// The true altitude \[m\] above the seabed or a rock's top below, if known.
+    pub fn altitude(&self) -> Option<f64> {
+        self.sim.altitude(&self.water)
+    }
+
+    /// Whether the GPS has a fix (at the surface).
+    pub fn has_gps(&self) -> bool {
+        self.sim.disturbance.has_fix()
     }
 
     /// The helm being followed: the last `$OMS`, or `None` (speed 0, no turn, rising).
@@ -402,19 +416,14 @@ impl FrontSeat {
         self.in_window(now, |k| matches!(k, FaultKind::DropLink { .. }))
     }
 
-    /// The pitch the compass reports \[deg\]: the flight-path angle of the depth change at
-    /// the present speed, nose down when diving, within the command's maximum pitch; 0 when
-    /// (nearly) stopped. Roll is always 0.
+    /// The pitch the compass reports \[deg, nose up positive\]: the depth loop's, nose down
+    /// when diving, within the command's maximum pitch; 0 when stopped. Roll is always 0.
     pub fn pitch_deg(&self) -> f64 {
-        let speed = self.state.surge.y;
-        if speed < MIN_PITCH_SPEED {
-            return 0.0;
-        }
         let max = self
             .helm
             .map_or(Oms::DEFAULT_MAX_PITCH_DEG, |h| h.max_pitch_deg)
             .abs();
-        (-(self.depth_rate / speed).atan().to_degrees()).clamp(-max, max)
+        self.sim.vertical.pitch.to_degrees().clamp(-max, max)
     }
 
     /// The log lines since the last call, each `[t=<s since start> s] <what happened>`.
@@ -504,7 +513,7 @@ impl FrontSeat {
         let helm = Helm {
             heading: compass_deg_to_paper(oms.heading_deg),
             speed: oms.speed_mps.clamp(0.0, v_max),
-            depth: oms.depth_m.clamp(0.0, self.cfg.water_depth),
+            depth: oms.depth_m.clamp(0.0, RATED_DEPTH),
             max_pitch_deg: oms.max_pitch_deg,
         };
         if self.helm.is_none() || self.deadline.is_none() {
@@ -583,41 +592,42 @@ impl FrontSeat {
             );
         }
         let w_max = self.cfg.dynamics.limits().w_max;
-        let (speed_cmd, yaw_rate_cmd, depth_cmd) = match self.helm {
+        let heading = self.sim.state.heading;
+        let (speed_cmd, yaw_rate_cmd, depth_cmd, max_pitch) = match self.helm {
             Some(h) => (
                 h.speed,
-                heading_control(self.cfg.heading_gain, h.heading, self.state.heading, w_max),
+                heading_control(self.cfg.heading_gain, h.heading, heading, w_max),
                 h.depth,
+                h.max_pitch_deg,
             ),
-            None => (0.0, 0.0, 0.0),
+            // no command: the thruster stops and the vehicle floats up
+            None => (0.0, 0.0, 0.0, Oms::DEFAULT_MAX_PITCH_DEG),
         };
-        self.state = if self.cfg.disturbance.is_active() {
-            self.water
-                .step(&self.vehicle, &self.state, speed_cmd, yaw_rate_cmd)
-        } else {
-            self.vehicle.step(&self.state, speed_cmd, yaw_rate_cmd)
-        };
-        // first-order lag, exact for a held command
-        let a = (-dt / self.cfg.depth_time_constant).exp();
-        let depth = depth_cmd + (self.depth - depth_cmd) * a;
-        self.depth_rate = (depth - self.depth) / dt;
-        self.depth = depth;
+        let events = self
+            .sim
+            .step(&self.water, speed_cmd, yaw_rate_cmd, depth_cmd, max_pitch);
         self.steps += 1;
-        let x = self.state.position;
-        for i in 0..self.geometry.len() {
-            let now_inside = self.geometry[i].signed_distance(x) < 0.0;
-            if now_inside && !self.inside[i] {
-                self.counters.collisions += 1;
-                let label = self.obstacles[i].label.clone();
-                self.log(t, format!("the vehicle entered obstacle {label}"));
-            }
-            self.inside[i] = now_inside;
+        if events.fix {
+            self.counters.gps_fixes += 1;
+        }
+        for hit in events.hits {
+            self.counters.collisions += 1;
+            let what = match hit {
+                Hit::Obstacle(i) => format!("entered obstacle {}", self.obstacles[i].label),
+                Hit::Seabed => format!("touched the seabed at {:.1} m", self.sim.vertical.depth),
+            };
+            self.log(t, format!("the vehicle {what}"));
         }
         self.samples.push(Sample {
             t,
-            state: self.state,
-            depth: self.depth,
-            clearance: clearance(x, &self.geometry),
+            state: self.sim.state,
+            vertical: Vertical {
+                depth: self.sim.vertical.depth,
+                altitude: self.sim.altitude(&self.water),
+                depth_cmd,
+                pitch: self.sim.vertical.pitch,
+            },
+            clearance: self.sim.clearance(&self.water),
         });
     }
 }

@@ -148,7 +148,7 @@ pub async fn serve(setup: Setup) -> Result<Counters, FrontSeatError> {
                 }
                 if let Some(w) = trajectory.as_mut() {
                     for s in fs.take_samples() {
-                        let _ = w.row(s.t, &s.state, s.clearance);
+                        let _ = w.row(s.t, &s.state, s.clearance, &s.vertical);
                     }
                     if now - last_flush >= 1.0 {
                         last_flush = now;
@@ -178,7 +178,7 @@ pub async fn serve(setup: Setup) -> Result<Counters, FrontSeatError> {
     link.close();
     if let Some(w) = trajectory.as_mut() {
         for s in fs.take_samples() {
-            let _ = w.row(s.t, &s.state, s.clearance);
+            let _ = w.row(s.t, &s.state, s.clearance, &s.vertical);
         }
         let _ = w.flush();
     }

@@ -206,7 +206,8 @@ fn answers_osd_on_the_pty_behind_the_symlink() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance")
+        Some(auv_sim::TrajectoryWriter::HEADER),
+        "the layout every simulator writes"
     );
     let row: Vec<f64> = lines
         .next()
@@ -214,9 +215,11 @@ fn answers_osd_on_the_pty_behind_the_symlink() {
         .split(',')
         .map(|v| v.parse().unwrap_or(f64::NAN))
         .collect();
-    assert_eq!(row.len(), 7);
+    assert_eq!(row.len(), 11);
     assert_eq!((row[1], row[2], row[3]), (100.0, 50.0, 90.0));
     assert_eq!(row[6], f64::INFINITY); // no obstacle file: no obstacle, as uSimAUV writes it
+    // at the surface, over the default flat 30 m, no depth commanded
+    assert_eq!((row[7], row[8], row[9]), (0.0, 30.0, 0.0));
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! The outcome of a bench mission, measured on the simulated truth: uSimAUV's trajectory file
-//! (`t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance`), the obstacle file and the way-points
-//! of the mission's pGuideDCF block. The measures are those of the batch simulator
-//! (reached, time, minimum clearance, path length), so bench and batch runs compare.
+//! (`t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance[,depth,altitude,depth_cmd,pitch_deg]`),
+//! the obstacle file and the way-points of the mission's pGuideDCF block. The measures are
+//! those of the batch simulator (reached, time, minimum clearance, path length), so bench and
+//! batch runs compare; under water also the depth tracking and the least altitude, and a
+//! depth profile beside the map.
 
 use std::path::{Path, PathBuf};
 
@@ -18,6 +20,12 @@ pub struct Row {
     pub p: Vec2,
     pub heading_deg: f64,
     pub speed: f64,
+    /// \[m, positive down\]; 0 in a file without the water column's columns.
+    pub depth: f64,
+    /// \[m\] above the seabed or a rock's top, where known.
+    pub altitude: Option<f64>,
+    /// \[m\]: the depth commanded, where the file has it.
+    pub depth_cmd: Option<f64>,
 }
 
 /// What the report needs from the mission file.
@@ -46,6 +54,18 @@ pub struct Summary {
     pub path_length: f64,
     pub max_speed: f64,
     pub rows: usize,
+    /// The depth tracking: |depth − commanded depth| over the rows from the first time the
+    /// vehicle came within 0.5 m of its command to the last one that commanded a depth below
+    /// the surface, its median and 99th percentile \[m\] (None: no dive).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth_error_p50: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth_error_p99: Option<f64>,
+    /// The deepest the vehicle went \[m\].
+    pub max_depth: f64,
+    /// The least altitude \[m\] (None: the seabed not known).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_altitude: Option<f64>,
 }
 
 /// A path of the mission's blocks: relative to the mission file's folder, with `..` folded
@@ -91,11 +111,9 @@ impl BenchSetup {
                 mission.path.display()
             )
         })?;
-        let waypoints = moos_lite::ivp::parse_pts(wp.value.trim_start_matches("pts=").trim())
+        let waypoints = dcf_moos::waypoints::parse_waypoints(&wp.value)
             .map_err(|e| anyhow::anyhow!("{}: waypoints: {e}", wp.at))?
-            .into_iter()
-            .map(|(x, y)| Vec2::new(x, y))
-            .collect();
+            .points;
         let heading = sim
             .get_str("start_pos")
             .and_then(|s| moos_lite::ivp::parse_kv(s).ok())
@@ -115,7 +133,8 @@ impl BenchSetup {
     }
 }
 
-/// Reads a trajectory file, skipping a final partial line (a killed writer).
+/// Reads a trajectory file, skipping a final partial line (a killed writer). The water
+/// column's columns are read by name where the file has them.
 pub fn read_trajectory(path: &Path) -> Result<Vec<Row>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
@@ -128,28 +147,63 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<Row>> {
             path.display()
         );
     }
+    let col = |name: &str| header.split(',').position(|h| h == name);
+    let (c_depth, c_alt, c_cmd) = (col("depth"), col("altitude"), col("depth_cmd"));
+    let n_lines = text.lines().count();
     for (i, line) in lines.enumerate() {
         let f: Vec<f64> = line
             .split(',')
             .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
             .collect();
         if f.len() < 5 || f[..5].iter().any(|v| !v.is_finite()) {
-            if i + 2 == text.lines().count() {
+            if i + 2 == n_lines {
                 break; // the last line, cut by a kill
             }
             bail!("{}:{}: malformed row `{line}`", path.display(), i + 2);
         }
+        let at = |c: Option<usize>| c.and_then(|c| f.get(c).copied()).filter(|v| v.is_finite());
         rows.push(Row {
             t: f[0],
             p: Vec2::new(f[1], f[2]),
             heading_deg: f[3],
             speed: f[4],
+            depth: at(c_depth).unwrap_or(0.0),
+            altitude: at(c_alt),
+            depth_cmd: at(c_cmd),
         });
     }
     if rows.is_empty() {
         bail!("{}: no rows", path.display());
     }
     Ok(rows)
+}
+
+/// The `q`-quantile of `v` (sorted in place), nearest rank.
+fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let k = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    Some(v[k])
+}
+
+/// The depth errors of a run's holding rows ([`Summary::depth_error_p50`]).
+fn depth_errors(rows: &[Row]) -> Vec<f64> {
+    let first = rows.iter().position(|r| {
+        r.depth_cmd
+            .is_some_and(|c| c > 0.0 && (r.depth - c).abs() <= 0.5)
+    });
+    let last = rows
+        .iter()
+        .rposition(|r| r.depth_cmd.is_some_and(|c| c > 0.0));
+    match (first, last) {
+        (Some(a), Some(b)) if a <= b => rows[a..=b]
+            .iter()
+            .filter_map(|r| r.depth_cmd.map(|c| (r.depth - c).abs()))
+            .collect(),
+        _ => Vec::new(),
+    }
 }
 
 /// The measures of a run.
@@ -166,7 +220,8 @@ pub fn summarise(name: &str, setup: &BenchSetup, rows: &[Row]) -> Summary {
         }
         max_speed = max_speed.max(r.speed);
         for o in &setup.obstacles {
-            min_clear = min_clear.min(o.obstacle.signed_distance(r.p));
+            let h = o.obstacle.signed_distance(r.p);
+            min_clear = min_clear.min(dcf::column::column_clearance(h, o.top_depth, r.depth));
         }
         if next < setup.waypoints.len()
             && (r.p - setup.waypoints[next]).norm() <= setup.capture_radius
@@ -179,6 +234,11 @@ pub fn summarise(name: &str, setup: &BenchSetup, rows: &[Row]) -> Summary {
     }
     let min_clearance = min_clear.is_finite().then_some(min_clear);
     let t_move = rows.iter().find(|r| r.speed > 0.01).map(|r| r.t - t0);
+    let mut errors = depth_errors(rows);
+    let min_altitude = rows
+        .iter()
+        .filter_map(|r| r.altitude)
+        .fold(None, |m: Option<f64>, a| Some(m.map_or(a, |m| m.min(a))));
     Summary {
         mission: name.to_string(),
         reached: next == setup.waypoints.len(),
@@ -187,11 +247,15 @@ pub fn summarise(name: &str, setup: &BenchSetup, rows: &[Row]) -> Summary {
         t_reach,
         t_move,
         duration: rows[rows.len() - 1].t - t0,
-        collided: min_clearance.is_some_and(|c| c < 0.0),
+        collided: min_clearance.is_some_and(|c| c < 0.0) || min_altitude.is_some_and(|a| a <= 0.0),
         min_clearance,
         path_length: length,
         max_speed,
         rows: rows.len(),
+        depth_error_p50: quantile(&mut errors, 0.5),
+        depth_error_p99: quantile(&mut errors, 0.99),
+        max_depth: rows.iter().map(|r| r.depth).fold(0.0, f64::max),
+        min_altitude,
     }
 }
 
@@ -207,6 +271,7 @@ fn scenario(setup: &BenchSetup, rows: &[Row], title: &str) -> dcf_sim::scenario:
             .map(|o| dcf_sim::scenario::ObstacleSpec {
                 obstacle: o.obstacle.clone(),
                 label: Some(o.label.clone()),
+                top_depth: o.top_depth,
             })
             .collect(),
         vehicles: vec![dcf_sim::scenario::VehicleSpec {
@@ -214,9 +279,12 @@ fn scenario(setup: &BenchSetup, rows: &[Row], title: &str) -> dcf_sim::scenario:
             start: rows[0].p,
             heading_deg: setup.start_heading_deg,
             waypoints: setup.waypoints.clone(),
+            depth_goal: None,
+            start_depth: 0.0,
         }],
         settings: Vec::new(),
         sweep: None,
+        seabed: None,
     }
 }
 
@@ -348,11 +416,15 @@ pub fn read_sim_trajectory(path: &Path) -> Result<Vec<(String, Vec<Row>)>> {
         if run != 0.0 {
             continue;
         }
+        // the water column's columns, where dcf-sim wrote them (depth, altitude, depth_cmd)
         let row = Row {
             t,
             p: Vec2::new(x, y),
             heading_deg: h,
             speed: v,
+            depth: num(8).unwrap_or(0.0),
+            altitude: num(9),
+            depth_cmd: num(10),
         };
         match out.iter_mut().find(|(n, _)| n == f[1]) {
             Some((_, rows)) => rows.push(row),
@@ -377,6 +449,8 @@ fn fleet_scenario(
             start: rows[0].p,
             heading_deg: setup.start_heading_deg,
             waypoints: setup.waypoints.clone(),
+            depth_goal: None,
+            start_depth: 0.0,
         })
         .collect();
     scn
@@ -421,6 +495,33 @@ pub fn plot_fleet(
     dcf_sim::plot::plot_png_with(&scn, &paths, title, legend, png)
 }
 
+/// Whether a run went below the surface (its depth profile is worth drawing).
+pub fn dived(rows: &[Row]) -> bool {
+    rows.iter().any(|r| r.depth > 0.05)
+}
+
+/// The depth profile of a run: depth, command and seabed against time, with the tops of the
+/// rocks it passed over or within 3 m of.
+pub fn depth_profile(setup: &BenchSetup, rows: &[Row]) -> dcf_sim::depth_plot::DepthProfile {
+    let t0 = rows[0].t;
+    let samples: Vec<(f64, Vec2)> = rows.iter().map(|r| (r.t - t0, r.p)).collect();
+    let rocks: Vec<(String, &dcf::Obstacle, f64)> = setup
+        .obstacles
+        .iter()
+        .filter_map(|o| o.top_depth.map(|t| (o.label.clone(), &o.obstacle, t)))
+        .collect();
+    dcf_sim::depth_plot::DepthProfile {
+        t: samples.iter().map(|s| s.0).collect(),
+        depth: rows.iter().map(|r| r.depth).collect(),
+        depth_cmd: rows.iter().map(|r| r.depth_cmd).collect(),
+        seabed: rows
+            .iter()
+            .map(|r| r.altitude.map(|a| r.depth + a))
+            .collect(),
+        tops: dcf_sim::depth_plot::passed_tops(&samples, &rocks, 3.0),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -446,6 +547,9 @@ mod tests {
                 p: Vec2::new(x, 0.0),
                 heading_deg: 90.0,
                 speed: 1.0,
+                depth: 0.0,
+                altitude: None,
+                depth_cmd: None,
             })
             .collect()
     }

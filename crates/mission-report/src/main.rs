@@ -199,6 +199,24 @@ fn run(args: Args) -> Result<bool> {
     std::fs::write(&svg, plot(&setup, &rows, &title))?;
     let png = out.join("path.png");
     mission_report::plot_png(&setup, &rows, &png)?;
+    let depth_plot = if mission_report::dived(&rows) {
+        let profile = mission_report::depth_profile(&setup, &rows);
+        let title = format!(
+            "{name}: depth to {:.1} m, least altitude {}",
+            s.max_depth,
+            s.min_altitude
+                .map_or("unknown".into(), |a| format!("{a:.2} m"))
+        );
+        let (dsvg, dpng) = (out.join("depth.svg"), out.join("depth.png"));
+        std::fs::write(
+            &dsvg,
+            dcf_sim::depth_plot::depth_profile_svg(&profile, &title),
+        )?;
+        dcf_sim::depth_plot::depth_profile_png(&profile, &title, &dpng)?;
+        Some((dsvg, dpng))
+    } else {
+        None
+    };
     println!("mission   {name}");
     println!(
         "reached   {} ({} of {} way-points)",
@@ -223,8 +241,21 @@ fn run(args: Args) -> Result<bool> {
         "path      {:.1} m, max speed {:.2} m/s, {} samples over {:.1} s",
         s.path_length, s.max_speed, s.rows, s.duration
     );
+    if s.max_depth > 0.05 {
+        let m = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.2} m"));
+        println!(
+            "depth     to {:.1} m; tracking error p50 {}, p99 {}; least altitude {}",
+            s.max_depth,
+            m(s.depth_error_p50),
+            m(s.depth_error_p99),
+            m(s.min_altitude)
+        );
+    }
     println!("summary   {}", json.display());
     println!("plot      {} (and {})", svg.display(), png.display());
+    if let Some((dsvg, dpng)) = depth_plot {
+        println!("profile   {} (and {})", dsvg.display(), dpng.display());
+    }
     Ok(s.reached && !s.collided)
 }
 

@@ -1,8 +1,8 @@
 //! pGuideDCF's configuration block -> [`dcf::GuidanceParams`] and the app's own settings.
 
 use dcf::frames::{KNOT, deg_to_rad};
-use dcf::{GuidanceParams, Occlusion, Profile, SpeedCmd, Vec2, YawLaw};
-use moos_lite::ivp::parse_pts;
+use dcf::{DepthLimits, GuidanceParams, Occlusion, Profile, SpeedCmd, YawLaw};
+pub use dcf_moos::waypoints::{Waypoints, parse_waypoints};
 use moos_lite::mission::{Block, MissionError};
 
 pub const KEYS: &[&str] = &[
@@ -62,12 +62,22 @@ pub const KEYS: &[&str] = &[
     "heading_filter_gain",
     "margin_sigmas",
     "steerage_speed",
+    "depth_band",
+    "depth_margin",
+    "max_depth",
+    "min_altitude",
+    "seabed_filter",
+    "depth_rate_limit",
+    "depth_lead_time",
+    "surface_depth",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
 {
   AppTick   = 10                  // Hz of MOOS time; the guidance sample time T is 1/AppTick
-  waypoints = pts={20,0:40,10}    // m, x east, y north; DCF_WAYPOINTS replaces them
+  waypoints = pts={20,0:40,10}    // m, x east, y north; DCF_WAYPOINTS replaces them. Depth: a list-wide
+                                  //   depth=5 or altitude=3 (m), or a depth per vertex as its z
+                                  //   (pts={20,0,5:40,10,8}); without any the depth is left to the front seat
   profile   = robust              // robust (default) | paper (the paper's law, as printed but eq 8's sign)
   active_at_start = false         // true: guide at once; else wait for DEPLOY=true or DCF_ACTIVE=true
   resume    = true                // on start, continue from the DCF_WPT_INDEX on the bus
@@ -148,6 +158,20 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   steerage_speed = 0              // m/s: the least speed the vehicle turns at (fins or a rudder turn it only while it makes
                                   //   way); the law does not slow below it to turn. 0: it turns on the spot, as the paper's
                                   //   model does. Beside uSimMarineV22: 1.5 (mission/usimmarine.moos)
+
+  // The water column (docs/water-column.md)
+  depth_band     = true           // only obstacles whose top_depth reaches the vehicle's depth band count in the
+                                  //   horizontal field (a rock deeper than the band is passed over); false: every rock
+                                  //   is full height
+  depth_margin   = 1.0            // m: the band reaches this far above and below the vehicle's depth and its target
+  max_depth      = 100            // m: DESIRED_DEPTH never deeper (the Iver 2's rated depth)
+  min_altitude   = 2.0            // m: DESIRED_DEPTH never closer to the seabed (from NAV_ALTITUDE as measured)
+  seabed_filter  = 2.0            // s: altitude mode's low-pass of the seabed under the vehicle (depth + altitude)
+  depth_rate_limit = 0.5          // m/s: the fastest altitude mode's depth target moves
+  depth_lead_time = 3.0           // s: altitude mode leads the seabed's change by this (the front seat's depth
+                                  //   loop lags a moving command by about its time constant)
+  surface_depth  = 0.5            // m: after the last way-point of a list with a depth the vehicle surfaces, and
+                                  //   DCF_COMPLETE=true comes once NAV_DEPTH is shallower than this
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -157,13 +181,15 @@ Subscribes:
   NAV_HEADING        double  deg     compass heading (0 = north, clockwise)
   NAV_SPEED          double  m/s     surge speed
   NAV_YAW_RATE       double  deg/s   clockwise positive (estimated from NAV_HEADING when absent)
+  NAV_DEPTH          double  m       positive down (the depth band; the depth goal's start)
+  NAV_ALTITUDE       double  m       above the seabed (altitude mode; min_altitude)
   SONAR_CONTACT      string          x=,y=,radius=,label=[,expires=]  or  pts={x,y:..},label=[,expires=]
   GIVEN_OBSTACLE     string          an XYPolygon (or circle) known in advance, kept until replaced; the robust
                                      profile plans its way through them (plan_route = true)
   NODE_REPORT        string          NAME=,X=,Y=,SPD=,HDG=,... another vehicle: a circle of agent_radius that
                                      grows by peer_max_speed x the report's age, swept along its course
                                      relative to this vehicle for peer_lead_time (docs/fleet.md)
-  DCF_WAYPOINTS      string          pts={x,y:x,y:...}: replaces the way-point list
+  DCF_WAYPOINTS      string          pts={x,y:x,y:...}[,depth=D | ,altitude=A]: replaces the way-point list
   DEPLOY, DCF_ACTIVE string/double   true/false: start or stop guiding
   DCF_WPT_INDEX      double          read once at start to resume (resume = true)
 
@@ -172,9 +198,12 @@ Publishes:
   DESIRED_YAWRATE    double  deg/s   yaw-rate command, clockwise positive
   DESIRED_HEADING    double  deg     compass heading for pMarinePID / the Iver 2 front seat / uSimAUV's heading loop:
                                      heading + DESIRED_YAWRATE / heading_loop_gain (0: phi_c itself)
+  DESIRED_DEPTH      double  m       the leg's depth, or seabed - altitude (filtered, rate-limited), within
+                                     [0, max_depth] and min_altitude off the seabed (only when the list has a depth)
   DCF_WPT_INDEX      double          index of the active way-point
   DCF_STATUS         string          state=,wpt=,of=,dist=,speed_cmd=,contacts=,escaping=,profile=
-  DCF_COMPLETE       string          "true" once the last way-point is reached
+  DCF_COMPLETE       string          "true" once the last way-point is reached (and, with a depth, the vehicle
+                                     is back at the surface)
   VIEW_POINT         string          the active way-point, for pMarineViewer
   VIEW_SEGLIST       string          the way-point list (label <name>_wpts), and the route planned through the
                                      given obstacles to the active way-point (label <name>_route), for pMarineViewer
@@ -189,7 +218,7 @@ Publishes:
 pub struct GuideConfig {
     pub params: GuidanceParams,
     pub profile: Profile,
-    pub waypoints: Vec<Vec2>,
+    pub waypoints: Waypoints,
     pub active_at_start: bool,
     pub resume: bool,
     pub vehicle_name: Option<String>,
@@ -215,8 +244,17 @@ pub struct GuideConfig {
     pub heading_loop_gain: f64,
     /// Plan the way to each way-point through the GIVEN_OBSTACLEs (dcf::Guidance::set_map).
     pub plan_route: bool,
-    /// The `given_obstacle` lines: label (`given_K` for the K-th line without one) and obstacle.
-    pub given: Vec<(String, dcf::Obstacle)>,
+    /// The `given_obstacle` lines: label (`given_K` for the K-th line without one), obstacle
+    /// and its top depth.
+    pub given: Vec<(String, dcf::Obstacle, Option<f64>)>,
+    /// Only obstacles reaching the vehicle's depth band count (false: every rock full height).
+    pub depth_band: bool,
+    /// \[m\]: the band's margin either way.
+    pub depth_margin: f64,
+    /// The depth command's limits and smoothing.
+    pub depth_limits: DepthLimits,
+    /// \[m\]: shallower than this the vehicle is at the surface (DCF_COMPLETE after a dive).
+    pub surface_depth: f64,
 }
 
 fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
@@ -247,20 +285,6 @@ fn choice<T: Copy>(
                 )
             }),
     }
-}
-
-/// Reads `pts={x,y:...}` into way-points.
-pub fn parse_waypoints(s: &str) -> Result<Vec<Vec2>, String> {
-    let s = s.trim();
-    let pts_spec = match s.split_once('=') {
-        Some((k, v)) if k.trim().eq_ignore_ascii_case("pts") => v,
-        _ => s,
-    };
-    let pts = parse_pts(pts_spec).map_err(|e| e.to_string())?;
-    if pts.is_empty() {
-        return Err("no way-points".into());
-    }
-    Ok(pts.into_iter().map(|(x, y)| Vec2::new(x, y)).collect())
 }
 
 impl GuideConfig {
@@ -389,10 +413,9 @@ impl GuideConfig {
             });
         }
         let waypoints = match block.get("waypoints") {
-            None => Vec::new(),
-            Some(e) => {
-                parse_waypoints(&e.value).map_err(|why| e.bad_value("pts={x,y:x,y:...}", &why))?
-            }
+            None => Waypoints::default(),
+            Some(e) => parse_waypoints(&e.value)
+                .map_err(|why| e.bad_value("pts={x,y:x,y:...}[, depth=D | altitude=A]", &why))?,
         };
         let mut given = Vec::new();
         for (k, e) in block.all("given_obstacle").enumerate() {
@@ -402,7 +425,11 @@ impl GuideConfig {
                     &why.to_string(),
                 )
             })?;
-            given.push((c.label.unwrap_or_else(|| format!("given_{k}")), c.obstacle));
+            given.push((
+                c.label.unwrap_or_else(|| format!("given_{k}")),
+                c.obstacle,
+                c.top_depth,
+            ));
         }
         Ok(GuideConfig {
             params: p,
@@ -421,6 +448,19 @@ impl GuideConfig {
             heading_loop_gain: nonneg(block, "heading_loop_gain", 1.0)?,
             plan_route: block.get_bool("plan_route")?.unwrap_or(true),
             given,
+            depth_band: block.get_bool("depth_band")?.unwrap_or(true),
+            depth_margin: nonneg(block, "depth_margin", 1.0)?,
+            depth_limits: {
+                let d = DepthLimits::default();
+                DepthLimits {
+                    max_depth: positive(block, "max_depth", d.max_depth)?,
+                    min_altitude: nonneg(block, "min_altitude", d.min_altitude)?,
+                    seabed_filter: positive(block, "seabed_filter", d.seabed_filter)?,
+                    rate_limit: positive(block, "depth_rate_limit", d.rate_limit)?,
+                    lead_time: nonneg(block, "depth_lead_time", d.lead_time)?,
+                }
+            },
+            surface_depth: positive(block, "surface_depth", 0.5)?,
         })
     }
 }
@@ -428,6 +468,7 @@ impl GuideConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dcf::Vec2;
     use moos_lite::mission::Mission;
 
     fn cfg(body: &str) -> Result<GuideConfig, MissionError> {
@@ -445,9 +486,10 @@ mod tests {
         assert_eq!(c.profile, Profile::Robust);
         assert_eq!(c.params.dt, 0.1);
         assert_eq!(
-            c.waypoints,
+            c.waypoints.points,
             vec![Vec2::new(10.0, 0.0), Vec2::new(20.0, 5.0)]
         );
+        assert!(!c.waypoints.has_depth());
         let c = cfg("profile = paper\na_s = 5\nyaw_law = literal\nmax_speed = 2").unwrap();
         assert_eq!(c.params.law, dcf::Law::Paper);
         assert_eq!(c.params.a_s, 5.0);
@@ -481,13 +523,5 @@ mod tests {
             let s = cfg(body).unwrap_err().to_string();
             assert!(s.contains("g.moos:3") && s.contains(key), "{body}: {s}");
         }
-    }
-
-    #[test]
-    fn waypoint_strings() {
-        assert_eq!(parse_waypoints("pts={1,2:3,4}").unwrap().len(), 2);
-        assert_eq!(parse_waypoints("{1,2}").unwrap(), vec![Vec2::new(1.0, 2.0)]);
-        assert!(parse_waypoints("pts={}").is_err());
-        assert!(parse_waypoints("pts={1,inf}").is_err());
     }
 }

@@ -2,8 +2,11 @@
 
 use std::collections::BTreeMap;
 
+use dcf::column::reaches;
 use dcf::frames::{heading_vector, wrap};
-use dcf::{Command, Guidance, MeasuredState, Obstacle, Sensor, Vec2};
+use dcf::{
+    Command, DepthBand, DepthCommander, DepthGoal, Guidance, MeasuredState, Obstacle, Sensor, Vec2,
+};
 use dcf_moos::nav::{
     compass_deg_to_paper, compass_deg_to_paper_near, compass_rate_deg_s_to_paper,
     paper_rate_to_compass_deg_s, paper_to_compass_deg,
@@ -13,12 +16,14 @@ use moos_lite::app::AppContext;
 use moos_lite::ivp::{KvError, NodeReport, XYPoint, XYSegList};
 use moos_lite::wire::{DataType, Message};
 
-use crate::config::{GuideConfig, parse_waypoints};
+use crate::config::{GuideConfig, Waypoints, parse_waypoints};
 
 /// Positions beyond this many metres from the origin are absurd input.
 const MAX_ABS_POSITION: f64 = dcf_moos::contact::MAX_EXTENT;
 const MAX_ABS_SPEED: f64 = 50.0;
 const MAX_ABS_YAW_RATE_DEG: f64 = 720.0;
+/// Depths and altitudes beyond this are absurd input \[m\]: deeper than any sea.
+const MAX_ABS_DEPTH: f64 = 11_000.0;
 /// What pGuideDCF subscribes to at every connection (DCF_WPT_INDEX only while resuming).
 pub const SUBSCRIPTIONS: &[&str] = &[
     "NAV_X",
@@ -26,6 +31,8 @@ pub const SUBSCRIPTIONS: &[&str] = &[
     "NAV_HEADING",
     "NAV_SPEED",
     "NAV_YAW_RATE",
+    "NAV_DEPTH",
+    "NAV_ALTITUDE",
     "SONAR_CONTACT",
     "GIVEN_OBSTACLE",
     "NODE_REPORT",
@@ -159,6 +166,8 @@ struct Nav {
     heading_deg: Option<Sample>,
     speed: Option<Sample>,
     yaw_rate_deg: Option<Sample>,
+    depth: Option<Sample>,
+    altitude: Option<Sample>,
 }
 
 /// What the guidance is doing, for DCF_STATUS and the AppCast.
@@ -172,6 +181,8 @@ pub enum GuideState {
     /// `comms_timeout` set and no other vehicle heard for that long (or yet): speed 0.
     NoComms,
     Running,
+    /// The last way-point reached: speed 0 and depth 0 until the vehicle is at the surface.
+    Surfacing,
     Complete,
 }
 
@@ -185,6 +196,7 @@ impl GuideState {
             GuideState::StaleNav => "stale_nav",
             GuideState::NoComms => "no_comms",
             GuideState::Running => "running",
+            GuideState::Surfacing => "surfacing",
             GuideState::Complete => "complete",
         }
     }
@@ -194,7 +206,7 @@ impl GuideState {
 pub struct GuideCore {
     cfg: GuideConfig,
     own_name: String,
-    waypoints: Vec<Vec2>,
+    waypoints: Waypoints,
     /// Index in `waypoints` of the guidance's first way-point (after a resume).
     offset: usize,
     guidance: Option<Guidance>,
@@ -207,12 +219,20 @@ pub struct GuideCore {
     /// samples, which ticks keep only on average.
     last_step: Option<f64>,
     accel: f64,
-    contacts: BTreeMap<String, (Obstacle, f64)>,
-    given: BTreeMap<String, Obstacle>,
+    /// Sonar contacts: the obstacle, its top depth, when it expires.
+    contacts: BTreeMap<String, (Obstacle, Option<f64>, f64)>,
+    /// Given obstacles: the obstacle and its top depth.
+    given: BTreeMap<String, (Obstacle, Option<f64>)>,
     /// The map the route is planned through: every given obstacle (GIVEN_OBSTACLE without
     /// `expires=`, or a `given_obstacle` line), kept when a contact of the same label replaces it
     /// among the obstacles sensed, until a GIVEN_OBSTACLE of that label replaces it.
-    map: BTreeMap<String, Obstacle>,
+    map: BTreeMap<String, (Obstacle, Option<f64>)>,
+    /// The depth band the route's map was last filtered for.
+    map_band: Option<DepthBand>,
+    /// The depth command (a list with a depth).
+    depth: DepthCommander,
+    /// The last DESIRED_DEPTH posted.
+    depth_cmd: Option<f64>,
     /// The map changed since the guidance's map was set.
     map_dirty: bool,
     /// When the guidance's map was last set (MOOS time).
@@ -250,8 +270,13 @@ fn stop_heading(nav: &Nav) -> f64 {
 impl GuideCore {
     pub fn new(cfg: GuideConfig, own_name: String, now: f64) -> GuideCore {
         let resume_deadline = cfg.resume.then_some(now + RESUME_WAIT);
-        let given: BTreeMap<String, Obstacle> = cfg.given.iter().cloned().collect();
+        let given: BTreeMap<String, (Obstacle, Option<f64>)> = cfg
+            .given
+            .iter()
+            .map(|(l, o, t)| (l.clone(), (o.clone(), *t)))
+            .collect();
         let map = given.clone();
+        let depth_limits = cfg.depth_limits;
         GuideCore {
             waypoints: cfg.waypoints.clone(),
             active: cfg.active_at_start,
@@ -269,6 +294,9 @@ impl GuideCore {
             contacts: BTreeMap::new(),
             given,
             map,
+            map_band: None,
+            depth: DepthCommander::new(depth_limits),
+            depth_cmd: None,
             map_dirty: false,
             map_set_at: f64::NEG_INFINITY,
             published_route: Vec::new(),
@@ -305,7 +333,30 @@ impl GuideCore {
     }
 
     pub fn waypoints(&self) -> &[Vec2] {
-        &self.waypoints
+        &self.waypoints.points
+    }
+
+    /// The leg's depth goal (of the active way-point; the last one's once done), if the list
+    /// has a depth.
+    pub fn depth_goal(&self) -> Option<DepthGoal> {
+        let i = self
+            .active_index()
+            .min(self.waypoints.len().saturating_sub(1));
+        self.waypoints.goals.get(i).copied().flatten()
+    }
+
+    /// The last DESIRED_DEPTH, the seabed under the vehicle as the depth command sees it, and
+    /// the clamps of its limits.
+    pub fn depth_command(&self) -> (Option<f64>, Option<f64>, dcf::depth_command::DepthClamps) {
+        (self.depth_cmd, self.depth.seabed(), self.depth.clamps)
+    }
+
+    /// The navigated depth and altitude, as last heard.
+    pub fn nav_depth(&self) -> (Option<f64>, Option<f64>) {
+        (
+            self.nav.depth.map(|s| s.value),
+            self.nav.altitude.map(|s| s.value),
+        )
     }
 
     /// Index of the active way-point in the full list (== len once complete).
@@ -426,6 +477,16 @@ impl GuideCore {
                     self.nav.yaw_rate_deg = sample(v)
                 }
             }
+            b"NAV_DEPTH" => {
+                if let Some(v) = Self::number(ctx, m, MAX_ABS_DEPTH) {
+                    self.nav.depth = sample(v)
+                }
+            }
+            b"NAV_ALTITUDE" => {
+                if let Some(v) = Self::number(ctx, m, MAX_ABS_DEPTH) {
+                    self.nav.altitude = sample(v)
+                }
+            }
             b"SONAR_CONTACT" | b"GIVEN_OBSTACLE" => {
                 let given = m.key.as_ref() == b"GIVEN_OBSTACLE";
                 if m.is_double() {
@@ -454,11 +515,12 @@ impl GuideCore {
                                 ));
                                 return;
                             }
-                            if self.map.get(&label) != Some(&c.obstacle) {
-                                self.map.insert(label.clone(), c.obstacle.clone());
+                            let entry = (c.obstacle, c.top_depth);
+                            if self.map.get(&label) != Some(&entry) {
+                                self.map.insert(label.clone(), entry.clone());
                                 self.map_dirty = true;
                             }
-                            self.given.insert(label, c.obstacle);
+                            self.given.insert(label, entry);
                         } else {
                             if full(self.contacts.len(), self.contacts.contains_key(&label)) {
                                 ctx.run_warning(format!(
@@ -468,7 +530,8 @@ impl GuideCore {
                             }
                             let expires = c.expires.unwrap_or(now + self.cfg.contact_timeout);
                             self.given.remove(&label);
-                            self.contacts.insert(label, (c.obstacle, expires));
+                            self.contacts
+                                .insert(label, (c.obstacle, c.top_depth, expires));
                         }
                     }
                     Err(e) => ctx.run_warning(format!("bad {}: {e}", m.key_str())),
@@ -510,7 +573,8 @@ impl GuideCore {
                     "DCF_WAYPOINTS rejected: more than {MAX_WAYPOINTS} way-points"
                 )),
                 Ok(w)
-                    if w.iter()
+                    if w.points
+                        .iter()
                         .any(|p| p.x.abs() > MAX_ABS_POSITION || p.y.abs() > MAX_ABS_POSITION) =>
                 {
                     ctx.run_warning(format!(
@@ -524,7 +588,8 @@ impl GuideCore {
                     self.guidance = None;
                     self.seglist_dirty = true;
                     self.published_wpt = None;
-                    if self.state == GuideState::Complete {
+                    self.map_band = None;
+                    if matches!(self.state, GuideState::Complete | GuideState::Surfacing) {
                         self.state = GuideState::Idle;
                     }
                 }
@@ -573,7 +638,34 @@ impl GuideCore {
             ctx.notify("DESIRED_SPEED", 0.0);
             ctx.notify("DESIRED_YAWRATE", 0.0);
             ctx.notify("DESIRED_HEADING", stop_heading(&self.nav));
+            if self.waypoints.has_depth() {
+                // stopped, the vehicle floats up: the depth command says the same
+                ctx.notify("DESIRED_DEPTH", 0.0);
+                self.depth_cmd = Some(0.0);
+            }
             self.stop_published = true;
+        }
+    }
+
+    /// The vertical channel of this tick: the leg's goal through the depth command, posted as
+    /// DESIRED_DEPTH when the list has a depth; the depth the band is taken about.
+    fn depth_step(&mut self, ctx: &mut AppContext, elapsed: f64) -> (f64, f64) {
+        let now = ctx.moos_time();
+        let fresh = |s: Option<Sample>| {
+            s.filter(|s| now - s.time <= self.cfg.stale_nav_timeout)
+                .map(|s| s.value)
+        };
+        let depth = fresh(self.nav.depth);
+        let altitude = fresh(self.nav.altitude);
+        let here = depth.unwrap_or(0.0);
+        match self.depth_goal() {
+            Some(goal) => {
+                let cmd = self.depth.step(goal, depth, altitude, elapsed);
+                ctx.notify("DESIRED_DEPTH", cmd);
+                self.depth_cmd = Some(cmd);
+                (here, cmd)
+            }
+            None => (here, here),
         }
     }
 
@@ -651,7 +743,7 @@ impl GuideCore {
         }
         if self.seglist_dirty && !self.waypoints.is_empty() {
             let seg = XYSegList {
-                pts: self.waypoints.iter().map(|w| (w.x, w.y)).collect(),
+                pts: self.waypoints.points.iter().map(|w| (w.x, w.y)).collect(),
                 label: Some(format!("{}_wpts", self.own_name)),
                 extras: vec![],
             };
@@ -662,7 +754,7 @@ impl GuideCore {
         if self.published_wpt != Some(i) {
             self.published_wpt = Some(i);
             ctx.notify("DCF_WPT_INDEX", i as f64);
-            if let Some(w) = self.waypoints.get(i) {
+            if let Some(w) = self.waypoints.points.get(i) {
                 let p = XYPoint {
                     x: w.x,
                     y: w.y,
@@ -763,6 +855,17 @@ impl GuideCore {
         (0..=n).map(move |k| p + lead * (k as f64 / n.max(1) as f64))
     }
 
+    /// The list done (at the surface, after a dive): stopped, DCF_COMPLETE.
+    fn complete(&mut self, ctx: &mut AppContext) {
+        self.set_state(ctx, GuideState::Complete);
+        self.publish_stop(ctx, true);
+        self.publish_views(ctx);
+        ctx.notify("DCF_COMPLETE", "true");
+        ctx.event("all way-points reached");
+        self.last_status = f64::NEG_INFINITY;
+        self.publish_status(ctx, None);
+    }
+
     /// One guidance sample.
     pub fn tick(&mut self, ctx: &mut AppContext) {
         let now = ctx.moos_time();
@@ -777,7 +880,7 @@ impl GuideCore {
             };
             ctx.notify(TICK_VAR, mark.to_string());
         }
-        self.contacts.retain(|_, (_, exp)| *exp >= now);
+        self.contacts.retain(|_, (_, _, exp)| *exp >= now);
         // Without the fleet rule (comms_timeout = 0) an unheard vehicle is forgotten after
         // node_report_timeout; with it, its region is kept until it is heard again.
         if self.cfg.comms_timeout == 0.0 {
@@ -801,6 +904,20 @@ impl GuideCore {
         self.publish_views(ctx);
         if self.state == GuideState::Complete {
             self.publish_status(ctx, None);
+            return;
+        }
+        if self.state == GuideState::Surfacing {
+            // the last way-point reached after a dive: stopped, the vehicle floats up
+            self.publish_stop(ctx, true);
+            let at_surface = self
+                .nav
+                .depth
+                .is_none_or(|d| d.value < self.cfg.surface_depth);
+            if at_surface {
+                self.complete(ctx);
+            } else {
+                self.publish_status(ctx, None);
+            }
             return;
         }
         if !self.active {
@@ -860,7 +977,7 @@ impl GuideCore {
         if self.guidance.is_none() {
             match Guidance::new(
                 self.cfg.params,
-                self.waypoints[self.offset..].to_vec(),
+                self.waypoints.points[self.offset..].to_vec(),
                 state.heading,
             ) {
                 Ok(g) => {
@@ -889,36 +1006,76 @@ impl GuideCore {
                 }
             }
         }
+        let elapsed = self.last_step.map_or(self.cfg.params.dt, |t| now - t);
+        {
+            let g = self.guidance.as_mut().expect("built above");
+            if let Some(i) = g.check_arrival(state.position) {
+                ctx.event(format!("reached way-point {}", self.offset + i));
+            }
+            if g.is_done() {
+                if self.waypoints.has_depth() {
+                    ctx.event("all way-points reached: surfacing");
+                    self.set_state(ctx, GuideState::Surfacing);
+                    self.publish_stop(ctx, true);
+                    self.publish_views(ctx);
+                    self.last_status = f64::NEG_INFINITY;
+                    self.publish_status(ctx, None);
+                } else {
+                    self.complete(ctx);
+                }
+                return;
+            }
+        }
+        // the vertical channel, and the depths that count in the horizontal field
+        let (depth_now, depth_target) = self.depth_step(ctx, elapsed);
+        let band = if self.cfg.depth_band {
+            DepthBand::around(depth_now, depth_target, self.cfg.depth_margin)
+        } else {
+            DepthBand::whole_column()
+        };
+        // the route's map: the given obstacles that reach the leg's band (every one where the
+        // depth is not the guidance's or follows the seabed)
+        let map_band = match self.depth_goal() {
+            Some(DepthGoal::Depth(d)) if self.cfg.depth_band => {
+                DepthBand::around(d, d, self.cfg.depth_margin)
+            }
+            _ => DepthBand::whole_column(),
+        };
+        if self.map_band != Some(map_band) {
+            self.map_band = Some(map_band);
+            self.map_dirty = true;
+        }
         let g = self.guidance.as_mut().expect("built above");
         // (a new map plans the route again: at most every MAP_PERIOD, whatever a peer posts)
         if self.map_dirty && self.cfg.plan_route && now - self.map_set_at >= MAP_PERIOD {
-            g.set_map(self.map.values().cloned().collect());
+            g.set_map(
+                self.map
+                    .values()
+                    .filter(|(_, t)| reaches(*t, map_band))
+                    .map(|(o, _)| o.clone())
+                    .collect(),
+            );
             self.map_dirty = false;
             self.map_set_at = now;
         }
-        if let Some(i) = g.check_arrival(state.position) {
-            ctx.event(format!("reached way-point {}", self.offset + i));
-        }
-        if g.is_done() {
-            self.set_state(ctx, GuideState::Complete);
-            self.publish_stop(ctx, true);
-            self.publish_views(ctx);
-            ctx.notify("DCF_COMPLETE", "true");
-            ctx.event("all way-points reached");
-            self.last_status = f64::NEG_INFINITY;
-            self.publish_status(ctx, None);
-            return;
-        }
         self.scratch.clear();
-        self.scratch.extend(self.given.values().cloned());
-        self.scratch
-            .extend(self.contacts.values().map(|(o, _)| o.clone()));
+        self.scratch.extend(
+            self.given
+                .values()
+                .filter(|(_, t)| reaches(*t, band))
+                .map(|(o, _)| o.clone()),
+        );
+        self.scratch.extend(
+            self.contacts
+                .values()
+                .filter(|(_, t, _)| reaches(*t, band))
+                .map(|(o, _, _)| o.clone()),
+        );
         self.sensor
             .sense(state.position, &self.scratch, &mut self.sensed);
         // Other vehicles are not sensed: each is where its last report put it, give or take
         // how far it can have gone since (docs/fleet.md, "When reports stop").
         let sensed = self.sensed.iter().map(|&i| &self.scratch[i]);
-        let elapsed = self.last_step.map_or(self.cfg.params.dt, |t| now - t);
         self.last_step = Some(now);
         let cmd = g.step_after(elapsed, &state, sensed.chain(self.regions.iter()), points);
         let dist = g.active_waypoint().map(|w| (w - state.position).norm());

@@ -102,6 +102,27 @@ impl MoosApp for GuideDcf {
             format!("way-point {} of {}", c.active_index(), c.waypoints().len()),
             format!("obstacles known: {}", c.contact_count()),
         ];
+        let (depth, altitude) = c.nav_depth();
+        let (cmd, seabed, clamps) = c.depth_command();
+        let m = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2} m"));
+        if depth.is_some() || c.depth_goal().is_some() {
+            v.push(format!(
+                "depth {}, altitude {}, DESIRED_DEPTH {} for {}, seabed {}",
+                m(depth),
+                m(altitude),
+                m(cmd),
+                match c.depth_goal() {
+                    Some(dcf::DepthGoal::Depth(d)) => format!("a depth of {d} m"),
+                    Some(dcf::DepthGoal::Altitude(a)) => format!("an altitude of {a} m"),
+                    None => "no depth goal (the front seat's)".into(),
+                },
+                m(seabed)
+            ));
+            v.push(format!(
+                "depth clamps: max_depth {}, min_altitude {}, surface {}, not finite {}",
+                clamps.max_depth, clamps.min_altitude, clamps.surface, clamps.not_finite
+            ));
+        }
         for (name, p, age, r) in c.peer_regions(ctx.moos_time()) {
             let lead = c.peer_lead(&name).unwrap_or_default();
             let swept = if lead.norm() >= 0.05 {

@@ -92,7 +92,6 @@ impl Loop {
         }
     }
 
-    /// One 0.1 s tick: nav in (unless `nav` is false), guidance, vehicle step.
     /// Fails with the vehicle's position unless the guidance has completed.
     fn assert_complete(&self) {
         assert_eq!(
@@ -103,6 +102,7 @@ impl Loop {
         );
     }
 
+    /// One 0.1 s tick: nav in (unless `nav` is false), guidance, vehicle step.
     fn tick(&mut self, nav: bool, extra: &[Message]) {
         self.ctx.set_now(self.t);
         if nav {

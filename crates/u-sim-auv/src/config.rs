@@ -2,13 +2,14 @@
 
 use std::path::PathBuf;
 
-use auv_sim::DynamicsParams;
+use auv_sim::{DepthParams, DynamicsParams, Seabed};
 use dcf::{Occlusion, Vec2};
 use moos_lite::mission::{Block, Entry, Mission, MissionError};
 
 use dcf_moos::vehicle_block::{
-    VEHICLE_KEYS, mission_origin, non_negative, obstacle_file, positive, read_disturbance,
-    read_dynamics, read_sample_time, read_start_pos, trajectory_file,
+    VEHICLE_KEYS, mission_origin, non_negative, obstacle_file, positive, read_depth,
+    read_disturbance, read_dynamics, read_sample_time, read_seabed, read_start_pos,
+    trajectory_file,
 };
 
 /// uSimAUV's own keys; the vehicle's ([`VEHICLE_KEYS`]) are added in [`KEYS`].
@@ -28,6 +29,8 @@ const OWN_KEYS: &[&str] = &[
     "sonar_miss_prob",
     "sonar_false_rate",
     "sonar_false_radius",
+    "sonar_vertical_beam",
+    "vehicle_length",
 ];
 
 /// Every key the block may hold: uSimAUV's own and the vehicle's.
@@ -40,7 +43,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
   mode      = dynamics         // dynamics: simulate the vehicle and its sonar (the bench);
                                // sonar_only: the sonar alone, from NAV_X/NAV_Y/NAV_HEADING on the
                                // bus (hardware in the loop); no dynamics, no NAV_*, no trajectory
-  start_pos = x=0, y=0, heading=90, speed=0   // m, m, compass deg, m/s
+  start_pos = x=0, y=0, heading=90, speed=0, depth=0   // m, m, compass deg, m/s, m
 
   sample_time = 0.1            // s of MOOS time per dynamics step (exact ZOH)
   // Second-order lags (eqs 17-18, Table I): T_n [s] and damping
@@ -57,8 +60,30 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
                                // (fins or a rudder turn the vehicle only while it makes way); 0: it turns
                                // on the spot, as the paper's model does
 
-  obstacle_file = obstacles.txt   // circles and convex polygons, see docs/obstacles.md
+  // The vertical channel: the front seat's depth loop follows DESIRED_DEPTH (assumptions:
+  // the paper and the Iver 2's published figures give none; see docs/water-column.md)
+  max_pitch           = 20     // deg: the steepest pitch the loop uses
+  max_depth_rate      = 0.5    // m/s: the fastest vertical rate (and speed x sin(max_pitch))
+  depth_time_constant = 3      // s: the loop's approach to the commanded depth
+  buoyancy_rate       = 0.025  // m/s: a stopped vehicle rises this fast (positive buoyancy)
+  // The seabed (none by default: the water's depth unknown, no NAV_ALTITUDE), one of:
+  //   water_depth = 30                                  flat, 30 m
+  //   water_depth = 20 with seabed_slope = x=0.05, y=0  a plane: 20 m at the origin, 0.05 m
+  //                                                     deeper per metre east
+  //   bathymetry = seabed.asc                           an ESRI ASCII grid of depths (m,
+  //                                                     positive down), bilinear; the start and
+  //                                                     every obstacle must be on it
+  // Navigation under water: GPS only shallower than gps_depth; deeper, NAV_X/NAV_Y dead-
+  // reckon with drift_rate (below), reset by a fix gps_fix_time after coming up
+  gps_depth      = 0.5         // m
+  gps_fix_time   = 1           // s at the surface before the fix (GPS_UPDATE_RECEIVED)
+  altitude_sigma = 0           // m: white noise on NAV_ALTITUDE (the altimeter)
+
+  obstacle_file = obstacles.txt   // circles and convex polygons, see docs/obstacles.md; a
+                                  // top_depth= makes a rock from the seabed up to that depth
   sonar_range   = 10           // m, to the obstacle's boundary
+  sonar_vertical_beam = 20     // deg, the beam's full height: an obstacle is seen only where
+                               // part of it is within the beam at the vehicle's depth
   sonar_period  = 0.2          // s of MOOS time between SONAR_CONTACT sweeps (sonar_only: none
                                // while the NAV_* are older than 2 s)
   occlusion     = cover        // cover | wider | none
@@ -83,9 +108,10 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
 
   heading_control = false      // true: follow DESIRED_HEADING with a P loop instead of DESIRED_YAWRATE
   heading_gain    = 1.0        // 1/s, of that loop
-  node_report     = false      // true: publish NODE_REPORT_LOCAL
+  node_report     = false      // true: publish NODE_REPORT_LOCAL (pNodeReporter's fields)
   vehicle_name    = auv1       // NAME in the node report (default: the community)
   vehicle_type    = UUV
+  vehicle_length  = 1.6        // m: LENGTH in the node report (pMarineViewer draws it so)
   trajectory_file = out/trajectory.csv  // optional: t,x,y,heading_deg,speed,yaw_rate_deg_s,clearance
 }"#;
 
@@ -97,6 +123,8 @@ Subscribes:
   DESIRED_SPEED     double  m/s        surge-speed command
   DESIRED_YAWRATE   double  deg/s      yaw-rate command, clockwise positive
   DESIRED_HEADING   double  deg        compass heading command (only with heading_control = true)
+  DESIRED_DEPTH     double  m          depth command, positive down (the front seat's depth loop)
+  DEPLOY, DCF_PHASE, IVPHELM_ALLSTOP     the node report's MODE and ALLSTOP (with node_report)
 
 Publishes:
   NAV_X, NAV_Y      double  m          position (x east, y north), with position_sigma and
@@ -105,12 +133,18 @@ Publishes:
                                        heading_sigma_deg added
   NAV_SPEED         double  m/s        surge speed
   NAV_YAW_RATE      double  deg/s      yaw rate, clockwise positive
-  NAV_DEPTH         double  m          always 0 (surface vehicle model)
+  NAV_DEPTH         double  m          depth, positive down (the pressure sensor: the truth)
+  NAV_Z             double  m          -NAV_DEPTH
+  NAV_PITCH         double  rad        nose up positive (MOOS-IvP's)
+  NAV_ALTITUDE      double  m          above the seabed or a rock's top below (with a seabed),
+                                       with altitude_sigma added
+  GPS_UPDATE_RECEIVED double s         MOOS time of each surface fix (it resets the drift)
   NAV_LAT, NAV_LONG double  deg        when LatOrigin and LongOrigin are set
   SONAR_CONTACT     string             x=,y=,radius=,label=,expires= or pts={..},label=,expires=
-  OBSTACLE_HIT      string             label of an obstacle the vehicle entered
+  OBSTACLE_HIT      string             label of an obstacle the vehicle entered, or seabed
   VIEW_POLYGON      string             the obstacles, for pMarineViewer
-  NODE_REPORT_LOCAL string             with node_report = true: NAME,X,Y,SPD,HDG,DEP,LAT,LON,TYPE,TIME
+  NODE_REPORT_LOCAL string             with node_report = true: NAME,X,Y,SPD,HDG,DEP,LAT,LON,TYPE,
+                                       MODE,ALLSTOP,INDEX,YAW,TIME,LENGTH (pNodeReporter's order)
   USIMAUV_STATUS, APPCAST
 
 mode = sonar_only (hardware in the loop: iIver2 publishes the navigation):
@@ -118,6 +152,7 @@ mode = sonar_only (hardware in the loop: iIver2 publishes the navigation):
 Subscribes:
   NAV_X, NAV_Y      double  m          position (x east, y north)
   NAV_HEADING       double  deg        compass heading; with NAV_X and NAV_Y, fresh within 2 s
+  NAV_DEPTH         double  m          the depth the sonar's beam looks from (0 until heard)
 
 Publishes:
   SONAR_CONTACT     string             as above, from the latest NAV_X/NAV_Y; none while stale
@@ -141,6 +176,15 @@ pub struct SimConfig {
     pub start_position: Vec2,
     pub start_heading: f64,
     pub start_speed: f64,
+    /// \[m, positive down\].
+    pub start_depth: f64,
+    pub depth: DepthParams,
+    /// None: the water's depth is not known (no NAV_ALTITUDE).
+    pub seabed: Option<Seabed>,
+    /// \[deg\]: the sonar beam's full height.
+    pub sonar_vertical_beam: f64,
+    /// \[m\]: LENGTH in the node report.
+    pub vehicle_length: f64,
     pub sample_time: f64,
     pub dynamics: DynamicsParams,
     pub obstacle_file: Option<(PathBuf, Entry)>,
@@ -192,6 +236,20 @@ impl SimConfig {
             start_position: start.position,
             start_heading: start.heading,
             start_speed: start.speed,
+            start_depth: start.depth,
+            depth: read_depth(block)?,
+            seabed: read_seabed(block, mission)?,
+            sonar_vertical_beam: {
+                let v = positive(block, "sonar_vertical_beam", 20.0)?;
+                if v >= 180.0 {
+                    return Err(block
+                        .get("sonar_vertical_beam")
+                        .expect("a value other than the default")
+                        .bad_value("degrees below 180 (the beam's full height)", "20"));
+                }
+                v
+            },
+            vehicle_length: positive(block, "vehicle_length", 1.6)?,
             sample_time,
             dynamics,
             obstacle_file: obstacle_file(block, mission),

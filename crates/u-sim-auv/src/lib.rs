@@ -1,7 +1,10 @@
 //! uSimAUV: closes the loop on the bench. It integrates the paper's second-order surge-speed
 //! and yaw-rate dynamics (eqs 17–18, Tables I and III, with level and rate saturation) at a
 //! fixed sample time of MOOS time, whatever the time warp, and simulates the sonar of the
-//! paper's section V. Names and units are uSimMarine's, so it drops in for it.
+//! paper's section V. Names and units are uSimMarine's, so it drops in for it. Under water
+//! it runs auv-sim's water column: the depth the front seat holds for DESIRED_DEPTH, the
+//! seabed and the altimeter, rocks with a top, a sonar with a vertical beam and a GPS that
+//! works only at the surface.
 //!
 //! With `mode = sonar_only` (hardware in the loop, where the front seat moves the vehicle and
 //! iIver2 publishes its navigation) it runs no dynamics: it simulates the sonar alone, from
@@ -13,13 +16,17 @@
 
 mod config;
 
-use auv_sim::{ContactSource, Disturbance, NoisySonar, Vehicle, VehicleState, heading_control};
+use auv_sim::trajectory::Vertical;
+use auv_sim::{
+    BeamView, ContactSource, DepthChannel, Hit, NoisySonar, SimVehicle, Vehicle, VehicleState,
+    Water, heading_control,
+};
 use dcf::Vec2;
 use dcf_moos::nav::{
     compass_deg_to_paper, compass_rate_deg_s_to_paper, paper_rate_to_compass_deg_s,
     paper_to_compass_deg, wrap,
 };
-use dcf_moos::{LabeledObstacle, format_contact, view_polygon};
+use dcf_moos::{LabeledObstacle, format_contact_in_column, view_polygon};
 use moos_geodesy::Geodesy;
 use moos_lite::app::{AppContext, AppInfo, MoosApp};
 use moos_lite::ivp::NodeReport;
@@ -38,6 +45,7 @@ const MAX_CATCH_UP_STEPS: usize = 10_000;
 const MAX_ABS_SPEED_CMD: f64 = 20.0; // m/s
 const MAX_ABS_YAW_RATE_CMD: f64 = 360.0; // deg/s
 const MAX_ABS_HEADING_CMD: f64 = 36_000.0; // deg
+const MAX_DEPTH_CMD: f64 = 11_000.0; // m: deeper than any sea
 
 /// In `sonar_only`: navigation beyond these is rejected (pGuideDCF's bounds).
 const MAX_ABS_NAV_XY: f64 = 1e7; // m
@@ -56,6 +64,7 @@ struct NavIn {
     x: Option<(f64, f64)>,
     y: Option<(f64, f64)>,
     heading: Option<(f64, f64)>,
+    depth: Option<(f64, f64)>,
 }
 
 impl NavIn {
@@ -72,27 +81,30 @@ impl NavIn {
 
 pub struct USimAuv {
     cfg: SimConfig,
-    vehicle: Vehicle,
-    state: VehicleState,
+    /// The vehicle in its water (dynamics, depth, disturbance, collisions).
+    sim: SimVehicle,
+    /// The obstacles with their tops, and the seabed.
+    water: Water,
     sim_time: Option<f64>,
     speed_cmd: f64,
     yaw_rate_cmd: f64,
     heading_cmd: Option<f64>,
+    /// DESIRED_DEPTH \[m\] (0 until one comes).
+    depth_cmd: f64,
     /// MOOS time of the last accepted DESIRED_* command.
     last_cmd_time: Option<f64>,
     commands_timed_out: bool,
     obstacles: Vec<LabeledObstacle>,
-    obstacle_geom: Vec<dcf::Obstacle>,
-    inside: Vec<bool>,
     sonar: NoisySonar,
     last_sonar: f64,
-    /// The water and the navigation's errors.
-    water: Disturbance,
     last_views: f64,
-    path_length: f64,
-    min_clearance: f64,
-    hits: u64,
     trajectory: Option<TrajectoryWriter>,
+    /// Node reports posted, for INDEX; DEPLOY, DCF_PHASE and IVPHELM_ALLSTOP as heard, for
+    /// MODE and ALLSTOP.
+    reports: u64,
+    deployed: Option<bool>,
+    phase: Option<String>,
+    allstop: Option<String>,
     /// `sonar_only`: the navigation read, when the app started, and whether it is stale.
     nav_in: NavIn,
     started: f64,
@@ -103,65 +115,68 @@ pub struct USimAuv {
 }
 
 impl USimAuv {
-    fn clearance(&self, x: Vec2) -> f64 {
-        dcf::route::clearance(x, &self.obstacle_geom)
-    }
-
     fn sonar_only(&self) -> bool {
         self.cfg.mode == SimMode::SonarOnly
     }
 
     fn step_once(&mut self, ctx: &mut AppContext) {
+        let state = &self.sim.state;
         let omega_cmd = match (self.cfg.heading_control, self.heading_cmd) {
             // A proportional heading loop, so the sim also closes the loop for heading helms.
             (true, Some(phi_c)) => heading_control(
                 self.cfg.heading_gain,
                 phi_c,
-                self.state.heading,
+                state.heading,
                 self.cfg.dynamics.limits().w_max,
             ),
             (true, None) => 0.0,
             (false, _) => self.yaw_rate_cmd,
         };
-        let next = if self.cfg.disturbance.is_active() {
-            self.water
-                .step(&self.vehicle, &self.state, self.speed_cmd, omega_cmd)
-        } else {
-            self.vehicle.step(&self.state, self.speed_cmd, omega_cmd)
-        };
-        self.path_length += (next.position - self.state.position).norm();
-        self.state = next;
-        let x = self.state.position;
-        for i in 0..self.obstacle_geom.len() {
-            let now_inside = self.obstacle_geom[i].signed_distance(x) < 0.0;
-            if now_inside && !self.inside[i] {
-                self.hits += 1;
-                let label = self.obstacles[i].label.clone();
-                ctx.notify("OBSTACLE_HIT", label.as_str());
-                ctx.event(format!("vehicle entered obstacle {label}"));
-                ctx.run_warning(format!("collision with {label}"));
-            }
-            self.inside[i] = now_inside;
+        let events = self.sim.step(
+            &self.water,
+            self.speed_cmd,
+            omega_cmd,
+            self.depth_cmd,
+            self.cfg.depth.max_pitch_deg,
+        );
+        if events.fix {
+            ctx.notify("GPS_UPDATE_RECEIVED", ctx.moos_time());
         }
-        self.min_clearance = self.min_clearance.min(self.clearance(x));
+        for hit in events.hits {
+            let label = match hit {
+                Hit::Obstacle(i) => self.obstacles[i].label.clone(),
+                Hit::Seabed => "seabed".to_string(),
+            };
+            ctx.notify("OBSTACLE_HIT", label.as_str());
+            match hit {
+                Hit::Obstacle(_) => ctx.event(format!("vehicle entered obstacle {label}")),
+                Hit::Seabed => ctx.event(format!(
+                    "vehicle touched the seabed at {:.1} m",
+                    self.sim.vertical.depth
+                )),
+            }
+            ctx.run_warning(format!("collision with {label}"));
+        }
     }
 
     fn publish_nav(&mut self, ctx: &mut AppContext) {
-        let s = &self.state;
         let t = self.sim_time.unwrap_or(ctx.moos_time());
         // What the navigation says: the truth, or the truth with its errors.
-        let (position, heading) = if self.cfg.disturbance.is_active() {
-            self.water.navigate(s.position, s.heading)
-        } else {
-            (s.position, s.heading)
-        };
+        let nav = self.sim.navigate(&self.water);
+        let (position, heading) = (nav.position, nav.heading);
+        let s = self.sim.state;
         let hdg = paper_to_compass_deg(heading);
         ctx.notify("NAV_X", position.x);
         ctx.notify("NAV_Y", position.y);
         ctx.notify("NAV_HEADING", hdg);
         ctx.notify("NAV_SPEED", s.surge.y);
         ctx.notify("NAV_YAW_RATE", paper_rate_to_compass_deg_s(s.yaw.y));
-        ctx.notify("NAV_DEPTH", 0.0);
+        ctx.notify("NAV_DEPTH", nav.depth);
+        ctx.notify("NAV_Z", -nav.depth);
+        ctx.notify("NAV_PITCH", self.sim.vertical.pitch);
+        if let Some(a) = nav.altitude {
+            ctx.notify("NAV_ALTITUDE", a);
+        }
         let latlon = match self
             .geodesy
             .map(|g| g.utm_to_latlon(position.x, position.y))
@@ -192,25 +207,55 @@ impl USimAuv {
                 y: position.y,
                 spd: s.surge.y,
                 hdg,
-                dep: 0.0,
+                dep: nav.depth,
                 lat: latlon.map(|l| l.0),
                 lon: latlon.map(|l| l.1),
                 vtype: self.cfg.vehicle_type.clone(),
+                mode: Some(self.node_mode()),
+                allstop: Some(self.allstop.clone().unwrap_or_else(|| "clear".into())),
+                altitude: nav.altitude,
+                index: self.reports,
+                yaw: Some(NodeReport::yaw_of_heading(hdg)),
                 time: t,
+                length: Some(self.cfg.vehicle_length),
             };
+            self.reports += 1;
             ctx.notify("NODE_REPORT_LOCAL", r.spec());
         }
-        let clearance = self.clearance(self.state.position);
-        let s = &self.state;
+        let clearance = self.sim.clearance(&self.water);
+        let vertical = Vertical {
+            depth: self.sim.vertical.depth,
+            altitude: self.sim.altitude(&self.water),
+            depth_cmd: self.depth_cmd,
+            pitch: self.sim.vertical.pitch,
+        };
         if let Some(w) = self.trajectory.as_mut() {
-            let _ = w.row(t, s, clearance);
+            let _ = w.row(t, &s, clearance, &vertical);
+        }
+    }
+
+    /// The node report's MODE, as pNodeReporter makes it of a helm's state: DRIVE while the
+    /// guidance is deployed (with its phase, `MODE@ACTIVE:SURVEY`, when it posts one), PARK
+    /// otherwise.
+    fn node_mode(&self) -> String {
+        match (self.deployed, &self.phase) {
+            (Some(false), _) => "PARK".into(),
+            (_, Some(p)) => format!("MODE@ACTIVE:{}", p.to_ascii_uppercase()),
+            (Some(true), None) => "DRIVE".into(),
+            (None, None) => "PARK".into(),
         }
     }
 
     fn publish_sonar(&mut self, ctx: &mut AppContext) {
-        self.sonar.sweep(
-            self.state.position,
-            &self.obstacle_geom,
+        let view = self.water.has_depth().then(|| BeamView {
+            depth: self.sim.vertical.depth,
+            half_angle: (self.cfg.sonar_vertical_beam / 2.0).to_radians(),
+            tops: &self.water.tops,
+        });
+        self.sonar.sweep_in(
+            self.sim.state.position,
+            &self.water.obstacles,
+            view,
             self.cfg.sonar_period,
         );
         let expires = ctx.moos_time() + self.cfg.contact_lifetime;
@@ -219,21 +264,23 @@ impl USimAuv {
             let _ = w.flush();
         }
         for c in self.sonar.last() {
-            let spec = match c.source {
-                ContactSource::Obstacle(i) => {
-                    format_contact(&c.obstacle, &self.obstacles[i].label, Some(expires))
-                }
-                ContactSource::False(n) => {
-                    format_contact(&c.obstacle, &format!("false_contact_{n}"), Some(expires))
-                }
+            let label = match c.source {
+                ContactSource::Obstacle(i) => self.obstacles[i].label.clone(),
+                ContactSource::False(n) => format!("false_contact_{n}"),
             };
+            let spec = format_contact_in_column(&c.obstacle, &label, c.top, Some(expires));
             ctx.notify("SONAR_CONTACT", spec);
         }
     }
 
     fn publish_views(&mut self, ctx: &mut AppContext) {
         for o in &self.obstacles {
-            ctx.notify("VIEW_POLYGON", view_polygon(&o.obstacle, &o.label, "gray"));
+            let mut v = view_polygon(&o.obstacle, &o.label, "gray");
+            if let Some(t) = o.top_depth {
+                // the top, for viewers that read it (pMarineViewer ignores the field)
+                v.push_str(&format!(",top_depth={}", moos_lite::ivp::format_num(t, 2)));
+            }
+            ctx.notify("VIEW_POLYGON", v);
         }
     }
 
@@ -262,6 +309,7 @@ impl USimAuv {
             b"NAV_X" => (&mut self.nav_in.x, MAX_ABS_NAV_XY),
             b"NAV_Y" => (&mut self.nav_in.y, MAX_ABS_NAV_XY),
             b"NAV_HEADING" => (&mut self.nav_in.heading, MAX_ABS_NAV_HEADING),
+            b"NAV_DEPTH" => (&mut self.nav_in.depth, MAX_DEPTH_CMD),
             _ => return,
         };
         if let Some(v) = Self::accept(ctx, m, max_abs) {
@@ -274,8 +322,11 @@ impl USimAuv {
     fn iterate_sonar_only(&mut self, ctx: &mut AppContext, now: f64) {
         match self.nav_in.fresh(now) {
             Some((position, heading_deg)) => {
-                self.state.position = position;
-                self.state.heading = compass_deg_to_paper(heading_deg);
+                self.sim.state.position = position;
+                self.sim.state.heading = compass_deg_to_paper(heading_deg);
+                if let Some((d, _)) = self.nav_in.depth {
+                    self.sim.vertical.depth = d.max(0.0);
+                }
                 if self.nav_stale {
                     self.nav_stale = false;
                     ctx.event("navigation fresh again: sonar on");
@@ -342,7 +393,7 @@ impl MoosApp for USimAuv {
         block: &Block,
         mission: &Mission,
     ) -> Result<Self, MissionError> {
-        let (cfg, vehicle, obstacles, geodesy) = read_config(block, mission)?;
+        let (cfg, vehicle, depth_channel, obstacles, geodesy) = read_config(block, mission)?;
         let trajectory = match (&cfg.trajectory_file, cfg.mode) {
             (Some(p), SimMode::SonarOnly) => {
                 // Named so that mission-report finds the front seat's trajectory of the same
@@ -358,8 +409,11 @@ impl MoosApp for USimAuv {
         };
         let mut state = VehicleState::at_rest(cfg.start_position, cfg.start_heading);
         state.surge.y = cfg.start_speed;
-        let obstacle_geom: Vec<dcf::Obstacle> =
-            obstacles.iter().map(|o| o.obstacle.clone()).collect();
+        let water = Water {
+            obstacles: obstacles.iter().map(|o| o.obstacle.clone()).collect(),
+            tops: obstacles.iter().map(|o| o.top_depth).collect(),
+            seabed: cfg.seabed.clone(),
+        };
         let d = &cfg.disturbance;
         if cfg.mode == SimMode::SonarOnly && d.is_active() {
             // The front seat moves the vehicle and reports its navigation: its block takes them.
@@ -386,25 +440,46 @@ impl MoosApp for USimAuv {
         }
         match cfg.mode {
             SimMode::Dynamics => ctx.event(format!(
-                "{} obstacles, sample time {} s",
+                "{} obstacles ({} with a top), sample time {} s, {}",
                 obstacles.len(),
-                cfg.sample_time
+                water.tops.iter().filter(|t| t.is_some()).count(),
+                cfg.sample_time,
+                match &cfg.seabed {
+                    None => "the water's depth unknown".to_string(),
+                    Some(auv_sim::Seabed::Flat(d)) => format!("a flat seabed at {d} m"),
+                    Some(auv_sim::Seabed::Plane { depth, slope }) => format!(
+                        "a seabed at {depth} m at the origin, sloping {:.3} m/m east and {:.3} north",
+                        slope.x, slope.y
+                    ),
+                    Some(auv_sim::Seabed::Grid(g)) => {
+                        format!("a bathymetry of {} x {} cells of {} m", g.cols, g.rows, g.cell)
+                    }
+                }
             )),
             SimMode::SonarOnly => ctx.event(format!(
                 "sonar only: {} obstacles, position from NAV_X/NAV_Y/NAV_HEADING",
                 obstacles.len()
             )),
         }
-        let mut sim = USimAuv {
+        let sim = SimVehicle::new(
             vehicle,
+            depth_channel,
             state,
+            cfg.start_depth,
+            cfg.disturbance,
+            0,
+            &water,
+        );
+        Ok(USimAuv {
+            sim,
+            water,
             sim_time: None,
             speed_cmd: 0.0,
             yaw_rate_cmd: 0.0,
             heading_cmd: None,
+            depth_cmd: 0.0,
             last_cmd_time: None,
             commands_timed_out: false,
-            inside: vec![false; obstacles.len()],
             sonar: NoisySonar::new(
                 cfg.sonar_range,
                 cfg.occlusion,
@@ -412,35 +487,38 @@ impl MoosApp for USimAuv {
                 cfg.disturbance.seed,
                 0,
             ),
-            water: Disturbance::new(cfg.disturbance, 0),
-            obstacle_geom,
             obstacles,
             last_sonar: f64::NEG_INFINITY,
             last_views: f64::NEG_INFINITY,
-            path_length: 0.0,
-            min_clearance: f64::INFINITY,
-            hits: 0,
             trajectory,
+            reports: 0,
+            deployed: None,
+            phase: None,
+            allstop: None,
             nav_in: NavIn::default(),
             started: ctx.moos_time(),
             nav_stale: false,
             geodesy,
             cfg,
-        };
-        sim.min_clearance = sim.clearance(sim.state.position);
-        Ok(sim)
+        })
     }
 
     fn on_connect(&mut self, ctx: &mut AppContext) {
         self.last_views = f64::NEG_INFINITY;
         if self.sonar_only() {
-            for key in ["NAV_X", "NAV_Y", "NAV_HEADING"] {
+            for key in ["NAV_X", "NAV_Y", "NAV_HEADING", "NAV_DEPTH"] {
                 ctx.register(key, 0.0);
             }
             return;
         }
         ctx.register("DESIRED_SPEED", 0.0);
         ctx.register("DESIRED_YAWRATE", 0.0);
+        ctx.register("DESIRED_DEPTH", 0.0);
+        if self.cfg.node_report {
+            for key in ["DEPLOY", "DCF_PHASE", "IVPHELM_ALLSTOP"] {
+                ctx.register(key, 0.0);
+            }
+        }
         if self.cfg.heading_control {
             ctx.register("DESIRED_HEADING", 0.0);
         }
@@ -466,11 +544,33 @@ impl MoosApp for USimAuv {
                     .is_some(),
                 b"DESIRED_HEADING" => Self::accept(ctx, m, MAX_ABS_HEADING_CMD)
                     .map(|v| {
-                        self.heading_cmd = Some(
-                            self.state.heading + wrap(compass_deg_to_paper(v) - self.state.heading),
-                        )
+                        let h = self.sim.state.heading;
+                        self.heading_cmd = Some(h + wrap(compass_deg_to_paper(v) - h));
                     })
                     .is_some(),
+                b"DESIRED_DEPTH" => Self::accept(ctx, m, MAX_DEPTH_CMD)
+                    .map(|v| self.depth_cmd = v.max(0.0))
+                    .is_some(),
+                b"DEPLOY" => {
+                    // a string or a double, as MOOS apps post it
+                    self.deployed = Some(if m.is_double() {
+                        m.dval != 0.0
+                    } else {
+                        let v = m.sval_str();
+                        v.eq_ignore_ascii_case("true") || v.trim() == "1"
+                    });
+                    false
+                }
+                b"DCF_PHASE" => {
+                    // `survey, reason=...`: the phase is the first field
+                    let p = m.sval_str();
+                    self.phase = Some(p.split(',').next().unwrap_or_default().trim().to_string());
+                    false
+                }
+                b"IVPHELM_ALLSTOP" => {
+                    self.allstop = Some(m.sval_str().into_owned());
+                    false
+                }
                 _ => false,
             };
             if taken {
@@ -518,7 +618,7 @@ impl MoosApp for USimAuv {
     }
 
     fn build_report(&self, ctx: &AppContext) -> Vec<String> {
-        let s = &self.state;
+        let s = &self.sim.state;
         if self.sonar_only() {
             let age = [self.nav_in.x, self.nav_in.y, self.nav_in.heading]
                 .iter()
@@ -553,18 +653,43 @@ impl MoosApp for USimAuv {
                 paper_rate_to_compass_deg_s(self.yaw_rate_cmd)
             ),
             format!(
+                "depth {:.2} m (cmd {:.2}), pitch {:.1} deg, altitude {}",
+                self.sim.vertical.depth,
+                self.depth_cmd,
+                self.sim.vertical.pitch.to_degrees(),
+                self.sim
+                    .altitude(&self.water)
+                    .map_or("unknown".into(), |a| format!("{a:.2} m"))
+            ),
+            format!(
                 "obstacles {}, sonar contacts {}, collisions {}",
                 self.obstacles.len(),
                 self.sonar.last().len(),
-                self.hits
+                self.sim.hits
             ),
             format!(
-                "path length {:.1} m, min clearance {:.2} m",
-                self.path_length, self.min_clearance
+                "path length {:.1} m, min clearance {:.2} m, min altitude {}",
+                self.sim.path_length,
+                self.sim.min_clearance,
+                if self.sim.min_altitude.is_finite() {
+                    format!("{:.2} m", self.sim.min_altitude)
+                } else {
+                    "unknown".into()
+                }
+            ),
+            format!(
+                "GPS {} ({} fixes); dead-reckoning error now {:.2} m",
+                if self.sim.disturbance.has_fix() {
+                    "fix"
+                } else {
+                    "lost (under water)"
+                },
+                self.sim.disturbance.fixes(),
+                self.sim.disturbance.drift().norm()
             ),
         ];
         if self.cfg.disturbance.is_active() {
-            let c = self.water.current();
+            let c = self.sim.disturbance.current();
             lines.push(format!(
                 "current now x={:.2} y={:.2} m/s; navigation noise {} m, {} deg",
                 c.x,
@@ -586,22 +711,42 @@ impl MoosApp for USimAuv {
         } else {
             ctx.event(format!(
                 "stopped: path {:.1} m, min clearance {:.2} m, {} collisions",
-                self.path_length, self.min_clearance, self.hits
+                self.sim.path_length, self.sim.min_clearance, self.sim.hits
             ));
         }
     }
 }
 
+/// What a block describes: the configuration, the vehicle's dynamics and depth loop, the
+/// obstacles and the geodesy about the mission's origin.
+type ReadConfig = (
+    SimConfig,
+    Vehicle,
+    DepthChannel,
+    Vec<LabeledObstacle>,
+    Option<Geodesy>,
+);
+
 /// The block, the vehicle it describes, the obstacle file and the geodesy about the mission's
-/// origin, read (nothing written).
-fn read_config(
-    block: &Block,
-    mission: &Mission,
-) -> Result<(SimConfig, Vehicle, Vec<LabeledObstacle>, Option<Geodesy>), MissionError> {
+/// origin, read (nothing written); the seabed must be known at the start and at every
+/// obstacle.
+fn read_config(block: &Block, mission: &Mission) -> Result<ReadConfig, MissionError> {
     let cfg = SimConfig::from_block(block, mission)?;
     let geodesy = geodesy_about(cfg.origin, block, mission)?;
     let vehicle = Vehicle::new(&cfg.dynamics, cfg.sample_time)
         .map_err(|e| vehicle_block::dynamics_error(block, e))?;
+    let depth_channel = DepthChannel::new(cfg.depth, cfg.sample_time)
+        .map_err(|e| vehicle_block::dynamics_error(block, e))?;
     let obstacles = load_obstacle_file(cfg.obstacle_file.as_ref())?;
-    Ok((cfg, vehicle, obstacles, geodesy))
+    if cfg.mode == SimMode::Dynamics {
+        vehicle_block::check_seabed_covers(
+            cfg.seabed.as_ref(),
+            &[cfg.start_position],
+            block,
+            "the start",
+        )?;
+        let centres: Vec<Vec2> = obstacles.iter().map(|o| o.obstacle.location()).collect();
+        vehicle_block::check_seabed_covers(cfg.seabed.as_ref(), &centres, block, "an obstacle")?;
+    }
+    Ok((cfg, vehicle, depth_channel, obstacles, geodesy))
 }

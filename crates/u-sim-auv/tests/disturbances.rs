@@ -74,7 +74,11 @@ fn truth(dir: &Path) -> Vec<(f64, f64, f64)> {
         .lines()
         .skip(1)
         .map(|l| {
-            let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            // (the altitude column is empty where the seabed is not known)
+            let f: Vec<f64> = l
+                .split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect();
             (f[1], f[2], f[3])
         })
         .collect()

@@ -80,7 +80,7 @@ fn subscribes_to_the_navigation_instead_of_the_commands() {
             _ => None,
         })
         .collect();
-    assert_eq!(vars, ["NAV_X", "NAV_Y", "NAV_HEADING"]);
+    assert_eq!(vars, ["NAV_X", "NAV_Y", "NAV_HEADING", "NAV_DEPTH"]);
 }
 
 #[test]

@@ -147,11 +147,52 @@ fn osi_becomes_nav_in_moos_units_through_moos_geodesy() {
         post(&out, "IVER_MODE").is_none(),
         "the mode is posted when it changes"
     );
-    // compass line: pitch and roll
+    // compass line: pitch and roll, in radians as MOOS-IvP has them
     let mut out = Output::default();
     i.on_line(b"$C82.8P-3.89R-2.63T20.3D3.2*78", 0.3, &mut out);
-    assert_eq!(num(&out, "NAV_PITCH"), -3.89);
-    assert_eq!(num(&out, "NAV_ROLL"), -2.63);
+    assert_eq!(num(&out, "NAV_PITCH"), (-3.89f64).to_radians());
+    assert_eq!(num(&out, "NAV_ROLL"), (-2.63f64).to_radians());
+}
+
+#[test]
+fn a_valid_gprmc_is_a_gps_fix_and_a_void_one_is_none() {
+    let mut i = Interface::new(cfg(""));
+    let mut out = Output::default();
+    let fix = iver2::Rmc {
+        talker: *b"GP",
+        time: iver2::UtcTime::from_seconds_of_day(3600.0),
+        status: iver2::RmcStatus::Active,
+        lat_deg: Some(43.8),
+        lon_deg: Some(-70.3),
+        speed_mps: Some(1.0),
+        course_deg: Some(90.0),
+        date: None,
+        magnetic_variation_deg: None,
+        mode_indicator: Some('A'),
+        nav_status: None,
+    };
+    let void = iver2::Rmc {
+        status: iver2::RmcStatus::Void,
+        lat_deg: None,
+        lon_deg: None,
+        speed_mps: None,
+        course_deg: None,
+        mode_indicator: Some('N'),
+        ..fix.clone()
+    };
+    let line = |r: &iver2::Rmc| iver2::Sentence::from(r.clone()).to_line().unwrap();
+    i.on_line(line(&void).as_bytes(), 1.0, &mut out);
+    assert!(
+        post(&out, "GPS_UPDATE_RECEIVED").is_none(),
+        "no fix under water"
+    );
+    i.on_line(line(&fix).as_bytes(), 2.0, &mut out);
+    assert_eq!(num(&out, "GPS_UPDATE_RECEIVED"), 2.0);
+    // at most once a second
+    let mut out = Output::default();
+    i.on_line(line(&fix).as_bytes(), 2.5, &mut out);
+    assert!(post(&out, "GPS_UPDATE_RECEIVED").is_none());
+    assert_eq!((i.counts.gps_fixes, i.counts.gps_void), (2, 1));
 }
 
 #[test]

@@ -110,9 +110,12 @@ fn osd_is_answered_with_osi_compass_and_rmc_in_the_specs_units() {
     assert!((ft - 10.0).abs() < 0.05, "{}", lines[0]);
     assert!((units::m_to_feet(c.depth_m) - 10.0).abs() < 0.1 && (c.heading_deg - 90.0).abs() < 0.1);
     assert_eq!(c.roll_deg, 0.0);
-    assert_eq!(rmc.status, RmcStatus::Active);
-    assert!((rmc.lat_deg.unwrap() - lat).abs() < 1e-6 && (rmc.lon_deg.unwrap() - lon).abs() < 1e-6);
-    assert!((rmc.speed_mps.unwrap() - units::knots_to_mps(2.0)).abs() < 0.01);
+    // 10 ft down the GPS has no sky: $GPRMC is void, without a position
+    assert_eq!(rmc.status, RmcStatus::Void);
+    assert_eq!(
+        (rmc.lat_deg, rmc.lon_deg, rmc.speed_mps),
+        (None, None, None)
+    );
     // the UTC time of the wall clock (T0 / warp 1): 1 000 060 s is 1970-01-12 13:47:40
     let tm = rmc.time.unwrap();
     assert_eq!((tm.hour, tm.minute, tm.second), (13, 47, 40));
@@ -129,6 +132,20 @@ fn osd_is_answered_with_osi_compass_and_rmc_in_the_specs_units() {
     assert_eq!(only_c.len(), 1);
     assert!(only_c[0].starts_with("$C"));
     assert_eq!(fs.counters().osd, 2);
+    // back at the surface the fix comes (gps_fix_time, 1 s, after the antenna is out)
+    fs.on_line(&oms(90.0, 0.0, 2.0, 100), t);
+    t = run(&mut fs, t, 40.0, None);
+    assert!(fs.depth() < 0.5 && fs.has_gps(), "{}", fs.depth());
+    assert_eq!(fs.counters().gps_fixes, 1);
+    let s = parsed(&fs.on_line(&line(Osd::new("G")), t));
+    let Sentence::Rmc(rmc) = &s[0] else {
+        panic!("{s:?}")
+    };
+    let st = fs.state();
+    let (lat, lon) = g.utm_to_latlon(st.position.x, st.position.y).unwrap();
+    assert_eq!(rmc.status, RmcStatus::Active);
+    assert!((rmc.lat_deg.unwrap() - lat).abs() < 1e-6 && (rmc.lon_deg.unwrap() - lon).abs() < 1e-6);
+    assert!((rmc.speed_mps.unwrap() - units::knots_to_mps(2.0)).abs() < 0.01);
 }
 
 #[test]
@@ -216,7 +233,14 @@ fn an_oms_timeout_stops_the_vehicle() {
     );
     assert!(fs.state().surge.y < 0.01, "{}", fs.state().surge.y);
     assert!(fs.helm().is_none());
-    assert!(fs.depth() < 2.0 * 0.3, "rising: {}", fs.depth());
+    // stopped, it floats up at the buoyancy rate (0.025 m/s: the designed safe state)
+    let d0 = fs.depth();
+    let t = run(&mut fs, t, 4.0, None);
+    assert!(
+        (d0 - fs.depth() - 4.0 * 0.025).abs() < 0.01,
+        "rising: {d0} -> {}",
+        fs.depth()
+    );
     // a new command is followed again, and its own expiry counts again
     let t = run(&mut fs, t, 2.0, Some(&cmd));
     run(&mut fs, t, 5.0, None);

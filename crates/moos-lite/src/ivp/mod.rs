@@ -9,6 +9,6 @@ mod kv;
 mod node_report;
 
 pub use appcast::{AppCast, AppCastRequest};
-pub use geometry::{XYCircle, XYPoint, XYPolygon, XYSegList, format_pts, parse_pts};
+pub use geometry::{XYCircle, XYPoint, XYPolygon, XYSegList, format_pts, parse_pts, parse_pts_z};
 pub use kv::{KvError, format_num, parse_kv};
 pub use node_report::NodeReport;
