@@ -96,21 +96,38 @@ pub fn temp_dir(name: &str) -> scratch::Scratch {
 /// The bench mission rewritten for a test: its own port and folder, the obstacle file by
 /// absolute path, and `edit` applied to the text last.
 pub fn bench_mission(dir: &Path, port: u16, edit: impl Fn(String) -> String) -> PathBuf {
+    mission_for_test("bench", dir, port, edit)
+}
+
+/// `mission/NAME.moos` rewritten for a test: its own port and folder, the files it reads
+/// beside it (`obstacle_file`, `bathymetry`) by absolute path, and `edit` applied last.
+pub fn mission_for_test(
+    name: &str,
+    dir: &Path,
+    port: u16,
+    edit: impl Fn(String) -> String,
+) -> PathBuf {
     let src = workspace().join("mission");
-    let text = std::fs::read_to_string(src.join("bench.moos")).unwrap();
-    let text = replace_key(&text, "ServerPort", &port.to_string());
-    let text = replace_key(
-        &text,
-        "obstacle_file",
-        &src.join("bench_obstacles.txt").display().to_string(),
-    );
-    let text = replace_key(
+    let mut text = std::fs::read_to_string(src.join(format!("{name}.moos"))).unwrap();
+    text = replace_key(&text, "ServerPort", &port.to_string());
+    for key in ["obstacle_file", "bathymetry"] {
+        let value = text.lines().find_map(|l| {
+            let (k, v) = l.trim_start().split_once('=')?;
+            k.trim()
+                .eq_ignore_ascii_case(key)
+                .then(|| v.split("//").next().unwrap_or("").trim().to_string())
+        });
+        if let Some(v) = value {
+            text = replace_key(&text, key, &src.join(v).display().to_string());
+        }
+    }
+    text = replace_key(
         &text,
         "trajectory_file",
         &dir.join("trajectory.csv").display().to_string(),
     );
-    let text = replace_key(&text, "log_dir", &dir.display().to_string());
-    let path = dir.join("bench.moos");
+    text = replace_key(&text, "log_dir", &dir.display().to_string());
+    let path = dir.join(format!("{name}.moos"));
     std::fs::write(&path, edit(text)).unwrap();
     path
 }

@@ -182,6 +182,52 @@ async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
             .count()
             > 200
     );
+    // it dived over the line: $OMS asked for 3 m (in feet), $OSI reported the depth (feet,
+    // field 15) and the altimeter (field 9), $GPRMC was void below and valid at the surface
+    let field = |r: &Rec, i: usize| -> f64 {
+        r.s.split(['*', ','])
+            .nth(i)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    let deepest_oms = recs
+        .iter()
+        .filter(|r| r.key == "IVER_RAW_OUT" && r.s.starts_with("$OMS,"))
+        .map(|r| field(r, 2))
+        .fold(0.0, f64::max);
+    assert!(
+        (deepest_oms - 3.0 / 0.3048).abs() < 0.15,
+        "$OMS depth {deepest_oms} ft"
+    );
+    let osi: Vec<&Rec> = recs
+        .iter()
+        .filter(|r| r.key == "IVER_RAW_IN" && r.s.starts_with("$OSI,"))
+        .collect();
+    let deepest = osi.iter().map(|r| field(r, 15)).fold(0.0, f64::max);
+    assert!(deepest > 2.7 / 0.3048, "$OSI depth at most {deepest} ft");
+    assert!(
+        osi.iter()
+            .any(|r| field(r, 15) > 2.7 / 0.3048 && (field(r, 9) - 12.0 / 0.3048).abs() < 1.0),
+        "the altimeter over the 15 m seabed at 3 m"
+    );
+    let rmc = |status: &str| {
+        recs.iter()
+            .filter(|r| r.key == "IVER_RAW_IN" && r.s.starts_with("$GPRMC,"))
+            .filter(|r| r.s.split(',').nth(2) == Some(status))
+            .count()
+    };
+    assert!(
+        rmc("V") > 20 && rmc("A") > 5,
+        "void {}, valid {}",
+        rmc("V"),
+        rmc("A")
+    );
+    assert!(s["max_depth"].as_f64().unwrap() > 2.8, "{s}");
+    assert!(s["depth_error_p99"].as_f64().unwrap() < 1.0, "{s}");
+    eprintln!(
+        "figures: depth tracking through the front seat p50 {} m, p99 {} m; least altitude {} m",
+        s["depth_error_p50"], s["depth_error_p99"], s["min_altitude"]
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

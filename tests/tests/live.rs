@@ -214,6 +214,8 @@ fn map_page_draws_the_vehicle_and_the_obstacles_in_chromium() {
         r["panel"]["navage"].as_str().unwrap().ends_with("s ago"),
         "{r}"
     );
+    // the depth from NAV_DEPTH (the bench mission is at the surface)
+    assert!(r["panel"]["depth"].as_str().unwrap().ends_with(" m"), "{r}");
     // the panel keeps every value inside its edge: DCF_STATUS one key=value a line
     assert!(r["dcf_lines"].as_u64().unwrap() >= 5, "{r}");
     assert_eq!(r["overflowing"], serde_json::json!([]), "{r}");

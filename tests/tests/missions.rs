@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 
 use bytes::Bytes;
 use e2e_tests::{
-    Proc, bench_mission, bin_dir, free_port, launch_mission, replace_key, report, temp_dir,
-    wait_for_port, wait_mail,
+    Proc, bench_mission, bin_dir, free_port, launch_mission, mission_for_test, replace_key, report,
+    temp_dir, wait_for_port, wait_mail,
 };
 use moos_lite::client::{Client, ClientConfig};
 use moos_lite::wire::{Message, MsgType, Packet, banner_bytes};
@@ -46,6 +46,46 @@ fn bench_mission_through_the_launcher_reaches_its_waypoints() {
     }
     let s = assert_reached(&mission, &dir);
     assert_eq!(s["waypoints_reached"], 2);
+}
+
+/// The dive mission: down to 5 m, over the rocks whose tops are below the depth band and round
+/// the others, over a sloping seabed from an ESRI ASCII grid, and back to the surface before
+/// DCF_COMPLETE.
+#[test]
+fn the_dive_mission_dives_passes_over_low_rocks_and_surfaces_at_the_end() {
+    let dir = temp_dir("dive");
+    let mission = mission_for_test("dive", &dir, free_port(), |t| t);
+    let mut l = launch(&mission, &dir, &[]);
+    let status = l.wait_for(MISSION_LIMIT);
+    let out = l.output();
+    assert!(status.success(), "launcher failed:\n{out}");
+    assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
+    let s = assert_reached(&mission, &dir);
+    assert!(s["max_depth"].as_f64().unwrap() > 4.8, "{s}");
+    assert!(s["depth_error_p99"].as_f64().unwrap() < 1.0, "{s}");
+    assert!(s["min_altitude"].as_f64().unwrap() >= 2.0, "{s}");
+    assert!(dir.join("depth.png").is_file() && dir.join("depth.svg").is_file());
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let near = |x: f64, y: f64| {
+        rows.iter()
+            .map(|r| ((r[1] - x).powi(2) + (r[2] - y).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min)
+    };
+    // over the low rock (top 9 m, radius 2.5 m) at 5 m; round the one whose top is at 3.5 m
+    assert!(near(15.0, 0.5) < 2.5, "went round low_a");
+    assert!(near(31.0, 3.0) > 2.0 + 0.5, "too near mid_c");
+    // at the surface at the end (DCF_COMPLETE comes once NAV_DEPTH < 0.5 m)
+    let last = rows.last().unwrap();
+    assert!(last[7] < 0.6, "depth at the end {}", last[7]);
 }
 
 /// Opens a MOOS connection by hand, subscribes to the navigation, and then never reads.

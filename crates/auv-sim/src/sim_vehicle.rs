@@ -264,4 +264,65 @@ mod tests {
         assert_eq!(hits.last(), Some(&Hit::Seabed));
         assert_eq!(v.hits, 2);
     }
+
+    /// Ten minutes at 5 m with dead reckoning's drift (0.02 m/√s per axis, the dive mission's),
+    /// then up: the navigation's error at the end of the dive, and after the surface fix. Over
+    /// 50 seeds the error at the end is σ·√(π/2) ≈ 0.61 m on the mean (σ = 0.02·√600 per axis:
+    /// a 2D random walk's distance is Rayleigh), and the fix takes it to 0.
+    #[test]
+    fn a_ten_minute_dive_drifts_and_the_surface_fix_resets_it() {
+        let water = Water {
+            obstacles: vec![],
+            tops: vec![],
+            seabed: Some(Seabed::Flat(30.0)),
+        };
+        let (mut before, mut after) = (Vec::new(), Vec::new());
+        for seed in 0..50 {
+            let mut v = vehicle(
+                &water,
+                DisturbanceParams {
+                    drift_rate: 0.02,
+                    gps_depth: 0.5,
+                    gps_fix_time: 1.0,
+                    seed,
+                    ..Default::default()
+                },
+            );
+            let error =
+                |v: &mut SimVehicle| (v.navigate(&water).position - v.state.position).norm();
+            // down to 5 m and ten minutes there, circling at 1.5 m/s
+            let mut t = 0.0;
+            while v.vertical.depth < 0.5 {
+                v.step(&water, 1.5, 0.05, 5.0, 45.0);
+                t += 0.1;
+            }
+            let down = t;
+            while t < down + 600.0 {
+                v.step(&water, 1.5, 0.05, 5.0, 45.0);
+                t += 0.1;
+            }
+            before.push(error(&mut v));
+            // up, and the fix
+            let mut fixed = false;
+            for _ in 0..600 {
+                fixed |= v.step(&water, 1.5, 0.05, 0.0, 45.0).fix;
+            }
+            assert!(fixed, "no fix at the surface");
+            after.push(error(&mut v));
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let expected = 0.02 * 600f64.sqrt() * (std::f64::consts::PI / 2.0).sqrt();
+        assert!(
+            (mean(&before) - expected).abs() < 0.25 * expected,
+            "mean {} against {expected}",
+            mean(&before)
+        );
+        assert!(after.iter().all(|e| *e == 0.0), "{after:?}");
+        eprintln!(
+            "figures: dead-reckoning error after a 10-minute dive: mean {:.2} m, most {:.2} m (50 seeds); after the surface fix: {:.2} m",
+            mean(&before),
+            before.iter().copied().fold(0.0, f64::max),
+            mean(&after)
+        );
+    }
 }

@@ -74,22 +74,30 @@ pub struct SonarContact {
     pub top: Option<f64>,
 }
 
-/// Where the sonar is in the water column: the vehicle's depth, the beam's half-angle above
-/// and below the horizontal, and each obstacle's top depth (None: it spans the column).
+/// Where the sonar is in the water column: the vehicle's depth, the beam's half-angle and its
+/// tilt below the horizontal (an obstacle-avoidance sonar is often tilted down a little to see
+/// the bottom ahead), and each obstacle's top depth (None: it spans the column).
 #[derive(Debug, Clone, Copy)]
 pub struct BeamView<'a> {
     pub depth: f64,
     /// \[rad\], in (0, π/2).
     pub half_angle: f64,
+    /// \[rad\], positive down; `tilt + half_angle` below π/2.
+    pub tilt: f64,
     /// One per obstacle, in the obstacles' order.
     pub tops: &'a [Option<f64>],
 }
 
 impl BeamView<'_> {
-    /// The half-height of the beam at horizontal distance `d` \[m\].
+    /// The depths the beam covers at horizontal distance `d` \[m\]: from its upper edge to
+    /// its lower edge.
     #[inline]
-    pub fn spread(&self, d: f64) -> f64 {
-        d.max(0.0) * self.half_angle.tan()
+    pub fn covers(&self, d: f64) -> (f64, f64) {
+        let d = d.max(0.0);
+        (
+            self.depth + d * (self.tilt - self.half_angle).tan(),
+            self.depth + d * (self.tilt + self.half_angle).tan(),
+        )
     }
 
     /// The beam reaches obstacle `i` at distance `d`: its top is no deeper than the beam's
@@ -98,7 +106,7 @@ impl BeamView<'_> {
     pub fn sees(&self, i: usize, d: f64) -> bool {
         match self.tops.get(i).copied().flatten() {
             None => true,
-            Some(t) => t <= self.depth + self.spread(d),
+            Some(t) => t <= self.covers(d).1,
         }
     }
 
@@ -119,7 +127,7 @@ impl BeamView<'_> {
             .get(i)
             .copied()
             .flatten()
-            .filter(|t| *t >= self.depth - self.spread(d))
+            .filter(|t| *t >= self.covers(d).0)
     }
 }
 
@@ -382,6 +390,7 @@ mod tests {
         let view = |depth| BeamView {
             depth,
             half_angle: half,
+            tilt: 0.0,
             tops: &tops,
         };
         // at 2 m the beam's lower edge 4 m away is 2.7 m deep: the low rock is not seen; the
@@ -411,5 +420,14 @@ mod tests {
         );
         // without a view it is the 2D sonar
         assert_eq!(s.sweep_in(Vec2::zeros(), &obs, None, 1.0).len(), 3);
+        // tilted down 10 degrees the beam's lower edge 4 m away is at 2 + 4 tan 20: the low
+        // rock east of a vehicle at 4.8 m is seen (untilted its edge would be at 5.5 m)
+        let tilted = BeamView {
+            depth: 4.8,
+            half_angle: half,
+            tilt: 10f64.to_radians(),
+            tops: &tops,
+        };
+        assert!(tilted.sees(0, 4.0) && !view(4.8).sees(0, 4.0));
     }
 }

@@ -58,9 +58,10 @@ pub fn field_of(family: Family, seed: u64, index: usize) -> Scenario {
 pub const COLUMN_DEPTH: f64 = 4.0;
 /// The constant-altitude profile's altitude in the column family \[m\].
 pub const COLUMN_ALTITUDE: f64 = 4.0;
-/// The vertical margin the column family's rocks are drawn about \[m\] (pGuideDCF's
-/// `depth_margin`).
-pub const COLUMN_MARGIN: f64 = 1.0;
+/// The vertical margin below the vehicle the column family's rocks are drawn about \[m\]:
+/// the larger of pGuideDCF's `depth_margin` (1 m) and `min_altitude` (2 m), which the depth
+/// band keeps below the vehicle.
+pub const COLUMN_MARGIN: f64 = 2.0;
 
 /// The column family's seabed \[m, positive down\]: 14 m at x = 0, shoaling 0.05 m per metre
 /// east, and a shoal of height `h` and width `sigma` (a Gaussian) at `c`, as a 1 m grid over
@@ -383,8 +384,10 @@ pub struct FieldStats {
     /// In the water column: solvable fields with a collision with a rock, and with the seabed.
     pub rock_collided: usize,
     pub seabed_collided: usize,
-    /// The least altitude of any solvable field's run \[m\] (infinite without a seabed).
+    /// The least altitude of any solvable field's run \[m\] (infinite without a seabed), and
+    /// the field it was in.
     pub least_altitude: f64,
+    pub least_altitude_field: Option<usize>,
     /// The mean depth-command travel per 100 m of path over the successes \[m\].
     pub mean_depth_travel_per_100m: f64,
     /// The mean |depth − command| over the successes' samples \[m\].
@@ -430,11 +433,12 @@ impl fmt::Display for FieldStats {
         if !self.column.is_empty() && self.column != "surface" {
             write!(
                 f,
-                "; {}: rock collisions {}, seabed collisions {}, least altitude {:.2} m, depth-command travel {:.1} m per 100 m, mean depth error {:.2} m, depth clamps {}",
+                "; {}: rock collisions {}, seabed collisions {}, least altitude {:.2} m (field {:?}), depth-command travel {:.1} m per 100 m, mean depth error {:.2} m, depth clamps {}",
                 self.column,
                 self.rock_collided,
                 self.seabed_collided,
                 self.least_altitude,
+                self.least_altitude_field,
                 self.mean_depth_travel_per_100m,
                 self.mean_depth_error,
                 self.depth_clamps
@@ -746,7 +750,10 @@ pub fn evaluate_with(
         st.steps += f.stats.steps;
         st.rock_collided += (f.rock_hits > 0) as usize;
         st.seabed_collided += (f.seabed_hits > 0) as usize;
-        st.least_altitude = st.least_altitude.min(f.min_altitude);
+        if f.min_altitude < st.least_altitude {
+            st.least_altitude = f.min_altitude;
+            st.least_altitude_field = Some(i);
+        }
         st.depth_clamps += f.stats.depth_clamps;
         st.max_chatter_run = st.max_chatter_run.max(f.stats.max_chatter_run);
         if f.ok {
@@ -863,7 +870,7 @@ pub fn water_column_json(name: &str, st: &FieldStats) -> serde_json::Value {
 /// whose top reaches the constant-depth band ([`COLUMN_DEPTH`] ± [`COLUMN_MARGIN`]), the same
 /// for every profile of a field.
 fn bound_obstacles(scn: &Scenario) -> Vec<Obstacle> {
-    let band = DepthBand::around(COLUMN_DEPTH, COLUMN_DEPTH, COLUMN_MARGIN);
+    let band = DepthBand::for_vehicle(COLUMN_DEPTH, COLUMN_DEPTH, 1.0, COLUMN_MARGIN);
     scn.obstacles
         .iter()
         .filter(|o| dcf::column::reaches(o.top_depth, band))

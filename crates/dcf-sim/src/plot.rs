@@ -203,25 +203,31 @@ fn draw(
     }
     svg.text(ml + pw / 2.0, height - 12.0, 12.0, "middle", "x (east) [m]");
     svg.text_rotated(18.0, mt + ph / 2.0, 12.0, "y (north) [m]");
-    // Obstacles.
+    // Obstacles: one that rises to the surface dark, a rock with a top lighter with its top's
+    // depth written on it.
     for o in &scn.obstacles {
+        let style = match o.top_depth {
+            None => "fill:#9aa;stroke:#455;stroke-width:1",
+            Some(_) => "fill:#cfdcdc;stroke:#455;stroke-width:1;stroke-dasharray:3,2",
+        };
         match &o.obstacle {
             Obstacle::Circle(c) => {
                 let (x, y) = tx(c.center);
-                svg.circle(
-                    x,
-                    y,
-                    c.radius * scale,
-                    "fill:#9aa;stroke:#455;stroke-width:1",
-                );
+                svg.circle(x, y, c.radius * scale, style);
             }
             Obstacle::Polygon(p) => {
-                svg.poly(
-                    &mut p.vertices().iter().map(|v| tx(*v)),
-                    true,
-                    "fill:#9aa;stroke:#455;stroke-width:1",
-                );
+                svg.poly(&mut p.vertices().iter().map(|v| tx(*v)), true, style);
             }
+        }
+        if let Some(t) = o.top_depth {
+            let (x, y) = tx(o.obstacle.location());
+            svg.text(
+                x,
+                y + 4.0,
+                10.0,
+                "middle",
+                &format!("{} m", tick_label((t * 10.0).round() / 10.0)),
+            );
         }
     }
     // Paths.
@@ -351,6 +357,17 @@ fn draw(
     ly += 16.0;
     svg.rect(lx + 5.0, ly - 9.0, 12.0, 10.0, "fill:#9aa;stroke:#455");
     svg.text(lx + 28.0, ly, 11.0, "start", "obstacle");
+    if scn.obstacles.iter().any(|o| o.top_depth.is_some()) {
+        ly += 16.0;
+        svg.rect(
+            lx + 5.0,
+            ly - 9.0,
+            12.0,
+            10.0,
+            "fill:#cfdcdc;stroke:#455;stroke-dasharray:3,2",
+        );
+        svg.text(lx + 28.0, ly, 11.0, "start", "rock, top at (m)");
+    }
 }
 
 /// Legend labels for a batch: `param = value` per run, or vehicle names.

@@ -118,6 +118,8 @@ pub struct ColumnConfig {
     pub limits: DepthLimits,
     /// \[deg\]: the sonar beam's full height (`guidance.sonar_vertical_beam`, default 20).
     pub beam_deg: f64,
+    /// \[deg\]: the beam's tilt below the horizontal (`guidance.sonar_tilt`, default 10).
+    pub tilt_deg: f64,
 }
 
 impl Default for ColumnConfig {
@@ -128,6 +130,7 @@ impl Default for ColumnConfig {
             depth_margin: 1.0,
             limits: DepthLimits::default(),
             beam_deg: 20.0,
+            tilt_deg: 10.0,
         }
     }
 }
@@ -182,6 +185,7 @@ const GUIDANCE_NUMBERS: &[&str] = &[
     "depth_rate_limit",
     "depth_lead_time",
     "sonar_vertical_beam",
+    "sonar_tilt",
 ];
 /// Keys of the `disturbance` section (auv_sim::DisturbanceParams).
 const DISTURBANCE_NUMBERS: &[&str] = &[
@@ -591,6 +595,10 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         }
         ("guidance.sonar_vertical_beam", Setting::Number(x)) => {
             return err(key, format!("degrees in (0, 180), got {x}"));
+        }
+        ("guidance.sonar_tilt", Setting::Number(x)) if x.abs() < 80.0 => cfg.column.tilt_deg = *x,
+        ("guidance.sonar_tilt", Setting::Number(x)) => {
+            return err(key, format!("degrees down within ±80, got {x}"));
         }
         ("dynamics.max_pitch_deg", Setting::Number(x)) => {
             cfg.column.depth.max_pitch_deg = positive(*x, key)?

@@ -59,6 +59,12 @@ pub struct Sample {
 /// uSimAUV's `contact_lifetime`, the `expires=` pGuideDCF keeps each SONAR_CONTACT by.
 pub const CONTACT_LIFETIME: f64 = 1.0;
 
+/// How long the guidance holds a contact with a top after its last sighting \[s\]
+/// (pGuideDCF's `column_contact_hold`), and longer while it is within sensor range: a rock
+/// below the vehicle leaves the sonar's vertical beam as the vehicle closes on it, and must
+/// not be forgotten before it is passed.
+pub const COLUMN_CONTACT_HOLD: f64 = 5.0;
+
 /// The contacts the guidance holds from a noisy sonar, as pGuideDCF holds SONAR_CONTACTs: each
 /// source's latest report, until [`CONTACT_LIFETIME`] after it came.
 #[derive(Debug, Default)]
@@ -68,10 +74,22 @@ struct ContactHold {
 }
 
 impl ContactHold {
-    fn update(&mut self, sonar: &NoisySonar, t: f64) {
+    /// The latest sweep of `sonar` at `t`, from `x`: a contact with a top within `range` of
+    /// the vehicle is kept until it is out of range (and held as long after).
+    fn update(&mut self, sonar: &NoisySonar, t: f64, x: Vec2, range: f64) {
+        for h in &mut self.held {
+            if h.2.is_some() && h.1.signed_distance(x) <= range {
+                h.3 = h.3.max(t + COLUMN_CONTACT_HOLD);
+            }
+        }
         self.held.retain(|h| h.3 >= t);
         for c in sonar.last() {
-            let expires = t + CONTACT_LIFETIME;
+            let hold = if c.top.is_some() {
+                COLUMN_CONTACT_HOLD
+            } else {
+                CONTACT_LIFETIME
+            };
+            let expires = t + hold;
             match self.held.iter_mut().find(|h| h.0 == c.source) {
                 Some(h) => {
                     h.1 = c.obstacle.clone();
@@ -83,6 +101,15 @@ impl ContactHold {
                     .push((c.source, c.obstacle.clone(), c.top, expires)),
             }
         }
+    }
+
+    /// The held rocks with a top that do not reach `band` (passed over): their horizontal
+    /// signed distance from `x` and their top.
+    fn passed_over(&self, x: Vec2, band: DepthBand) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.held.iter().filter_map(move |h| match h.2 {
+            Some(t) if !dcf::column::reaches(Some(t), band) => Some((h.1.signed_distance(x), t)),
+            _ => None,
+        })
     }
 
     /// The held contacts that reach `band`.
@@ -145,7 +172,10 @@ pub fn run(
     let mut depth_cmds: Vec<DepthCommander> = Vec::with_capacity(n);
     let mut goals: Vec<DepthGoal> = Vec::with_capacity(n);
     // The noisy sonar, when it is on: the guidance then holds its contacts as pGuideDCF does.
-    let noisy_sonar = cfg.disturbance.sonar.is_active();
+    // In the water column with the depth band the contacts come through the hold too: a rock
+    // below the vehicle drops out of the beam as the vehicle closes on it.
+    let in_beam = water.has_depth() && cfg.column.depth_band;
+    let noisy_sonar = cfg.disturbance.sonar.is_active() || in_beam;
     let mut noisy: Vec<(NoisySonar, ContactHold)> = Vec::new();
     let half_beam = (cfg.column.beam_deg / 2.0).to_radians();
     for (i, v) in vehicles.iter().enumerate() {
@@ -167,9 +197,12 @@ pub fn run(
             // the map of what reaches the leg's depth (every obstacle at an altitude, where
             // the depth changes along the way)
             let band = match goal {
-                DepthGoal::Depth(d) if cfg.column.depth_band => {
-                    DepthBand::around(d, d, cfg.column.depth_margin)
-                }
+                DepthGoal::Depth(d) if cfg.column.depth_band => DepthBand::for_vehicle(
+                    d,
+                    d,
+                    cfg.column.depth_margin,
+                    cfg.column.limits.min_altitude,
+                ),
                 _ => DepthBand::whole_column(),
             };
             g.set_map(
@@ -248,47 +281,56 @@ pub fn run(
             let mut seen = sims[i].state.measured();
             seen.position = nav.position;
             seen.heading = nav.heading;
+            // the sonar's vertical beam with the depth band; without it every rock is full
+            // height to the guidance, sensed as the 2D sonar senses it (the stack without depth)
+            let view = in_beam.then(|| BeamView {
+                depth: sims[i].vertical.depth,
+                half_angle: half_beam,
+                tilt: cfg.column.tilt_deg.to_radians(),
+                tops: &water.tops,
+            });
+            if noisy_sonar {
+                let (sonar, hold) = &mut noisy[i];
+                sonar.sweep_in(snapshot[i], obstacles, view, cfg.dt);
+                hold.update(
+                    sonar,
+                    k as f64 * cfg.dt,
+                    snapshot[i],
+                    cfg.guidance.sensor_range,
+                );
+            }
             // the vertical channel: the leg's depth or altitude, within the limits
-            let depth_cmd = if in_column {
+            let mut depth_cmd = if in_column {
                 depth_cmds[i].step(goals[i], Some(nav.depth), nav.altitude, cfg.dt)
             } else {
                 0.0
             };
-            cmds_this_step[i] = depth_cmd;
-            let band = if cfg.column.depth_band {
-                DepthBand::around(nav.depth, depth_cmd, cfg.column.depth_margin)
-            } else {
-                DepthBand::whole_column()
+            let band_of = |cmd: f64| {
+                if cfg.column.depth_band {
+                    DepthBand::for_vehicle(
+                        nav.depth,
+                        cmd,
+                        cfg.column.depth_margin,
+                        cfg.column.limits.min_altitude,
+                    )
+                } else {
+                    DepthBand::whole_column()
+                }
             };
-            let view = water.has_depth().then(|| BeamView {
-                depth: sims[i].vertical.depth,
-                half_angle: half_beam,
-                tops: &water.tops,
-            });
+            let mut band = band_of(depth_cmd);
+            if in_beam {
+                // the rocks it passes over keep the minimum altitude under it
+                let reach = cfg.column.depth_margin
+                    + seen.speed.max(0.0) * cfg.column.limits.lead_time
+                    + 1.0;
+                let hold = &noisy[i].1;
+                depth_cmd =
+                    depth_cmds[i].keep_over(depth_cmd, hold.passed_over(nav.position, band), reach);
+                band = band_of(depth_cmd);
+            }
+            cmds_this_step[i] = depth_cmd;
             let cmd = if noisy_sonar {
-                let (sonar, hold) = &mut noisy[i];
-                sonar.sweep_in(snapshot[i], obstacles, view, cfg.dt);
-                hold.update(sonar, k as f64 * cfg.dt);
-                guides[i].step(&seen, hold.obstacles(band), others)
-            } else if let Some(view) = view {
-                let sensed = sonars[i].sense_where(
-                    snapshot[i],
-                    obstacles,
-                    |j, d| view.sees(j, d),
-                    |j| view.blocks(j),
-                );
-                let x = snapshot[i];
-                guides[i].step(
-                    &seen,
-                    sensed
-                        .iter()
-                        .filter(|&&j| {
-                            let top = view.reported_top(j, obstacles[j].signed_distance(x));
-                            dcf::column::reaches(top, band)
-                        })
-                        .map(|&j| &obstacles[j]),
-                    others,
-                )
+                guides[i].step(&seen, noisy[i].1.obstacles(band), others)
             } else {
                 let sensed = sonars[i].sense(snapshot[i], obstacles);
                 guides[i].step(&seen, sensed.iter().map(|&j| &obstacles[j]), others)

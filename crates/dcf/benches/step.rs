@@ -87,6 +87,66 @@ fn bench(c: &mut Criterion) {
         }
     }
     group.finish();
+    // The water column: the robust step as pGuideDCF takes it under water (the depth
+    // command for an altitude over the seabed, the depth band filtering the obstacles by their
+    // tops, half of which are below the band, then the step on those that count), against the
+    // step of the same obstacles at the surface.
+    let mut group = c.benchmark_group("guidance_step_column");
+    for n in [10usize, 100] {
+        let shapes = obstacles(n, true);
+        let column: Vec<dcf::ColumnObstacle> = shapes
+            .iter()
+            .enumerate()
+            .map(|(i, o)| dcf::ColumnObstacle {
+                shape: o.clone(),
+                top: match i % 4 {
+                    0 | 1 => Some(9.0 + i as f64 * 0.01),
+                    2 => Some(2.0),
+                    _ => None,
+                },
+            })
+            .collect();
+        group.throughput(Throughput::Elements(n as u64));
+        let mut g2 =
+            Guidance::new(GuidanceParams::robust(), vec![Vec2::new(100.0, 5.0)], 0.4).unwrap();
+        group.bench_with_input(BenchmarkId::new("surface", n), &shapes, |b, obs| {
+            b.iter(|| black_box(g2.step(black_box(&state), obs.iter(), std::iter::empty())))
+        });
+        // the overhead alone: every obstacle reaches the band, so the step sees what the
+        // surface step sees, plus the depth command and the filter
+        let spanning: Vec<dcf::ColumnObstacle> = shapes
+            .iter()
+            .map(|o| dcf::ColumnObstacle::spanning(o.clone()))
+            .collect();
+        for (name, set) in [
+            ("depth_band_seabed", &column),
+            ("depth_band_all_reach", &spanning),
+        ] {
+            let mut g3 =
+                Guidance::new(GuidanceParams::robust(), vec![Vec2::new(100.0, 5.0)], 0.4).unwrap();
+            let mut depth = dcf::DepthCommander::new(dcf::DepthLimits::default());
+            let mut k = 0u64;
+            group.bench_with_input(BenchmarkId::new(name, n), set, |b, obs| {
+                b.iter(|| {
+                    k += 1;
+                    let altitude = 4.0 + 0.2 * ((k % 7) as f64 - 3.0);
+                    let cmd = depth.step(
+                        dcf::DepthGoal::Altitude(3.0),
+                        Some(black_box(5.0)),
+                        Some(black_box(altitude)),
+                        0.1,
+                    );
+                    let band = dcf::DepthBand::for_vehicle(5.0, cmd, 1.0, 2.0);
+                    black_box(g3.step(
+                        black_box(&state),
+                        obs.iter().filter(|o| o.reaches(band)).map(|o| &o.shape),
+                        std::iter::empty(),
+                    ))
+                })
+            });
+        }
+    }
+    group.finish();
     // One plan across the 60 m square of obstacles, as the robust law makes it (0.5 m cells).
     let mut group = c.benchmark_group("route_plan");
     group.sample_size(20);

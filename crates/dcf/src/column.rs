@@ -66,7 +66,9 @@ pub fn column_clearance(h: f64, top: Option<f64>, depth: f64) -> f64 {
 /// The depths a vehicle works in \[m, positive down\]: from its depth and the depth it is
 /// going to, each widened by a vertical margin. The margin holds in both directions: a rock
 /// counts when its top comes within the margin below the deeper of the two, and a vehicle
-/// rising toward a shallower target keeps the band of where it is until it gets there.
+/// rising toward a shallower target keeps the band of where it is until it gets there. Below
+/// the vehicle the margin is at least its minimum altitude ([`DepthBand::for_vehicle`]): a rock
+/// passed over must leave that much water under the keel, as the seabed must.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DepthBand {
     pub shallowest: f64,
@@ -83,6 +85,16 @@ impl DepthBand {
             shallowest: (depth.min(target) - m).max(0.0),
             deepest: depth.max(target) + m,
         }
+    }
+
+    /// The band of a vehicle at `depth` going to `target`: `margin` above, and below the
+    /// larger of `margin` and `min_altitude`.
+    pub fn for_vehicle(depth: f64, target: f64, margin: f64, min_altitude: f64) -> DepthBand {
+        let mut b = DepthBand::around(depth, target, margin);
+        let below = margin.max(min_altitude).max(0.0);
+        let target = if target.is_finite() { target } else { depth };
+        b.deepest = depth.max(target) + below;
+        b
     }
 
     /// The whole column: every obstacle reaches it (the 2D law's view, every rock full
@@ -128,6 +140,10 @@ mod tests {
         assert!(rock(Some(9.5)).reaches(up));
         assert_eq!(DepthBand::around(0.5, 0.0, 1.0).shallowest, 0.0);
         assert!(rock(Some(1e9)).reaches(DepthBand::whole_column()));
+        // below the vehicle the band keeps its minimum altitude
+        let b = DepthBand::for_vehicle(5.0, 5.0, 1.0, 2.0);
+        assert_eq!((b.shallowest, b.deepest), (4.0, 7.0));
+        assert!(rock(Some(6.5)).reaches(b));
     }
 
     #[test]

@@ -11,7 +11,8 @@
 //!   rough bottom do not reach the fins.
 //! - **Limits, always, and on the raw measurement:** never deeper than `max_depth`, never
 //!   closer to the seabed than `min_altitude` (from the altitude measured now, not the
-//!   filtered one: a shoal rising under the vehicle is honoured at once), never above the
+//!   filtered one: a shoal rising under the vehicle is honoured at once, and from where a
+//!   rising seabed will be `lead_time` ahead, whichever is shallower), never above the
 //!   surface. Every clamp is counted.
 //! - **NaN:** a depth or altitude that is not a finite number is no measurement; the command
 //!   is always a finite depth in `[0, max_depth]`.
@@ -162,8 +163,15 @@ impl DepthCommander {
             self.clamps.not_finite += 1;
             cmd = 0.0;
         }
-        // the limits, on the raw measurement
-        if let Some(s) = seabed_now
+        // the limits, on the raw measurement, and on where a rising seabed will be by the time
+        // the depth loop gets there (the shallower of the two)
+        // (the rate no faster than the target may move: a rock's edge under the vehicle is a
+        // step, not a slope to extrapolate)
+        let ahead = self
+            .seabed
+            .map(|(s, r)| s + r.clamp(-self.limits.rate_limit.max(0.0), 0.0) * lead)
+            .unwrap_or(f64::INFINITY);
+        if let Some(s) = seabed_now.map(|s| s.min(ahead))
             && cmd > s - self.limits.min_altitude
         {
             self.clamps.min_altitude += 1;
@@ -183,6 +191,34 @@ impl DepthCommander {
         }
         self.target = Some(cmd);
         cmd
+    }
+}
+
+impl DepthCommander {
+    /// The depth command kept `min_altitude` above the tops of the rocks the vehicle passes
+    /// over: `rocks` are (horizontal signed distance \[m\], top depth \[m\]) of the known rocks
+    /// that do not reach its depth band (those are gone round); one within `reach` metres
+    /// puts a ceiling at its top less `min_altitude`, counted as a minimum-altitude clamp. The
+    /// altimeter sees a rock only once the vehicle is over it; the sonar saw it coming.
+    pub fn keep_over(
+        &mut self,
+        cmd: f64,
+        rocks: impl IntoIterator<Item = (f64, f64)>,
+        reach: f64,
+    ) -> f64 {
+        let ceiling = rocks
+            .into_iter()
+            .filter(|(h, t)| *h < reach && t.is_finite())
+            .map(|(_, t)| t - self.limits.min_altitude)
+            .fold(f64::INFINITY, f64::min);
+        if cmd > ceiling {
+            self.clamps.min_altitude += 1;
+            let c = ceiling.max(0.0);
+            self.target = Some(c);
+            c
+        } else {
+            cmd
+        }
     }
 }
 
@@ -256,5 +292,19 @@ mod tests {
         let cmd = c.step(DepthGoal::Altitude(3.0), Some(17.0), Some(1.0), 0.1);
         assert_eq!(cmd, 16.0);
         assert_eq!(c.clamps.min_altitude, 1);
+    }
+
+    #[test]
+    fn a_rock_passed_over_keeps_the_minimum_altitude_under_the_vehicle() {
+        let mut c = DepthCommander::new(DepthLimits::default());
+        // a rock 2 m off with its top at 7 m: no deeper than 5 m over it
+        assert_eq!(c.keep_over(6.0, [(2.0, 7.0), (30.0, 3.0)], 4.0), 5.0);
+        assert_eq!(c.clamps.min_altitude, 1);
+        // out of reach, or the command already above: unchanged
+        assert_eq!(c.keep_over(6.0, [(5.0, 7.0)], 4.0), 6.0);
+        assert_eq!(c.keep_over(4.0, [(1.0, 7.0)], 4.0), 4.0);
+        // never above the surface
+        assert_eq!(c.keep_over(4.0, [(0.0, 1.0)], 4.0), 0.0);
+        assert_eq!(c.clamps.min_altitude, 2);
     }
 }

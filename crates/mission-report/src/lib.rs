@@ -299,10 +299,16 @@ pub fn plot(setup: &BenchSetup, rows: &[Row], title: &str) -> String {
     )
 }
 
-/// The same map as a PNG file (shapes only).
-pub fn plot_png(setup: &BenchSetup, rows: &[Row], file: &Path) -> Result<()> {
+/// The same map as a PNG file, with its title and legend.
+pub fn plot_png(setup: &BenchSetup, rows: &[Row], title: &str, file: &Path) -> Result<()> {
     let path: Vec<Vec2> = rows.iter().map(|r| r.p).collect();
-    dcf_sim::plot::plot_png(&scenario(setup, rows, ""), &[vec![path]], file)
+    dcf_sim::plot::plot_png_titled(
+        &scenario(setup, rows, title),
+        &[vec![path]],
+        title,
+        &["path".to_string()],
+        file,
+    )
 }
 
 /// The closest two vehicles came: each sample of one paired with the other's sample nearest in

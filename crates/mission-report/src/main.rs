@@ -198,7 +198,7 @@ fn run(args: Args) -> Result<bool> {
     );
     std::fs::write(&svg, plot(&setup, &rows, &title))?;
     let png = out.join("path.png");
-    mission_report::plot_png(&setup, &rows, &png)?;
+    mission_report::plot_png(&setup, &rows, &title, &png)?;
     let depth_plot = if mission_report::dived(&rows) {
         let profile = mission_report::depth_profile(&setup, &rows);
         let title = format!(

@@ -383,13 +383,15 @@ impl MoosApp for Foxglove {
             eprintln!("pFoxglove: Foxglove WebSocket at {ws_url}");
         }
         let derived = if cfg.derived {
-            let mut deriver = Deriver::new(DeriveOptions::default());
+            let mut outlines = Vec::new();
             if let Some(p) = &cfg.obstacle_file {
                 match moos_mcap::derive::load_outlines(p) {
-                    Ok(o) => deriver = deriver.with_outlines(&o),
+                    Ok(o) => outlines = o,
                     Err(e) => ctx.run_warning(format!("/scene without the obstacle file: {e}")),
                 }
             }
+            let deriver =
+                Deriver::new(DeriveOptions::default()).with_water(&outlines, cfg.seabed.clone());
             let ch = Topic::ALL.map(|t| json_channel(&fctx, t.name(), t.schema()));
             Some((deriver, ch))
         } else {

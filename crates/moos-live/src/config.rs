@@ -56,6 +56,9 @@ pub struct LiveConfig {
     pub backlog: usize,
     pub derived: bool,
     pub obstacle_file: Option<PathBuf>,
+    /// The mission's seabed (uSimAUV's `bathymetry`, `water_depth` or `seabed_slope`), for
+    /// `/scene`.
+    pub seabed: Option<auv_sim::Seabed>,
     pub appcast_request: bool,
 }
 
@@ -146,6 +149,7 @@ impl LiveConfig {
             backlog,
             derived: block.get_bool("derived_channels")?.unwrap_or(true),
             obstacle_file,
+            seabed: moos_mcap::derive::mission_seabed(mission).unwrap_or(None),
             appcast_request: block.get_bool("appcast_request")?.unwrap_or(true),
         })
     }

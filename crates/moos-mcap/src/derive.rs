@@ -9,7 +9,10 @@
 //!   way-points (`VIEW_SEGLIST` or `DCF_WAYPOINTS`), the active one (`VIEW_POINT`), pGuideDCF's
 //!   route through the given obstacles (a `VIEW_SEGLIST` labelled `<name>_route`) and the other
 //!   vehicles (`NODE_REPORT`). An update carries the entities that changed; every
-//!   `scene_period` it carries them all, so a viewer that joins late has the whole scene soon;
+//!   `scene_period` it carries them all, so a viewer that joins late has the whole scene soon.
+//!   In the water column each obstacle is also a solid, from the seabed up to its top (a rock
+//!   with `top_depth=`) or to the surface, and the seabed is a surface of triangles from the
+//!   bathymetry (`z` is minus the depth, as the vehicle's pose has it);
 //! - `/log` (`foxglove.Log`): written by the caller (run warnings, events).
 
 use std::collections::BTreeMap;
@@ -103,7 +106,15 @@ impl Default for DeriveOptions {
 pub struct Outline {
     pub label: String,
     pub pts: Vec<(f64, f64)>,
+    /// The depth of its top \[m\]; None: it reaches the surface.
+    pub top: Option<f64>,
 }
+
+/// The most cells a side of the seabed's surface has in the scene (a finer grid is sampled).
+pub const SEABED_CELLS: usize = 40;
+
+/// The depth \[m\] a solid reaches down to where the seabed is not known.
+const UNKNOWN_BOTTOM: f64 = 10.0;
 
 #[derive(Default)]
 struct Nav {
@@ -158,6 +169,28 @@ pub struct Deriver {
     last_full_scene_ns: Option<u64>,
     /// The latest MOOS time seen, to turn `expires=` into a lifetime.
     moos_now: f64,
+    /// The seabed (from the mission), for the solids' bottoms; None: not known.
+    seabed: Option<auv_sim::Seabed>,
+    /// Whether the scene has a depth (a seabed, or an obstacle with a top): only then are the
+    /// obstacles solids, so a surface mission's scene is as it was.
+    column: bool,
+}
+
+/// A prism of `pts` (a closed outline) from depth `top` down to `bottom` \[m\], as a
+/// triangle list: the walls, and the top cap as a fan.
+fn prism(pts: &[(f64, f64)], top: f64, bottom: f64) -> Vec<Json> {
+    let n = pts.len();
+    let mut out = Vec::with_capacity(9 * n);
+    let p = |(x, y): (f64, f64), z: f64| json!({"x": x, "y": y, "z": -z});
+    for k in 0..n {
+        let (a, b) = (pts[k], pts[(k + 1) % n]);
+        out.extend([p(a, top), p(b, top), p(b, bottom)]);
+        out.extend([p(a, top), p(b, bottom), p(a, bottom)]);
+    }
+    for k in 1..n.saturating_sub(1) {
+        out.extend([p(pts[0], top), p(pts[k], top), p(pts[k + 1], top)]);
+    }
+    out
 }
 
 // Colours (RGBA 0..1), as pMarineViewer draws them.
@@ -167,6 +200,8 @@ const WAYPOINT: [f64; 4] = [0.2, 0.6, 1.0, 1.0];
 const ROUTE: [f64; 4] = [0.1, 0.8, 0.4, 1.0];
 const ACTIVE: [f64; 4] = [0.1, 0.8, 0.2, 1.0];
 const NODE: [f64; 4] = [1.0, 0.9, 0.1, 1.0];
+const ROCK: [f64; 4] = [0.45, 0.45, 0.5, 0.75];
+const SEABED: [f64; 4] = [0.78, 0.7, 0.54, 0.85];
 
 fn colour(c: [f64; 4]) -> Json {
     json!({"r": c[0], "g": c[1], "b": c[2], "a": c[3]})
@@ -217,24 +252,101 @@ impl Deriver {
             entities: BTreeMap::new(),
             last_full_scene_ns: None,
             moos_now: 0.0,
+            seabed: None,
+            column: false,
         }
     }
 
     /// Adds the obstacles of the mission's obstacle file to the scene.
-    pub fn with_outlines(mut self, outlines: &[Outline]) -> Self {
+    pub fn with_outlines(self, outlines: &[Outline]) -> Self {
+        self.with_water(outlines, None)
+    }
+
+    /// Adds the obstacles of the mission's obstacle file and the seabed to the scene: in the
+    /// water column the obstacles as solids and the seabed as a surface.
+    pub fn with_water(mut self, outlines: &[Outline], seabed: Option<auv_sim::Seabed>) -> Self {
+        self.column = seabed.is_some() || outlines.iter().any(|o| o.top.is_some());
+        self.seabed = seabed;
         for o in outlines {
             let id = entity_id("obstacle", &o.label);
-            let e = self.outline_entity(&id, &o.label, &o.pts, OBSTACLE, None, 0);
+            let e = self.outline_entity(&id, &o.label, &o.pts, o.top, OBSTACLE, None, 0);
             self.entities.insert(id, e);
+        }
+        if let Some(e) = self.seabed_entity(outlines) {
+            self.entities.insert("seabed".into(), e);
         }
         self
     }
 
+    /// The seabed as a surface of triangles over the bathymetry's extent (a plane or a flat
+    /// bottom: over the obstacles and 20 m around), at most [`SEABED_CELLS`] a side; cells
+    /// where the depth is not known are left out.
+    fn seabed_entity(&self, outlines: &[Outline]) -> Option<Entity> {
+        let s = self.seabed.as_ref()?;
+        let (lo, hi) = match s {
+            auv_sim::Seabed::Grid(g) => g.extent(),
+            _ => {
+                let pts = outlines.iter().flat_map(|o| o.pts.iter().copied());
+                let (mut lo, mut hi) = ((-20.0f64, -20.0f64), (20.0f64, 20.0f64));
+                for (x, y) in pts {
+                    lo = (lo.0.min(x - 20.0), lo.1.min(y - 20.0));
+                    hi = (hi.0.max(x + 20.0), hi.1.max(y + 20.0));
+                }
+                (dcf::Vec2::new(lo.0, lo.1), dcf::Vec2::new(hi.0, hi.1))
+            }
+        };
+        let span = hi - lo;
+        if !(span.x > 0.0 && span.y > 0.0) {
+            return None;
+        }
+        let n = SEABED_CELLS;
+        let (dx, dy) = (span.x / n as f64, span.y / n as f64);
+        // the grid's vertices once, and the triangles as indices into them (a quarter of the
+        // size of a list of corners)
+        let depth: Vec<Option<f64>> = (0..=n)
+            .flat_map(|j| (0..=n).map(move |i| (i, j)))
+            .map(|(i, j)| s.depth_at(dcf::Vec2::new(lo.x + i as f64 * dx, lo.y + j as f64 * dy)))
+            .collect();
+        let at = |i: usize, j: usize| j * (n + 1) + i;
+        let points: Vec<Json> = (0..=n)
+            .flat_map(|j| (0..=n).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                let z = depth[at(i, j)].unwrap_or(UNKNOWN_BOTTOM);
+                json!({"x": lo.x + i as f64 * dx, "y": lo.y + j as f64 * dy, "z": -z})
+            })
+            .collect();
+        let mut indices = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let q = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+                if q.iter().all(|&k| depth[k].is_some()) {
+                    indices.extend([q[0], q[1], q[2], q[0], q[2], q[3]]);
+                }
+            }
+        }
+        let json = json!({
+            "timestamp": foxglove::timestamp(0), "frame_id": foxglove::FRAME, "id": "seabed",
+            "lifetime": duration(0.0), "frame_locked": false,
+            "metadata": [{"key": "label", "value": "seabed"}],
+            "triangles": [{"pose": identity(), "points": points, "color": colour(SEABED),
+                           "colors": [], "indices": indices}],
+        });
+        Some(Entity {
+            json: complete(json),
+            until_ns: None,
+            spec: None,
+        })
+    }
+
+    /// An obstacle's outline at the surface, its label, and in the water column the solid
+    /// from the seabed under it (or [`UNKNOWN_BOTTOM`]) up to its top (or the surface).
+    #[allow(clippy::too_many_arguments)]
     fn outline_entity(
         &self,
         id: &str,
         label: &str,
         pts: &[(f64, f64)],
+        top: Option<f64>,
         c: [f64; 4],
         lifetime_s: Option<f64>,
         ns: u64,
@@ -242,6 +354,21 @@ impl Deriver {
         let points: Vec<Json> = pts.iter().map(|&(x, y)| point(x, y)).collect();
         let (cx, cy) = pts.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
         let n = pts.len().max(1) as f64;
+        let solid = (self.column && pts.len() >= 3).then(|| {
+            let centre = dcf::Vec2::new(cx / n, cy / n);
+            let bottom = self
+                .seabed
+                .as_ref()
+                .and_then(|s| s.depth_at(centre))
+                .unwrap_or(UNKNOWN_BOTTOM);
+            let top = top.unwrap_or(0.0).min(bottom);
+            json!({"pose": identity(), "points": prism(pts, top, bottom), "color": colour(ROCK),
+                   "colors": [], "indices": []})
+        });
+        let label = match top {
+            Some(t) => format!("{label} (top {t:.1} m)"),
+            None => label.to_string(),
+        };
         let json = json!({
             "timestamp": foxglove::timestamp(ns), "frame_id": foxglove::FRAME, "id": id,
             "lifetime": duration(lifetime_s.unwrap_or(0.0)), "frame_locked": false,
@@ -250,6 +377,7 @@ impl Deriver {
                        "points": points, "color": colour(c), "colors": [], "indices": []}],
             "texts": [{"pose": foxglove::pose(cx / n, cy / n, 0.0, 90.0), "billboard": true,
                        "font_size": 12.0, "scale_invariant": true, "color": colour(c), "text": label}],
+            "triangles": solid.into_iter().collect::<Vec<Json>>(),
         });
         Entity {
             json: complete(json),
@@ -462,7 +590,13 @@ impl Deriver {
                     })
                 };
                 let c = if given { OBSTACLE } else { CONTACT };
-                let e = self.outline_entity(&id, &label, &pts, c, lifetime, ns);
+                let top = parse_kv(&s).ok().and_then(|kv| {
+                    kv.into_iter()
+                        .find(|(k, _)| k.eq_ignore_ascii_case("top_depth"))
+                        .and_then(|(_, v)| v.parse::<f64>().ok())
+                        .filter(|t| t.is_finite() && *t >= 0.0)
+                });
+                let e = self.outline_entity(&id, &label, &pts, top, c, lifetime, ns);
                 self.entities.insert(id.clone(), e);
                 vec![id]
             }
@@ -580,9 +714,26 @@ pub fn load_outlines(path: &std::path::Path) -> Result<Vec<Outline>, String> {
             Outline {
                 pts: outline_of(&spec).map(|(p, _)| p).unwrap_or_default(),
                 label: o.label,
+                top: o.top_depth,
             }
         })
         .collect())
+}
+
+/// The seabed a mission names: the first block with `bathymetry`, `water_depth` or
+/// `seabed_slope` (uSimAUV's or the front seat's keys), read as they read it.
+pub fn mission_seabed(
+    mission: &moos_lite::mission::Mission,
+) -> Result<Option<auv_sim::Seabed>, String> {
+    let block = mission.blocks.iter().find(|b| {
+        ["bathymetry", "water_depth", "seabed_slope"]
+            .iter()
+            .any(|k| b.get(k).is_some())
+    });
+    match block {
+        None => Ok(None),
+        Some(b) => dcf_moos::vehicle_block::read_seabed(b, mission).map_err(|e| e.to_string()),
+    }
 }
 
 /// The obstacle file a mission names: the first `obstacle_file` of any block, relative to the
@@ -637,6 +788,7 @@ mod tests {
         let file = [Outline {
             label: "rock".into(),
             pts: vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)],
+            top: None,
         }];
         let mut d = Deriver::new(DeriveOptions::default()).with_outlines(&file);
         let mut out = Vec::new();
@@ -710,10 +862,78 @@ mod tests {
     }
 
     #[test]
+    fn in_the_water_column_rocks_are_solids_to_their_tops_over_a_seabed_surface() {
+        let square = vec![(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)];
+        let rocks = [
+            Outline {
+                label: "low".into(),
+                pts: square.clone(),
+                top: Some(9.0),
+            },
+            Outline {
+                label: "tall".into(),
+                pts: square.iter().map(|(x, y)| (x + 10.0, *y)).collect(),
+                top: None,
+            },
+        ];
+        let mut d = Deriver::new(DeriveOptions::default())
+            .with_water(&rocks, Some(auv_sim::Seabed::Flat(15.0)));
+        let scene: Json = serde_json::from_str(&d.full_scene(0).unwrap().json).unwrap();
+        let entity = |id: &str| {
+            scene["entities"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["id"] == id)
+                .cloned()
+                .unwrap_or_else(|| panic!("no {id}"))
+        };
+        let zs = |e: &Json| -> (f64, f64) {
+            e["triangles"][0]["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| p["z"].as_f64().unwrap())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+                    (a.min(z), b.max(z))
+                })
+        };
+        // the low rock from the seabed (-15) to its top (-9); the tall one to the surface
+        assert_eq!(zs(&entity("obstacle/low")), (-15.0, -9.0));
+        assert_eq!(zs(&entity("obstacle/tall")), (-15.0, 0.0));
+        assert_eq!(
+            entity("obstacle/low")["texts"][0]["text"],
+            "low (top 9.0 m)"
+        );
+        // the seabed: a surface of SEABED_CELLS x SEABED_CELLS cells, two triangles each
+        let bed = entity("seabed");
+        let n = SEABED_CELLS;
+        assert_eq!(
+            bed["triangles"][0]["points"].as_array().unwrap().len(),
+            (n + 1) * (n + 1)
+        );
+        assert_eq!(
+            bed["triangles"][0]["indices"].as_array().unwrap().len(),
+            n * n * 6
+        );
+        assert_eq!(zs(&bed), (-15.0, -15.0));
+        // a surface mission's scene has no solids and no seabed
+        let mut flat = Deriver::new(DeriveOptions::default()).with_outlines(&[Outline {
+            label: "a".into(),
+            pts: square,
+            top: None,
+        }]);
+        let scene: Json = serde_json::from_str(&flat.full_scene(0).unwrap().json).unwrap();
+        assert_eq!(scene["entities"].as_array().unwrap().len(), 1);
+        assert_eq!(scene["entities"][0]["triangles"], json!([]));
+    }
+
+    #[test]
     fn a_full_scene_comes_every_period() {
         let mut d = Deriver::new(DeriveOptions::default()).with_outlines(&[Outline {
             label: "a".into(),
             pts: vec![(0.0, 0.0), (1.0, 1.0)],
+            top: None,
         }]);
         let mut out = Vec::new();
         let nav = msg("NAV_DEPTH", Value::Double(0.0), 1.0);

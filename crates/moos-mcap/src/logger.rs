@@ -354,6 +354,14 @@ impl MoosApp for LogMcap {
                     },
                     _ => Vec::new(),
                 },
+                seabed: match crate::derive::mission_seabed(mission) {
+                    Ok(s) if cfg.derived => s,
+                    Ok(_) => None,
+                    Err(e) => {
+                        ctx.run_warning(format!("/scene without the seabed: {e}"));
+                        None
+                    }
+                },
                 ..Default::default()
             },
         };

@@ -72,6 +72,8 @@ pub struct LayoutOptions {
     pub path_max_poses: usize,
     /// The mission's obstacles, for `/scene`.
     pub outlines: Vec<Outline>,
+    /// The mission's seabed, for `/scene` (None: not known).
+    pub seabed: Option<auv_sim::Seabed>,
 }
 
 impl Default for LayoutOptions {
@@ -85,6 +87,7 @@ impl Default for LayoutOptions {
             path_period_ns: 1_000_000_000,
             path_max_poses: 4096,
             outlines: Vec::new(),
+            seabed: None,
         }
     }
 }
@@ -165,7 +168,7 @@ impl<W: Write + Seek> LogWriter<W> {
                 path_max_poses: opts.path_max_poses,
                 ..DeriveOptions::default()
             })
-            .with_outlines(&opts.outlines);
+            .with_water(&opts.outlines, opts.seabed.clone());
             Some(DerivedChannels {
                 ids,
                 deriver,

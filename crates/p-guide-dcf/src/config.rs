@@ -70,6 +70,8 @@ pub const KEYS: &[&str] = &[
     "depth_rate_limit",
     "depth_lead_time",
     "surface_depth",
+    "column_contact_hold",
+    "ascent_speed",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -172,6 +174,11 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
                                   //   loop lags a moving command by about its time constant)
   surface_depth  = 0.5            // m: after the last way-point of a list with a depth the vehicle surfaces, and
                                   //   DCF_COMPLETE=true comes once NAV_DEPTH is shallower than this
+  ascent_speed   = 1.0            // m/s under way while surfacing after the last way-point (0: stop and float up at
+                                  //   the buoyancy's rate; it stops too when an obstacle reaching its depth is near)
+  column_contact_hold = 5.0       // s a SONAR_CONTACT with a top_depth is held after it came, and as long after the
+                                  //   vehicle is within sensor_range of it (a rock below leaves the sonar's vertical
+                                  //   beam as the vehicle closes on it, and must not be forgotten before it is passed)
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -255,6 +262,10 @@ pub struct GuideConfig {
     pub depth_limits: DepthLimits,
     /// \[m\]: shallower than this the vehicle is at the surface (DCF_COMPLETE after a dive).
     pub surface_depth: f64,
+    /// \[s\]: a SONAR_CONTACT with a top is held at least this long after it came.
+    pub column_contact_hold: f64,
+    /// \[m/s\]: the speed while surfacing after the last way-point (0: stopped).
+    pub ascent_speed: f64,
 }
 
 fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
@@ -461,6 +472,8 @@ impl GuideConfig {
                 }
             },
             surface_depth: positive(block, "surface_depth", 0.5)?,
+            column_contact_hold: nonneg(block, "column_contact_hold", 5.0)?,
+            ascent_speed: nonneg(block, "ascent_speed", 1.0)?,
         })
     }
 }

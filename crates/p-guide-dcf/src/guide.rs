@@ -528,7 +528,12 @@ impl GuideCore {
                                 ));
                                 return;
                             }
-                            let expires = c.expires.unwrap_or(now + self.cfg.contact_timeout);
+                            let mut expires = c.expires.unwrap_or(now + self.cfg.contact_timeout);
+                            if c.top_depth.is_some() {
+                                // a rock below leaves the sonar's vertical beam as the vehicle
+                                // closes on it: held until it is passed
+                                expires = expires.max(now + self.cfg.column_contact_hold);
+                            }
                             self.given.remove(&label);
                             self.contacts
                                 .insert(label, (c.obstacle, c.top_depth, expires));
@@ -855,6 +860,58 @@ impl GuideCore {
         (0..=n).map(move |k| p + lead * (k as f64 / n.max(1) as f64))
     }
 
+    /// The last way-point reached after a dive: up to the surface. Under way at
+    /// `ascent_speed` on the heading it has, DESIRED_DEPTH 0 (the fins bring it up at the depth
+    /// loop's rate, not the buoyancy's), unless the navigation is stale, the guidance is not
+    /// deployed, or an obstacle that reaches its depth band is within `margin + 3 m`: then
+    /// stopped, and it floats up. At the surface: DCF_COMPLETE.
+    fn surface(&mut self, ctx: &mut AppContext, now: f64) {
+        let at_surface = self
+            .nav
+            .depth
+            .is_none_or(|d| d.value < self.cfg.surface_depth);
+        if at_surface {
+            self.complete(ctx);
+            return;
+        }
+        let fresh = self
+            .nav_age(now)
+            .is_some_and(|a| a <= self.cfg.stale_nav_timeout);
+        let position = match (self.nav.x, self.nav.y) {
+            (Some(x), Some(y)) => Vec2::new(x.value, y.value),
+            _ => Vec2::zeros(),
+        };
+        let depth = self.nav.depth.map_or(0.0, |d| d.value);
+        let band = if self.cfg.depth_band {
+            DepthBand::for_vehicle(
+                depth,
+                0.0,
+                self.cfg.depth_margin,
+                self.cfg.depth_limits.min_altitude,
+            )
+        } else {
+            DepthBand::whole_column()
+        };
+        let keep = self.cfg.params.robust.margin + 3.0;
+        let near = self
+            .given
+            .values()
+            .map(|(o, t)| (o, *t))
+            .chain(self.contacts.values().map(|(o, t, _)| (o, *t)))
+            .any(|(o, t)| reaches(t, band) && o.signed_distance(position) < keep);
+        if !self.active || !fresh || near || self.cfg.ascent_speed <= 0.0 {
+            self.publish_stop(ctx, true);
+        } else {
+            ctx.notify("DESIRED_SPEED", self.cfg.ascent_speed);
+            ctx.notify("DESIRED_YAWRATE", 0.0);
+            ctx.notify("DESIRED_HEADING", stop_heading(&self.nav));
+            ctx.notify("DESIRED_DEPTH", 0.0);
+            self.depth_cmd = Some(0.0);
+            self.stop_published = false;
+        }
+        self.publish_status(ctx, None);
+    }
+
     /// The list done (at the surface, after a dive): stopped, DCF_COMPLETE.
     fn complete(&mut self, ctx: &mut AppContext) {
         self.set_state(ctx, GuideState::Complete);
@@ -879,6 +936,17 @@ impl GuideCore {
                 resume_until: self.resume_deadline,
             };
             ctx.notify(TICK_VAR, mark.to_string());
+        }
+        // a rock with a top within sensor range is held while it is (it leaves the sonar's
+        // vertical beam as the vehicle closes on it)
+        if let (Some(x), Some(y)) = (self.nav.x, self.nav.y) {
+            let here = Vec2::new(x.value, y.value);
+            let (range, hold) = (self.cfg.params.sensor_range, self.cfg.column_contact_hold);
+            for (o, top, exp) in self.contacts.values_mut() {
+                if top.is_some() && o.signed_distance(here) <= range {
+                    *exp = exp.max(now + hold);
+                }
+            }
         }
         self.contacts.retain(|_, (_, _, exp)| *exp >= now);
         // Without the fleet rule (comms_timeout = 0) an unheard vehicle is forgotten after
@@ -907,17 +975,7 @@ impl GuideCore {
             return;
         }
         if self.state == GuideState::Surfacing {
-            // the last way-point reached after a dive: stopped, the vehicle floats up
-            self.publish_stop(ctx, true);
-            let at_surface = self
-                .nav
-                .depth
-                .is_none_or(|d| d.value < self.cfg.surface_depth);
-            if at_surface {
-                self.complete(ctx);
-            } else {
-                self.publish_status(ctx, None);
-            }
+            self.surface(ctx, now);
             return;
         }
         if !self.active {
@@ -1029,16 +1087,24 @@ impl GuideCore {
         // the vertical channel, and the depths that count in the horizontal field
         let (depth_now, depth_target) = self.depth_step(ctx, elapsed);
         let band = if self.cfg.depth_band {
-            DepthBand::around(depth_now, depth_target, self.cfg.depth_margin)
+            DepthBand::for_vehicle(
+                depth_now,
+                depth_target,
+                self.cfg.depth_margin,
+                self.cfg.depth_limits.min_altitude,
+            )
         } else {
             DepthBand::whole_column()
         };
         // the route's map: the given obstacles that reach the leg's band (every one where the
         // depth is not the guidance's or follows the seabed)
         let map_band = match self.depth_goal() {
-            Some(DepthGoal::Depth(d)) if self.cfg.depth_band => {
-                DepthBand::around(d, d, self.cfg.depth_margin)
-            }
+            Some(DepthGoal::Depth(d)) if self.cfg.depth_band => DepthBand::for_vehicle(
+                d,
+                d,
+                self.cfg.depth_margin,
+                self.cfg.depth_limits.min_altitude,
+            ),
             _ => DepthBand::whole_column(),
         };
         if self.map_band != Some(map_band) {

@@ -30,6 +30,7 @@ const OWN_KEYS: &[&str] = &[
     "sonar_false_rate",
     "sonar_false_radius",
     "sonar_vertical_beam",
+    "sonar_tilt",
     "vehicle_length",
 ];
 
@@ -84,6 +85,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
   sonar_range   = 10           // m, to the obstacle's boundary
   sonar_vertical_beam = 20     // deg, the beam's full height: an obstacle is seen only where
                                // part of it is within the beam at the vehicle's depth
+  sonar_tilt    = 10           // deg the beam is tilted down (it sees the bottom ahead)
   sonar_period  = 0.2          // s of MOOS time between SONAR_CONTACT sweeps (sonar_only: none
                                // while the NAV_* are older than 2 s)
   occlusion     = cover        // cover | wider | none
@@ -183,6 +185,8 @@ pub struct SimConfig {
     pub seabed: Option<Seabed>,
     /// \[deg\]: the sonar beam's full height.
     pub sonar_vertical_beam: f64,
+    /// \[deg\], down: the beam's tilt.
+    pub sonar_tilt: f64,
     /// \[m\]: LENGTH in the node report.
     pub vehicle_length: f64,
     pub sample_time: f64,
@@ -248,6 +252,16 @@ impl SimConfig {
                         .bad_value("degrees below 180 (the beam's full height)", "20"));
                 }
                 v
+            },
+            sonar_tilt: match block.get("sonar_tilt") {
+                None => 10.0,
+                Some(e) => {
+                    let v = e.as_f64()?;
+                    if v.abs() >= 80.0 {
+                        return Err(e.bad_value("degrees down within ±80", "10"));
+                    }
+                    v
+                }
             },
             vehicle_length: positive(block, "vehicle_length", 1.6)?,
             sample_time,

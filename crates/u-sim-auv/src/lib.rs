@@ -250,6 +250,7 @@ impl USimAuv {
         let view = self.water.has_depth().then(|| BeamView {
             depth: self.sim.vertical.depth,
             half_angle: (self.cfg.sonar_vertical_beam / 2.0).to_radians(),
+            tilt: self.cfg.sonar_tilt.to_radians(),
             tops: &self.water.tops,
         });
         self.sonar.sweep_in(

@@ -39,7 +39,7 @@ try {
     trail_points: (document.querySelector("#trail")?.getAttribute("points") || "").split(" ").filter(Boolean).length,
     command: document.querySelectorAll("#command").length,
     frames: Number(document.body.dataset.frames || 0),
-    panel: Object.fromEntries(["conn", "speed", "heading", "desired", "dcf", "navage", "deployed"]
+    panel: Object.fromEntries(["conn", "speed", "heading", "desired", "depth", "altitude", "dcf", "navage", "deployed"]
       .map((id) => [id, document.getElementById(id).textContent])),
     // DCF_STATUS one key=value a line
     dcf_lines: document.querySelectorAll("#dcf div").length,
