@@ -33,6 +33,8 @@ pub struct Row {
 pub struct BenchSetup {
     pub obstacles: Vec<LabeledObstacle>,
     pub waypoints: Vec<Vec2>,
+    /// What the vertical channel holds on the way to each way-point (None: no depth).
+    pub goals: Vec<Option<dcf::DepthGoal>>,
     pub capture_radius: f64,
     pub trajectory_file: PathBuf,
     pub start_heading_deg: f64,
@@ -61,6 +63,11 @@ pub struct Summary {
     pub depth_error_p50: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub depth_error_p99: Option<f64>,
+    /// At an altitude goal: |altitude − goal| over the same rows, median and 99th percentile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub altitude_error_p50: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub altitude_error_p99: Option<f64>,
     /// The deepest the vehicle went \[m\].
     pub max_depth: f64,
     /// The least altitude \[m\] (None: the seabed not known).
@@ -111,9 +118,9 @@ impl BenchSetup {
                 mission.path.display()
             )
         })?;
-        let waypoints = dcf_moos::waypoints::parse_waypoints(&wp.value)
-            .map_err(|e| anyhow::anyhow!("{}: waypoints: {e}", wp.at))?
-            .points;
+        let list = dcf_moos::waypoints::parse_waypoints(&wp.value)
+            .map_err(|e| anyhow::anyhow!("{}: waypoints: {e}", wp.at))?;
+        let (waypoints, goals) = (list.points, list.goals);
         let heading = sim
             .get_str("start_pos")
             .and_then(|s| moos_lite::ivp::parse_kv(s).ok())
@@ -126,6 +133,7 @@ impl BenchSetup {
         Ok(BenchSetup {
             obstacles,
             waypoints,
+            goals,
             capture_radius: guide.get_f64("capture_radius")?.unwrap_or(1.0),
             trajectory_file: block_path(mission, traj),
             start_heading_deg: heading,
@@ -188,8 +196,9 @@ fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
     Some(v[k])
 }
 
-/// The depth errors of a run's holding rows ([`Summary::depth_error_p50`]).
-fn depth_errors(rows: &[Row]) -> Vec<f64> {
+/// A run's holding rows: from the first time the vehicle came within 0.5 m of its command
+/// to the last one that commanded a depth below the surface.
+fn holding(rows: &[Row]) -> &[Row] {
     let first = rows.iter().position(|r| {
         r.depth_cmd
             .is_some_and(|c| c > 0.0 && (r.depth - c).abs() <= 0.5)
@@ -198,9 +207,32 @@ fn depth_errors(rows: &[Row]) -> Vec<f64> {
         .iter()
         .rposition(|r| r.depth_cmd.is_some_and(|c| c > 0.0));
     match (first, last) {
+        (Some(a), Some(b)) if a <= b => &rows[a..=b],
+        _ => &[],
+    }
+}
+
+/// The depth errors of a run's holding rows ([`Summary::depth_error_p50`]).
+fn depth_errors(rows: &[Row]) -> Vec<f64> {
+    holding(rows)
+        .iter()
+        .filter_map(|r| r.depth_cmd.map(|c| (r.depth - c).abs()))
+        .collect()
+}
+
+/// The altitude errors against `goal` \[m\]: from the first row within 0.5 m of the goal to
+/// the last one that commanded a depth below the surface.
+fn altitude_errors(rows: &[Row], goal: f64) -> Vec<f64> {
+    let first = rows
+        .iter()
+        .position(|r| r.altitude.is_some_and(|a| (a - goal).abs() <= 0.5));
+    let last = rows
+        .iter()
+        .rposition(|r| r.depth_cmd.is_some_and(|c| c > 0.0));
+    match (first, last) {
         (Some(a), Some(b)) if a <= b => rows[a..=b]
             .iter()
-            .filter_map(|r| r.depth_cmd.map(|c| (r.depth - c).abs()))
+            .filter_map(|r| r.altitude.map(|a| (a - goal).abs()))
             .collect(),
         _ => Vec::new(),
     }
@@ -235,6 +267,11 @@ pub fn summarise(name: &str, setup: &BenchSetup, rows: &[Row]) -> Summary {
     let min_clearance = min_clear.is_finite().then_some(min_clear);
     let t_move = rows.iter().find(|r| r.speed > 0.01).map(|r| r.t - t0);
     let mut errors = depth_errors(rows);
+    let altitude_goal = setup.goals.iter().find_map(|g| match g {
+        Some(dcf::DepthGoal::Altitude(a)) => Some(*a),
+        _ => None,
+    });
+    let mut alt_errors = altitude_goal.map_or(Vec::new(), |a| altitude_errors(rows, a));
     let min_altitude = rows
         .iter()
         .filter_map(|r| r.altitude)
@@ -254,6 +291,8 @@ pub fn summarise(name: &str, setup: &BenchSetup, rows: &[Row]) -> Summary {
         rows: rows.len(),
         depth_error_p50: quantile(&mut errors, 0.5),
         depth_error_p99: quantile(&mut errors, 0.99),
+        altitude_error_p50: quantile(&mut alt_errors, 0.5),
+        altitude_error_p99: quantile(&mut alt_errors, 0.99),
         max_depth: rows.iter().map(|r| r.depth).fold(0.0, f64::max),
         min_altitude,
     }
@@ -539,6 +578,7 @@ mod tests {
         BenchSetup {
             obstacles,
             waypoints: vec![Vec2::new(5.0, 0.0), Vec2::new(10.0, 0.0)],
+            goals: vec![None, None],
             capture_radius: 1.0,
             trajectory_file: PathBuf::new(),
             start_heading_deg: 90.0,

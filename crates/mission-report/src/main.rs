@@ -250,6 +250,13 @@ fn run(args: Args) -> Result<bool> {
             m(s.depth_error_p99),
             m(s.min_altitude)
         );
+        if s.altitude_error_p50.is_some() {
+            println!(
+                "altitude  off its goal p50 {}, p99 {}",
+                m(s.altitude_error_p50),
+                m(s.altitude_error_p99)
+            );
+        }
     }
     println!("summary   {}", json.display());
     println!("plot      {} (and {})", svg.display(), png.display());
