@@ -3,8 +3,10 @@
 # crates/moos-live/fuzz, crates/dcf-moos/fuzz, crates/moos-mcap/fuzz and crates/auv-sim/fuzz,
 # cargo-fuzz's layout) for a few seconds
 # (FUZZ_SECONDS, default 10), one process and one thread each, starting from the committed
-# seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py) and, for parse_mission,
-# are this repository's mission files and two written by hand; iver2's are
+# seeds: moos-lite's are built from the wire vectors (scripts/fuzz-corpus.py), for parse_mission
+# are this repository's mission files and two written by hand, and for parse_pattern (MOOS-IvP's
+# seglist and polygon strings) are the specs of shared/dive/seglist-vectors.jsonl and edge cases
+# written by hand; iver2's are
 # sentences written by hand, moos-share's are the C++ pShare's datagrams and damaged copies,
 # moos-live's are viewers' posts and requests written by hand, dcf-moos's are contact strings and
 # obstacle files written by hand, moos-mcap's are pLogger files (the head of one by the C++ pLogger,
@@ -29,11 +31,11 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${FUZZ_SECONDS:-10}"
-all_targets=(decode_packet server_connection db_rules parse_mission parse_sentence decode_datagram parse_payload parse_request parse_contact parse_alog parse_asc)
+all_targets=(decode_packet server_connection db_rules parse_mission parse_pattern parse_sentence decode_datagram parse_payload parse_request parse_contact parse_alog parse_asc)
 # the crate whose fuzz/ directory holds a target
 crate_of() {
     case "$1" in
-        decode_packet | server_connection | db_rules | parse_mission) echo moos-lite ;;
+        decode_packet | server_connection | db_rules | parse_mission | parse_pattern) echo moos-lite ;;
         parse_sentence) echo iver2 ;;
         decode_datagram) echo moos-share ;;
         parse_payload | parse_request) echo moos-live ;;

@@ -1,4 +1,17 @@
-//! `XYPolygon`, `XYPoint`, `XYSegList` and circle specs, as MOOS-IvP writes them.
+//! `XYPolygon`, `XYPoint`, `XYSegList` and circle specs, as MOOS-IvP writes them; and MOOS-IvP's
+//! seglist (pattern) and polygon strings read exactly as its `string2SegList` and `string2Poly`
+//! read them ([`string_to_seglist`], [`string_to_polygon`]).
+
+mod error;
+mod mbutil;
+mod object;
+mod polygon;
+mod seglist;
+
+pub use error::{MAX_SPEC_BYTES, MAX_VERTICES, PatternError};
+pub use object::Vertex;
+pub use polygon::{ConvexPolygon, PolyFormat, is_convex, string_to_polygon};
+pub use seglist::{SegFormat, SegList, string_to_seglist};
 
 use super::kv::{KvError, format_num, num, parse_kv};
 
