@@ -12,6 +12,7 @@ use crate::error::ParamError;
 use crate::features::Obstacle;
 use crate::frames::heading_vector;
 use crate::heading_filter::HeadingFilter;
+use crate::lane::{LaneFollowing, OnLane, lane_goal};
 use crate::nav_filter::NavFilter;
 use crate::params::{GuidanceParams, Law, SpeedCmd, YawLaw};
 use crate::robust::{self, RobustState};
@@ -103,6 +104,8 @@ pub struct Guidance {
     route_widened: (usize, f64),
     /// Whether the law was escaping at the previous sample.
     was_escaping: bool,
+    /// Legs flown as lines (crate::lane); None: straight at each way-point.
+    lane: Option<LaneFollowing>,
 }
 
 impl Guidance {
@@ -151,6 +154,7 @@ impl Guidance {
             route_wait: 0.0,
             route_widened: (0, 0.0),
             was_escaping: false,
+            lane: None,
         })
     }
 
@@ -185,6 +189,31 @@ impl Guidance {
     /// first step.
     pub fn heading_used(&self) -> Option<f64> {
         self.heading_used
+    }
+
+    /// Flies every leg after the first as a line from the way-point before (crate::lane), or
+    /// with None straight at each way-point (the paper's eq 7). The first leg, from wherever the
+    /// vehicle is, is always flown straight. A planned route through the map
+    /// ([`Guidance::set_map`]) takes precedence over the lane while there is one.
+    pub fn set_lane(&mut self, lane: Option<LaneFollowing>) {
+        self.lane = lane;
+    }
+
+    /// Where `position` is relative to the active leg, when it is flown as a line.
+    pub fn on_lane(&self, position: Vec2) -> Option<OnLane> {
+        let lane = self.lane?;
+        let to = self.active_waypoint()?;
+        let from = *self.waypoints.get(self.active.checked_sub(1)?)?;
+        Some(lane.on_lane(from, to, position))
+    }
+
+    /// The goal of the way-point term for a vehicle at `x`: the lane's (crate::lane::lane_goal)
+    /// or the way-point.
+    fn lane_target(&self, x: Vec2, x_wp: Vec2) -> Vec2 {
+        match self.on_lane(x) {
+            Some(on) => lane_goal(x, x_wp, &on),
+            None => x_wp,
+        }
     }
 
     /// Obstacles known in advance, in the paper's frame (MOOS's GIVEN_OBSTACLE): the robust law
@@ -346,9 +375,10 @@ impl Guidance {
                     margin: 0.0,
                 };
                 let x = state.position;
+                let goal = self.lane_target(x, x_wp);
                 let a_sig = a_sigma(
                     x,
-                    x_wp,
+                    goal,
                     p.a_minus,
                     p.r,
                     &terms,
@@ -419,11 +449,13 @@ impl Guidance {
                     (state.position, 0.0)
                 };
                 let goal = self.route_goal(position, uncertainty, x_wp, elapsed);
-                self.robust.field_weight = if self.route().is_some() {
-                    ROUTE_FIELD_WEIGHT
+                let on_route = self.route().is_some();
+                let goal = if on_route {
+                    goal
                 } else {
-                    1.0
+                    self.lane_target(position, x_wp)
                 };
+                self.robust.field_weight = if on_route { ROUTE_FIELD_WEIGHT } else { 1.0 };
                 let p = &self.params;
                 robust::step(
                     p,
@@ -465,5 +497,81 @@ impl Guidance {
         } else {
             None
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frames::heading_vector;
+
+    /// Flies the leg (0,0) → (0,80) from (0,0) heading east at 1.5 m/s with a current of 0.3 m/s
+    /// east, on a unicycle that follows the commands within the limits: the mean and largest
+    /// cross-track error over the leg, and whether it arrived.
+    fn fly(lane: Option<LaneFollowing>) -> (f64, f64, bool) {
+        let params = GuidanceParams::robust();
+        let wps = vec![Vec2::new(0.0, 0.0), Vec2::new(0.0, 80.0)];
+        let mut g = Guidance::new(params, wps, 0.0).unwrap();
+        g.set_lane(lane);
+        let (mut x, mut phi, mut v) = (Vec2::zeros(), 0.0_f64, 1.5_f64);
+        let current = Vec2::new(0.3, 0.0);
+        let dt = params.dt;
+        let (mut sum, mut n, mut worst) = (0.0, 0, 0.0_f64);
+        for _ in 0..3000 {
+            g.check_arrival(x);
+            if g.is_done() {
+                return (sum / n.max(1) as f64, worst, true);
+            }
+            let state = MeasuredState {
+                position: x,
+                heading: phi,
+                speed: v,
+                accel: 0.0,
+                yaw_rate: 0.0,
+            };
+            let cmd = g.step(&state, std::iter::empty(), std::iter::empty());
+            if g.active_index() == Some(1) {
+                sum += x.x.abs();
+                n += 1;
+                worst = worst.max(x.x.abs());
+            }
+            let w = cmd
+                .yaw_rate
+                .clamp(-params.limits.w_max, params.limits.w_max);
+            phi += w * dt;
+            v += (cmd.speed - v).clamp(-params.limits.a_max * dt, params.limits.a_max * dt);
+            x += (heading_vector(phi) * v + current) * dt;
+        }
+        (sum / n.max(1) as f64, worst, false)
+    }
+
+    #[test]
+    fn a_leg_flown_as_a_line_stays_nearer_it_than_one_flown_at_its_end() {
+        let (mean_point, worst_point, arrived_point) = fly(None);
+        let (mean_lane, worst_lane, arrived_lane) = fly(Some(LaneFollowing {
+            lead: 5.0,
+            damper: 1.0,
+        }));
+        assert!(arrived_point && arrived_lane);
+        eprintln!(
+            "cross-track mean/most: straight at the end {mean_point:.2}/{worst_point:.2} m, as a line {mean_lane:.2}/{worst_lane:.2} m"
+        );
+        assert!(mean_lane < 0.6 * mean_point, "{mean_lane} vs {mean_point}");
+        assert!(worst_lane <= worst_point + 1e-9);
+    }
+
+    #[test]
+    fn the_first_leg_and_a_list_without_a_lane_have_no_cross_track() {
+        let wps = vec![Vec2::new(0.0, 10.0), Vec2::new(0.0, 80.0)];
+        let mut g = Guidance::new(GuidanceParams::robust(), wps, 0.0).unwrap();
+        assert!(g.on_lane(Vec2::new(3.0, 0.0)).is_none());
+        g.set_lane(Some(LaneFollowing {
+            lead: 5.0,
+            damper: 0.0,
+        }));
+        assert!(g.on_lane(Vec2::new(3.0, 0.0)).is_none(), "first leg");
+        g.check_arrival(Vec2::new(0.0, 10.0));
+        let on = g.on_lane(Vec2::new(3.0, 20.0)).unwrap();
+        assert_eq!(on.cross_track, 3.0);
     }
 }
