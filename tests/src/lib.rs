@@ -29,6 +29,7 @@ const PACKAGES: &[&str] = &[
     "iver2-frontseat",
     "moos-share",
     "moos-live",
+    "p-safety-envelope",
 ];
 
 /// The folder holding the workspace's executables (debug profile, same target folder as the
@@ -68,6 +69,7 @@ pub fn bin_dir() -> &'static Path {
             "iver2-frontseat",
             "pShareLite",
             "pFoxglove",
+            "pSafetyEnvelope",
         ] {
             assert!(
                 dir.join(exe).is_file(),

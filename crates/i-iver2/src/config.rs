@@ -20,6 +20,7 @@ pub const KEYS: &[&str] = &[
     "projection",
     "raw_traffic",
     "reconnect_max",
+    "envelope_timeout",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = iIver2
@@ -40,6 +41,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = iIver2
   projection      = utm            // utm (CMOOSGeodesy's default) | grid
   raw_traffic     = false          // true: post every line as IVER_RAW_IN / IVER_RAW_OUT
   reconnect_max   = 5              // s: the longest wait between two attempts to reopen the line
+  envelope_timeout = 0             // s: once an ENVELOPE_STATE has been heard, no new one for this
+                                   //   long (pSafetyEnvelope died) is a breach: the safe state
+                                   //   (0 = off)
 }"#;
 
 pub const INTERFACE: &str = r#"iIver2 — interface (the Iver 2 front seat, OceanServer UVC "Remote Helm")
@@ -49,7 +53,16 @@ Subscribes:
   DESIRED_SPEED         double  m/s        speed command (sent in knots)
   DESIRED_DEPTH         double  m          depth command, positive down (sent in feet)
   MOOS_MANUAL_OVERRIDE  string  true/false true: nothing is sent
-  IVER_MISSION          string  start,name=<mission> | stop   ($OMSTART / $OMSTOP)
+  IVER_MISSION          string  start,name=<mission> | stop   ($OMSTART / $OMSTOP); a stop during
+                                           a breach also holds every $OMS until ENVELOPE_STATE = ok
+  ENVELOPE_STATE        string  ok | breach,reason=<r>   pSafetyEnvelope's state: from a breach
+                                           until ok, every DESIRED_* is ignored (counted) and the
+                                           envelope's safe state is sent; with envelope_timeout,
+                                           its silence is a breach too
+  ENVELOPE_SPEED        double  m/s        the safe state's speed (while fresh; else 0)
+  ENVELOPE_DEPTH        double  m          the safe state's depth (while fresh; else 0)
+  ENVELOPE_HEADING      double  deg        the safe state's heading (while fresh; else the
+                                           front seat's current heading)
 
 Publishes (from $OSI and the compass line):
   NAV_X, NAV_Y          double  m          from LatOrigin/LongOrigin (CMOOSGeodesy, utm or grid)
@@ -121,6 +134,8 @@ pub struct IverConfig {
     pub raw_traffic: bool,
     /// s (wall): the longest back-off between attempts to reopen the line.
     pub reconnect_max: f64,
+    /// s of MOOS time: the envelope's silence that is a breach (0: off).
+    pub envelope_timeout: f64,
     /// LatOrigin/LongOrigin.
     pub geodesy: Geodesy,
 }
@@ -285,6 +300,13 @@ impl IverConfig {
                 |v| v >= 0.1,
                 "seconds, at least 0.1",
             )?,
+            envelope_timeout: block.app_number(
+                "iIver2",
+                "envelope_timeout",
+                0.0,
+                |v| v >= 0.0,
+                "seconds, 0 (off) or more",
+            )?,
             geodesy,
         })
     }
@@ -324,6 +346,8 @@ mod tests {
             ("port = /dev/ttyS1\ncommand_rate = 0", 6),
             ("port = /dev/ttyS1\nprojection = mercator", 6),
             ("port = /dev/ttyS1\nrequest = G,C", 6),
+            ("port = /dev/ttyS1\nenvelope_timeout = -1", 6),
+            ("port = /dev/ttyS1\nenvelope_timeout = nan", 6),
         ] {
             let e = cfg(block).unwrap_err();
             assert_eq!(e.location().unwrap().line, line, "{block}: {e}");

@@ -21,11 +21,21 @@
 //!
 //! Manual override (`M`, `mP`) counts as the front seat in control here, where goby counts it
 //! as accepting commands: a person has the vehicle, and the backseat must not fight them.
+//!
+//! The safety envelope (pSafetyEnvelope) has the last word: from an `ENVELOPE_STATE` that
+//! starts with `breach` (or, with `envelope_timeout`, from its silence) until `ENVELOPE_STATE =
+//! ok`, every DESIRED_* is ignored (counted) and dropped, and the `$OMS` carries the
+//! envelope's safe state ([`p_safety_envelope::gate`]): `ENVELOPE_SPEED`, `ENVELOPE_DEPTH` and
+//! `ENVELOPE_HEADING` while they are fresh (within `command_timeout`), else speed 0, depth 0
+//! and the front seat's current heading. It goes out whatever the DESIRED_* did (none yet, or
+//! stale), under the same line, override and mode rules. An `IVER_MISSION = stop` during a
+//! breach sends `$OMSTOP` and holds every `$OMS` until the breach is over.
 
 use std::collections::BTreeMap;
 
 use iver2::{Compass, Mode, OmStart, OmStop, Oms, Osd, Osi, Parsed, Sentence, SentenceError};
 use moos_lite::wire::Value;
+use p_safety_envelope::gate::{Change, Gate};
 
 use crate::config::{IverConfig, Projection};
 
@@ -130,6 +140,8 @@ pub struct Counts {
     /// Valid `$GPRMC` fixes, and void ones (no fix: under water).
     pub gps_fixes: u64,
     pub gps_void: u64,
+    /// `$OMS` sent with the envelope's safe state.
+    pub safe_sent: u64,
 }
 
 impl Counts {
@@ -170,11 +182,18 @@ pub struct Interface {
     /// waiting for the rate limit.
     next_due: Option<f64>,
     state: Option<IverState>,
+    /// The safety envelope's state, obeyed.
+    gate: Gate,
+    /// An `IVER_MISSION = stop` came during a breach: no `$OMS` until it is over.
+    front_seat_stopped: bool,
+    /// The safe state last computed, rounded as the line carries it (to send a change at once).
+    last_safe: Option<(i64, i64, i64)>,
     pub counts: Counts,
 }
 
 impl Interface {
     pub fn new(cfg: IverConfig) -> Interface {
+        let cfg_envelope_timeout = cfg.envelope_timeout;
         Interface {
             cfg,
             link_up: false,
@@ -196,6 +215,9 @@ impl Interface {
             refilled: f64::NEG_INFINITY,
             next_due: None,
             state: None,
+            gate: Gate::new(cfg_envelope_timeout),
+            front_seat_stopped: false,
+            last_safe: None,
             counts: Counts::default(),
         }
     }
@@ -354,6 +376,10 @@ impl Interface {
             ));
             return false;
         }
+        if self.gate.is_safe() {
+            self.gate.ignore();
+            return false;
+        }
         let d = Some(Desired { value, time: now });
         match key {
             "DESIRED_HEADING" => self.heading = d,
@@ -381,9 +407,72 @@ impl Interface {
         }
     }
 
+    /// The safety envelope's gate.
+    pub fn gate(&self) -> &Gate {
+        &self.gate
+    }
+
+    /// The gate changed: closed, the guidance's commands are dropped (none is sent after the
+    /// breach is over unless it comes again); opened, commands pass again.
+    fn gate_changed(&mut self, change: Change, out: &mut Output) {
+        out.events.push(change.event());
+        match change {
+            Change::Closed(_) | Change::Silent(_) => {
+                self.heading = None;
+                self.speed = None;
+                self.depth = None;
+                self.unsent = true;
+            }
+            Change::Opened => {
+                self.front_seat_stopped = false;
+                self.last_safe = None;
+                self.unsent = false;
+            }
+        }
+    }
+
+    /// `ENVELOPE_STATE` from pSafetyEnvelope.
+    pub fn set_envelope_state(&mut self, text: &str, now: f64, out: &mut Output) {
+        match self.gate.on_state(text, now) {
+            Ok(Some(c)) => self.gate_changed(c, out),
+            Ok(None) => {}
+            Err(w) => out.warnings.push(w),
+        }
+    }
+
+    /// `ENVELOPE_SPEED`, `ENVELOPE_DEPTH` or `ENVELOPE_HEADING` (None: not a number).
+    pub fn set_envelope_value(
+        &mut self,
+        key: &str,
+        value: Option<f64>,
+        now: f64,
+        out: &mut Output,
+    ) {
+        if let Err(w) = self.gate.on_value(key, value, now) {
+            out.warnings.push(w);
+        }
+    }
+
+    /// The safe state now: the envelope's values while fresh, else speed 0, depth 0 and the
+    /// front seat's current heading.
+    fn safe_command(&self, now: f64) -> p_safety_envelope::gate::SafeCommand {
+        self.gate.command(
+            now,
+            self.cfg.command_timeout,
+            self.last_heading.map(|(_, h)| h),
+        )
+    }
+
     /// `IVER_MISSION = start,name=<mission>` or `stop`: queued for the next poll.
     pub fn mission_command(&mut self, text: &str, out: &mut Output) {
         let t = text.trim();
+        if t.eq_ignore_ascii_case("stop") && self.gate.is_safe() && !self.front_seat_stopped {
+            self.front_seat_stopped = true;
+            out.events.push(
+                "IVER_MISSION = stop during a breach: $OMSTOP, and no $OMS until ENVELOPE_STATE = ok"
+                    .into(),
+            );
+        }
         let s = if t.eq_ignore_ascii_case("stop") {
             Some(Sentence::OmStop(OmStop::default()))
         } else if let Some(rest) = t.strip_prefix("start") {
@@ -446,6 +535,12 @@ impl Interface {
             }
             _ => {}
         }
+        if self.gate.is_safe() {
+            if self.front_seat_stopped {
+                return Some("the front seat was stopped ($OMSTOP) on a breach of the envelope");
+            }
+            return None;
+        }
         let (Some(h), Some(s)) = (self.heading, self.speed) else {
             return Some("no DESIRED_HEADING and DESIRED_SPEED yet");
         };
@@ -469,6 +564,22 @@ impl Interface {
     /// The timers: the data request, a queued mission command, the state, and the command.
     pub fn poll(&mut self, now: f64, out: &mut Output) {
         self.next_due = None;
+        if let Some(c) = self.gate.poll(now) {
+            self.gate_changed(c, out);
+        }
+        if self.gate.is_safe() {
+            // a change of the safe state goes out at once, like a new DESIRED_*
+            let c = self.safe_command(now);
+            let key = (
+                (c.speed * 10.0).round() as i64,
+                (c.depth * 10.0).round() as i64,
+                (c.heading.unwrap_or(0.0) * 10.0).round() as i64,
+            );
+            if self.last_safe != Some(key) {
+                self.last_safe = Some(key);
+                self.unsent = true;
+            }
+        }
         self.update_state(now, out);
         if !self.link_up {
             self.commanding = false;
@@ -519,8 +630,19 @@ impl Interface {
                     self.next_due = Some(now + (1.0 - self.tokens) / self.cfg.command_rate);
                 }
                 if due {
-                    let (h, s) = (self.heading.expect("checked"), self.speed.expect("checked"));
-                    let wanted = self.depth.map_or(self.cfg.depth, |d| d.value).max(0.0);
+                    let safe = self.gate.is_safe();
+                    let (heading, speed, wanted) = if safe {
+                        let c = self.safe_command(now);
+                        // no heading known at all: speed 0, and a stopped Iver does not turn
+                        (c.heading.unwrap_or(0.0), c.speed, c.depth.max(0.0))
+                    } else {
+                        let (h, s) = (self.heading.expect("checked"), self.speed.expect("checked"));
+                        (
+                            h.value,
+                            s.value,
+                            self.depth.map_or(self.cfg.depth, |d| d.value).max(0.0),
+                        )
+                    };
                     if wanted > self.cfg.max_depth {
                         self.counts.depth_clamps += 1;
                         out.warnings.push(format!(
@@ -529,14 +651,26 @@ impl Interface {
                         ));
                     }
                     let oms = Oms {
-                        heading_deg: h.value,
+                        heading_deg: heading,
                         depth_m: wanted.min(self.cfg.max_depth),
                         max_pitch_deg: self.cfg.max_pitch,
-                        speed_mps: s.value.max(0.0),
+                        speed_mps: speed.max(0.0),
                         timeout_s: self.cfg.oms_timeout,
                     };
+                    let finite = [oms.heading_deg, oms.depth_m, oms.speed_mps]
+                        .iter()
+                        .all(|v| v.is_finite());
                     match oms.to_line() {
+                        Ok(_) if !finite => out
+                            .warnings
+                            .push("command not sent: a field is not a finite number".into()),
+                        Err(e) => out
+                            .warnings
+                            .push(format!("command not sent, it cannot be written: {e}")),
                         Ok(l) => {
+                            if safe {
+                                self.counts.safe_sent += 1;
+                            }
                             if !self.commanding {
                                 out.events.push("commanding the front seat".into());
                             }
@@ -548,9 +682,6 @@ impl Interface {
                             self.last_command = Some((now, l.trim_end().to_string()));
                             out.lines.push(l);
                         }
-                        Err(e) => out
-                            .warnings
-                            .push(format!("command not sent, it cannot be written: {e}")),
                     }
                 }
             }

@@ -2,7 +2,8 @@
 //! It polls the front seat with `$OSD`, publishes its `$OSI` and compass lines as NAV_* in MOOS
 //! units (NAV_X/NAV_Y through MOOS's own geodesy), and sends the helm's DESIRED_HEADING,
 //! DESIRED_SPEED and DESIRED_DEPTH as `$OMS` while the front seat accepts them
-//! (`docs/iver2.md`).
+//! (`docs/iver2.md`), unless the safety envelope (pSafetyEnvelope) is breached: then it sends
+//! the envelope's safe state, whatever any DESIRED_* says (`docs/envelope.md`).
 //!
 //! - [`config`]: the block;
 //! - [`interface`]: the state machine and the translation, plain logic;
@@ -137,7 +138,10 @@ impl MoosApp for IIver2 {
             "DESIRED_DEPTH",
             "MOOS_MANUAL_OVERRIDE",
             "IVER_MISSION",
-        ] {
+        ]
+        .into_iter()
+        .chain(p_safety_envelope::gate::SUBSCRIPTIONS)
+        {
             ctx.register(k, 0.0);
         }
         // the state again for a DB that restarted
@@ -166,6 +170,18 @@ impl MoosApp for IIver2 {
                     self.iface.set_manual_override(on, now, &mut out);
                 }
                 "IVER_MISSION" => self.iface.mission_command(&m.sval_str(), &mut out),
+                "ENVELOPE_STATE" => {
+                    if m.is_double() {
+                        out.warnings
+                            .push("ENVELOPE_STATE is not a string: ignored".into());
+                    } else {
+                        self.iface.set_envelope_state(&m.sval_str(), now, &mut out);
+                    }
+                }
+                "ENVELOPE_SPEED" | "ENVELOPE_DEPTH" | "ENVELOPE_HEADING" => {
+                    let v = m.is_double().then_some(m.dval);
+                    self.iface.set_envelope_value(&key, v, now, &mut out);
+                }
                 _ => {}
             }
         }
@@ -265,6 +281,11 @@ impl MoosApp for IIver2 {
             c.mission_sent,
             c.bad_commands,
             self.link.dropped_lines.load(Ordering::Relaxed)
+        ));
+        v.push(format!(
+            "{}; {} $OMS of the safe state",
+            i.gate().describe(now),
+            c.safe_sent
         ));
         v.push(format!(
             "depth:  {} $OMS depths held at max_depth {} m; GPS {} fixes, {} void (under water)",

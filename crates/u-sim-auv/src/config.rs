@@ -32,6 +32,7 @@ const OWN_KEYS: &[&str] = &[
     "sonar_vertical_beam",
     "sonar_tilt",
     "vehicle_length",
+    "envelope_timeout",
 ];
 
 /// Every key the block may hold: uSimAUV's own and the vehicle's.
@@ -93,6 +94,8 @@ pub const EXAMPLE: &str = r#"ProcessConfig = uSimAUV
 
   command_timeout = 2.0        // s of MOOS time: without a new DESIRED_* the vehicle stops, as the
                                // Iver 2 front seat does when the back seat falls silent (0 = never)
+  envelope_timeout = 0         // s: once an ENVELOPE_STATE has been heard, no new one for this long
+                               // (pSafetyEnvelope died) is a breach: the safe state (0 = off)
   // Real water (all 0 by default: a perfect simulator). The published NAV_* are disturbed; the
   // trajectory file, the clearance and OBSTACLE_HIT keep the truth.
   current_east  = 0            // m/s: the current's constant part, moving the vehicle over
@@ -127,6 +130,14 @@ Subscribes:
   DESIRED_HEADING   double  deg        compass heading command (only with heading_control = true)
   DESIRED_DEPTH     double  m          depth command, positive down (the front seat's depth loop)
   DEPLOY, DCF_PHASE, IVPHELM_ALLSTOP     the node report's MODE and ALLSTOP (with node_report)
+  ENVELOPE_STATE    string             pSafetyEnvelope's ok | breach,reason=<r>: from a breach
+                                       until ok, every DESIRED_* is ignored (counted) and the
+                                       envelope's safe state is flown; with envelope_timeout,
+                                       its silence is a breach too
+  ENVELOPE_SPEED    double  m/s        the safe state's speed (while fresh; else 0)
+  ENVELOPE_DEPTH    double  m          the safe state's depth (while fresh; else 0)
+  ENVELOPE_HEADING  double  deg        the safe state's heading (while fresh; else the heading
+                                       held: yaw rate 0)
 
 Publishes:
   NAV_X, NAV_Y      double  m          position (x east, y north), with position_sigma and
@@ -142,7 +153,9 @@ Publishes:
                                        with altitude_sigma added
   GPS_UPDATE_RECEIVED double s         MOOS time of each surface fix (it resets the drift)
   NAV_LAT, NAV_LONG double  deg        when LatOrigin and LongOrigin are set
-  SONAR_CONTACT     string             x=,y=,radius=,label=,expires= or pts={..},label=,expires=
+  SONAR_CONTACT     string             x=,y=,radius=,label=,expires= or pts={..},label=,expires=, where the
+                                       navigation places it (moved by the dead reckoning's drift, as a sonar
+                                       that measures from the vehicle sees it)
   OBSTACLE_HIT      string             label of an obstacle the vehicle entered, or seabed
   VIEW_POLYGON      string             the obstacles, for pMarineViewer
   NODE_REPORT_LOCAL string             with node_report = true: NAME,X,Y,SPD,HDG,DEP,LAT,LON,TYPE,
@@ -203,6 +216,8 @@ pub struct SimConfig {
     pub vehicle_type: String,
     pub trajectory_file: Option<PathBuf>,
     pub command_timeout: f64,
+    /// \[s\]: the envelope's silence that is a breach (0: off).
+    pub envelope_timeout: f64,
     pub origin: Option<(f64, f64)>,
     /// The water, the navigation and the sonar (all zero: perfect).
     pub disturbance: auv_sim::DisturbanceParams,
@@ -288,6 +303,7 @@ impl SimConfig {
                     }
                 }
             },
+            envelope_timeout: non_negative(block, "envelope_timeout", 0.0)?,
             origin: mission_origin(mission)?,
             disturbance: {
                 let mut d = read_disturbance(block)?;
@@ -407,6 +423,7 @@ mod tests {
             ("disturbance_seed = -1", "disturbance_seed"),
             ("sonar_miss_prob = 1.5", "sonar_miss_prob"),
             ("sonar_false_radius = 0", "sonar_false_radius"),
+            ("envelope_timeout = -1", "envelope_timeout"),
         ] {
             let e = cfg(body).unwrap_err();
             let s = e.to_string();

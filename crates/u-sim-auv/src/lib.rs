@@ -9,6 +9,11 @@
 //! With `mode = sonar_only` (hardware in the loop, where the front seat moves the vehicle and
 //! iIver2 publishes its navigation) it runs no dynamics: it simulates the sonar alone, from
 //! the NAV_X/NAV_Y/NAV_HEADING it reads.
+//!
+//! The simulated vehicle obeys the safety envelope (pSafetyEnvelope) as iIver2 does: from an
+//! `ENVELOPE_STATE` that starts with `breach` (or, with `envelope_timeout`, from the
+//! envelope's silence) until `ENVELOPE_STATE = ok`, every DESIRED_* is ignored (counted) and
+//! it flies the envelope's safe state (`p_safety_envelope::gate`).
 
 // Config errors are moos-lite's `MissionError`, large because it carries the file, line, key
 // and texts; it is built once, at startup, so its size costs nothing.
@@ -32,6 +37,7 @@ use moos_lite::app::{AppContext, AppInfo, MoosApp};
 use moos_lite::ivp::NodeReport;
 use moos_lite::mission::{Block, Mission, MissionError};
 use moos_lite::wire::Message;
+use p_safety_envelope::gate::{Change, Gate};
 
 use auv_sim::TrajectoryWriter;
 pub use config::{SimConfig, SimMode};
@@ -112,6 +118,11 @@ pub struct USimAuv {
     /// MOOS's geodesy about the mission's LatOrigin/LongOrigin, when it has both: NAV_LAT and
     /// NAV_LONG from NAV_X/NAV_Y by its UTM pair, as uSimMarine computes them.
     geodesy: Option<Geodesy>,
+    /// The safety envelope's state, obeyed.
+    gate: Gate,
+    /// While the gate is closed: the safe state's heading (paper frame, unwrapped near the
+    /// vehicle's), or None to hold the heading (yaw rate 0).
+    safe_heading: Option<f64>,
 }
 
 impl USimAuv {
@@ -121,7 +132,14 @@ impl USimAuv {
 
     fn step_once(&mut self, ctx: &mut AppContext) {
         let state = &self.sim.state;
-        let omega_cmd = match (self.cfg.heading_control, self.heading_cmd) {
+        // The envelope's safe state steers to its heading (or holds the heading), whichever
+        // command the helm uses.
+        let (by_heading, target) = if self.gate.is_safe() {
+            (true, self.safe_heading)
+        } else {
+            (self.cfg.heading_control, self.heading_cmd)
+        };
+        let omega_cmd = match (by_heading, target) {
             // A proportional heading loop, so the sim also closes the loop for heading helms.
             (true, Some(phi_c)) => heading_control(
                 self.cfg.heading_gain,
@@ -264,12 +282,16 @@ impl USimAuv {
             // At every sweep, so a killed simulator loses well under a second of its log.
             let _ = w.flush();
         }
+        // A sonar measures where a contact is from the vehicle: placed from the navigated
+        // position, a contact carries the dead reckoning's drift too.
+        let drift = self.sim.disturbance.drift();
         for c in self.sonar.last() {
             let label = match c.source {
                 ContactSource::Obstacle(i) => self.obstacles[i].label.clone(),
                 ContactSource::False(n) => format!("false_contact_{n}"),
             };
-            let spec = format_contact_in_column(&c.obstacle, &label, c.top, Some(expires));
+            let seen = c.obstacle.translated(drift);
+            let spec = format_contact_in_column(&seen, &label, c.top, Some(expires));
             ctx.notify("SONAR_CONTACT", spec);
         }
     }
@@ -283,6 +305,40 @@ impl USimAuv {
             }
             ctx.notify("VIEW_POLYGON", v);
         }
+    }
+
+    /// The gate changed: closed or opened, the guidance's commands are dropped (after a
+    /// breach, the vehicle waits for new ones).
+    fn gate_changed(&mut self, ctx: &mut AppContext, change: Change) {
+        ctx.event(change.event());
+        const WARNING: &str =
+            "the safety envelope is breached: DESIRED_* ignored, its safe state flown";
+        match change {
+            Change::Closed(_) | Change::Silent(_) => ctx.run_warning(WARNING),
+            Change::Opened => ctx.retract_run_warning(WARNING),
+        }
+        self.speed_cmd = 0.0;
+        self.yaw_rate_cmd = 0.0;
+        self.heading_cmd = None;
+        self.depth_cmd = 0.0;
+        self.last_cmd_time = None;
+        self.safe_heading = None;
+    }
+
+    /// While the gate is closed: the envelope's safe state as the commands.
+    fn fly_safe_state(&mut self, now: f64) {
+        let fresh_for = if self.cfg.command_timeout > 0.0 {
+            self.cfg.command_timeout
+        } else {
+            2.0
+        };
+        let h = self.sim.state.heading;
+        let c = self.gate.command(now, fresh_for, None);
+        self.speed_cmd = c.speed;
+        self.depth_cmd = c.depth;
+        self.yaw_rate_cmd = 0.0;
+        self.heading_cmd = None;
+        self.safe_heading = c.heading.map(|v| h + wrap(compass_deg_to_paper(v) - h));
     }
 
     /// The front seat's watchdog: commands that stop coming stop the vehicle.
@@ -500,6 +556,8 @@ impl MoosApp for USimAuv {
             started: ctx.moos_time(),
             nav_stale: false,
             geodesy,
+            gate: Gate::new(cfg.envelope_timeout),
+            safe_heading: None,
             cfg,
         })
     }
@@ -515,6 +573,9 @@ impl MoosApp for USimAuv {
         ctx.register("DESIRED_SPEED", 0.0);
         ctx.register("DESIRED_YAWRATE", 0.0);
         ctx.register("DESIRED_DEPTH", 0.0);
+        for key in p_safety_envelope::gate::SUBSCRIPTIONS {
+            ctx.register(key, 0.0);
+        }
         if self.cfg.node_report {
             for key in ["DEPLOY", "DCF_PHASE", "IVPHELM_ALLSTOP"] {
                 ctx.register(key, 0.0);
@@ -534,6 +595,35 @@ impl MoosApp for USimAuv {
             return;
         }
         for m in mail {
+            match m.key.as_ref() {
+                b"ENVELOPE_STATE" => {
+                    let r = if m.is_double() {
+                        Err("ENVELOPE_STATE is not a string: ignored".to_string())
+                    } else {
+                        self.gate.on_state(&m.sval_str(), now)
+                    };
+                    match r {
+                        Ok(Some(c)) => self.gate_changed(ctx, c),
+                        Ok(None) => {}
+                        Err(w) => ctx.run_warning(w),
+                    }
+                    continue;
+                }
+                b"ENVELOPE_SPEED" | b"ENVELOPE_DEPTH" | b"ENVELOPE_HEADING" => {
+                    let v = m.is_double().then_some(m.dval);
+                    if let Err(w) = self.gate.on_value(&m.key_str(), v, now) {
+                        ctx.run_warning(w);
+                    }
+                    continue;
+                }
+                b"DESIRED_SPEED" | b"DESIRED_YAWRATE" | b"DESIRED_HEADING" | b"DESIRED_DEPTH"
+                    if self.gate.is_safe() =>
+                {
+                    self.gate.ignore();
+                    continue;
+                }
+                _ => {}
+            }
             // Only a command that is taken feeds the watchdog: a stream of rejected values
             // must not keep the vehicle going on its last good command.
             let taken = match m.key.as_ref() {
@@ -586,7 +676,14 @@ impl MoosApp for USimAuv {
             self.iterate_sonar_only(ctx, now);
             return;
         }
-        self.check_command_timeout(ctx, now);
+        if let Some(c) = self.gate.poll(now) {
+            self.gate_changed(ctx, c);
+        }
+        if self.gate.is_safe() {
+            self.fly_safe_state(now);
+        } else {
+            self.check_command_timeout(ctx, now);
+        }
         let dt = self.cfg.sample_time;
         let t0 = *self.sim_time.get_or_insert(now);
         let behind = ((now - t0) / dt).floor();
@@ -668,6 +765,7 @@ impl MoosApp for USimAuv {
                 self.sonar.last().len(),
                 self.sim.hits
             ),
+            self.gate.describe(ctx.moos_time()),
             format!(
                 "path length {:.1} m, min clearance {:.2} m, min altitude {}",
                 self.sim.path_length,

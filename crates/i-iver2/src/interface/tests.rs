@@ -407,3 +407,192 @@ fn nothing_is_sent_while_the_line_is_closed() {
     assert_eq!(i.state(), Some(IverState::NotProvidingData));
     assert!(out.lines[0].starts_with("$OSD"));
 }
+
+/// The fields of an `$OMS`: heading (deg), depth (ft), speed (kt).
+fn oms_fields(l: &str) -> (f64, f64, f64) {
+    let f: Vec<f64> = l
+        .split(['*', ','])
+        .skip(1)
+        .take(4)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    (f[0], f[1], f[3])
+}
+
+/// A front seat in N that has reported a heading of 90, commanded by a helm.
+fn commanded(extra: &str) -> Interface {
+    let mut i = Interface::new(cfg(extra));
+    let mut out = Output::default();
+    i.set_link(true, 0.0, &mut out);
+    i.on_line(osi("N", 43.8253, -70.3304, 90.0).as_bytes(), 0.0, &mut out);
+    for (k, v) in [
+        ("DESIRED_HEADING", 45.0),
+        ("DESIRED_SPEED", 1.5),
+        ("DESIRED_DEPTH", 3.0),
+    ] {
+        assert!(i.set_desired(k, v, 0.0, &mut out));
+    }
+    let mut out = Output::default();
+    i.poll(0.0, &mut out);
+    assert_eq!(oms_lines(&out).len(), 1);
+    i
+}
+
+#[test]
+fn a_breach_of_the_envelope_sends_its_safe_state_and_ignores_every_desired() {
+    let mut i = commanded("");
+    let mut out = Output::default();
+    i.set_envelope_state("breach,reason=region", 0.5, &mut out);
+    assert!(out.events.iter().any(|e| e.contains("DESIRED_* ignored")));
+    // a rogue helm keeps commanding: ignored, counted
+    for (k, v) in [
+        ("DESIRED_SPEED", 2.0),
+        ("DESIRED_DEPTH", 30.0),
+        ("DESIRED_HEADING", 270.0),
+    ] {
+        assert!(!i.set_desired(k, v, 0.5, &mut out));
+    }
+    assert_eq!(i.gate().ignored, 3);
+    let mut out = Output::default();
+    i.poll(0.5, &mut out);
+    // nothing from the envelope yet: speed 0, depth 0, the front seat's heading
+    let l = oms_lines(&out);
+    assert_eq!(l.len(), 1, "{out:?}");
+    assert_eq!(oms_fields(l[0]), (90.0, 0.0, 0.0));
+    // the envelope's climb, while fresh
+    let mut out = Output::default();
+    i.set_envelope_value("ENVELOPE_SPEED", Some(1.0), 0.6, &mut out);
+    i.set_envelope_value("ENVELOPE_DEPTH", Some(0.0), 0.6, &mut out);
+    i.set_envelope_value("ENVELOPE_HEADING", Some(100.0), 0.6, &mut out);
+    i.set_envelope_value("ENVELOPE_SPEED", Some(f64::NAN), 0.6, &mut out);
+    i.set_envelope_value("ENVELOPE_DEPTH", None, 0.6, &mut out);
+    assert_eq!(out.warnings.len(), 2, "{out:?}");
+    i.poll(0.6, &mut out);
+    assert_eq!(oms_fields(oms_lines(&out)[0]), (100.0, 0.0, 1.9));
+    // the safe state is sent on and on, though no DESIRED_* is fresh; the climb's speed only
+    // while the envelope keeps sending it
+    let mut sent = Vec::new();
+    for k in 1..=24 {
+        let t = 0.6 + 0.1 * k as f64;
+        let mut out = Output::default();
+        i.poll(t, &mut out);
+        sent.extend(oms_lines(&out).iter().map(|l| (t, oms_fields(l))));
+    }
+    assert!(sent.len() >= 8, "{sent:?}");
+    for (t, (_, depth, kn)) in &sent {
+        assert_eq!(*depth, 0.0);
+        assert_eq!(*kn, if t - 0.6 <= 1.0 + 1e-9 { 1.9 } else { 0.0 }, "at {t}");
+    }
+    // the change to speed 0 went out at once
+    assert!(
+        sent.iter().any(|(t, f)| f.2 == 0.0 && *t <= 1.7 + 1e-9),
+        "{sent:?}"
+    );
+    // ok: the guidance's commands pass again, once they come again
+    let mut out = Output::default();
+    i.set_envelope_state("ok", 3.0, &mut out);
+    i.poll(3.0, &mut out);
+    assert!(
+        oms_lines(&out).is_empty(),
+        "no stale command after the breach"
+    );
+    i.set_desired("DESIRED_HEADING", 45.0, 3.1, &mut out);
+    i.set_desired("DESIRED_SPEED", 1.5, 3.1, &mut out);
+    let mut out = Output::default();
+    i.poll(3.1, &mut out);
+    assert_eq!(oms_fields(oms_lines(&out)[0]), (45.0, 0.0, 2.9));
+    assert!(i.counts.safe_sent >= 11);
+}
+
+#[test]
+fn the_safe_state_goes_out_with_no_helm_at_all_and_never_past_the_line_rules() {
+    let mut i = ready("N", 0.0);
+    let mut out = Output::default();
+    i.set_envelope_state("breach,reason=nav_stale", 0.0, &mut out);
+    i.poll(0.0, &mut out);
+    assert_eq!(oms_fields(oms_lines(&out)[0]), (90.0, 0.0, 0.0));
+    // manual override and a mode that does not take commands still win
+    let mut out = Output::default();
+    i.set_manual_override(true, 0.5, &mut out);
+    i.poll(0.5, &mut out);
+    assert!(oms_lines(&out).is_empty());
+    i.set_manual_override(false, 0.6, &mut out);
+    i.on_line(osi("P", 43.8253, -70.3304, 90.0).as_bytes(), 0.6, &mut out);
+    let mut out = Output::default();
+    i.poll(0.7, &mut out);
+    assert!(oms_lines(&out).is_empty());
+    // a value the gate refuses is warned and counted
+    let mut out = Output::default();
+    i.set_envelope_value("ENVELOPE_DEPTH", Some(-3.0), 1.0, &mut out);
+    assert_eq!((out.warnings.len(), i.gate().refused), (1, 1));
+}
+
+#[test]
+fn a_silent_envelope_is_a_breach_with_envelope_timeout() {
+    let mut i = commanded("envelope_timeout = 2");
+    let mut out = Output::default();
+    i.set_envelope_state("ok", 0.0, &mut out);
+    for t in [0.5, 1.0, 1.5, 2.0] {
+        i.set_desired("DESIRED_SPEED", 1.5, t, &mut out);
+        i.set_desired("DESIRED_HEADING", 45.0, t, &mut out);
+        let mut out = Output::default();
+        i.poll(t, &mut out);
+        assert!(oms_lines(&out).iter().all(|l| oms_fields(l).2 == 2.9));
+    }
+    let mut out = Output::default();
+    i.poll(2.1, &mut out);
+    assert!(
+        out.events.iter().any(|e| e.contains("envelope_timeout")),
+        "{out:?}"
+    );
+    assert_eq!(oms_fields(oms_lines(&out)[0]), (90.0, 0.0, 0.0));
+    assert!(!i.set_desired("DESIRED_SPEED", 1.5, 2.2, &mut out));
+    // the envelope is back: commands pass again
+    i.set_envelope_state("ok", 3.0, &mut out);
+    assert!(i.set_desired("DESIRED_SPEED", 1.5, 3.0, &mut out));
+    // off by default: never
+    let mut i = commanded("");
+    i.set_envelope_state("ok", 0.0, &mut out);
+    i.poll(100.0, &mut out);
+    assert!(!i.gate().is_safe());
+}
+
+#[test]
+fn a_front_seat_stop_on_a_breach_sends_omstop_and_no_oms_until_it_is_over() {
+    let mut i = commanded("");
+    let mut out = Output::default();
+    i.set_envelope_state("breach,reason=max_time", 1.0, &mut out);
+    i.mission_command("stop", &mut out);
+    let mut out = Output::default();
+    i.poll(1.0, &mut out);
+    assert!(
+        out.lines.iter().any(|l| l.starts_with("$OMSTOP")),
+        "{out:?}"
+    );
+    assert!(oms_lines(&out).is_empty());
+    for t in [1.2, 1.4, 3.0] {
+        let mut out = Output::default();
+        i.poll(t, &mut out);
+        assert!(oms_lines(&out).is_empty(), "at {t}");
+    }
+    let mut out = Output::default();
+    i.set_envelope_state("ok", 4.0, &mut out);
+    i.set_desired("DESIRED_HEADING", 45.0, 4.0, &mut out);
+    i.set_desired("DESIRED_SPEED", 1.0, 4.0, &mut out);
+    i.poll(4.0, &mut out);
+    assert_eq!(oms_lines(&out).len(), 1);
+}
+
+#[test]
+fn the_depth_on_the_line_is_never_deeper_than_max_depth_whoever_asks() {
+    let mut i = commanded("max_depth = 5");
+    let mut out = Output::default();
+    i.set_desired("DESIRED_DEPTH", 30.0, 1.0, &mut out);
+    i.poll(1.0, &mut out);
+    assert!((oms_fields(oms_lines(&out)[0]).1 - 5.0 / 0.3048).abs() < 0.06);
+    i.set_envelope_state("breach,reason=region", 1.1, &mut out);
+    i.set_envelope_value("ENVELOPE_DEPTH", Some(8.0), 1.1, &mut out);
+    let mut out = Output::default();
+    i.poll(1.5, &mut out);
+    assert!((oms_fields(oms_lines(&out)[0]).1 - 5.0 / 0.3048).abs() < 0.06);
+}

@@ -1,0 +1,3 @@
+fn main() -> std::process::ExitCode {
+    moos_lite::app::run::<p_safety_envelope::SafetyEnvelope>()
+}
