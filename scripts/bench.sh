@@ -22,6 +22,7 @@ echo "== building (release) ==" >&2
 cargo build --release --workspace --bins --quiet
 bin="$root/target/release"
 rm -f "$out/trajectory.csv"
+started="$(mktemp)"
 timeout=600
 if $live; then
   # The same mission, beside the original (its relative paths hold), at MOOSTimeWarp 1, with
@@ -55,12 +56,13 @@ set +e
 launch=$?
 set -e
 echo "== summary ==" >&2
+# pLogMCAP's file of this run: a survey's phases and fixes come from it.
+log="$(find "$out" -maxdepth 1 -name '*.mcap' -newer "$started" -printf '%T@ %p\n' 2>/dev/null | sort -rn | head -n 1 | cut -d' ' -f2- || true)"
+rm -f "$started"
 set +e
-"$bin/mission-report" "$mission"
+"$bin/mission-report" "$mission" ${log:+--log "$log"}
 report=$?
 set -e
-# pLogMCAP's file of this run.
-log="$(ls -t "$out"/*.mcap 2>/dev/null | head -n 1 || true)"
 if [ -n "$log" ]; then
   echo "log       $log ($("$bin/moos-mcap" info --short "$log"); open it in Foxglove, or moos-mcap info|cat|replay it)"
 fi

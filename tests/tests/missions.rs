@@ -89,6 +89,98 @@ fn the_dive_mission_dives_passes_over_low_rocks_and_surfaces_at_the_end() {
 }
 
 /// Opens a MOOS connection by hand, subscribes to the navigation, and then never reads.
+#[test]
+fn the_survey_mission_covers_its_lanes_surfaces_for_fixes_returns_and_holds() {
+    let dir = temp_dir("survey");
+    let mission = mission_for_test("survey", &dir, free_port(), |t| t);
+    let mut l = launch(&mission, &dir, &[]);
+    let status = l.wait_for(MISSION_LIMIT);
+    let out = l.output();
+    assert!(status.success(), "launcher failed:\n{out}");
+    assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
+    assert!(
+        !out.contains("ENVELOPE_BREACH"),
+        "the envelope was breached:\n{out}"
+    );
+    // the report, with the phases and fixes from pLogMCAP's log
+    let log = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .expect("pLogMCAP's log");
+    let r = std::process::Command::new(e2e_tests::bin_dir().join("mission-report"))
+        .arg(&mission)
+        .arg("--out")
+        .arg(&dir)
+        .arg("--log")
+        .arg(&log)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&r.stdout).into_owned() + &String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "mission-report: {text}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["reached"], true, "{s}");
+    assert_eq!(s["collided"], false, "{s}");
+    assert!(s["min_clearance"].as_f64().unwrap() > 0.5, "{s}");
+    assert!(s["min_altitude"].as_f64().unwrap() >= 2.0 - 0.5, "{s}");
+    let v = &s["survey"];
+    // the lanes, flown at the survey's altitude within 2 m (the rocks on them take the rest)
+    assert!(v["coverage"].as_f64().unwrap() > 0.8, "{v}");
+    assert_eq!(v["lanes"].as_array().unwrap().len(), 7, "{v}");
+    assert!(
+        v["lanes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|l| l["within"].as_f64().unwrap() > 0.5),
+        "{v}"
+    );
+    // every phase, in order, and a fix at each surfacing
+    let phases: Vec<&str> = v["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_str().unwrap())
+        .collect();
+    let mut at = 0;
+    for want in [
+        "dive",
+        "survey",
+        "ascend",
+        "at_surface",
+        "dive",
+        "survey",
+        "return",
+        "surface",
+        "hold",
+    ] {
+        at += 1 + phases[at..]
+            .iter()
+            .position(|p| *p == want)
+            .unwrap_or_else(|| panic!("no {want} from {at}: {phases:?}"));
+    }
+    let fixes = v["fixes"].as_array().unwrap();
+    assert!(fixes.len() >= 2, "{v}");
+    assert!(
+        fixes
+            .iter()
+            .all(|f| f["dr_error"].as_f64().is_some_and(|e| e < 6.0)),
+        "the DR error before a fix beyond the bound: {v}"
+    );
+    assert!(dir.join("depth.png").is_file());
+    eprintln!(
+        "figures: coverage {:.1} %, off the pattern p50 {} p99 {}, {} fixes, {:.1} s at the surface, min clearance {}",
+        100.0 * v["coverage"].as_f64().unwrap(),
+        v["xtrack_p50"],
+        v["xtrack_p99"],
+        fixes.len(),
+        v["time_at_surface"].as_f64().unwrap(),
+        s["min_clearance"]
+    );
+}
+
 fn stalled_client(port: u16) -> std::net::TcpStream {
     let s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
     let sock = socket2::SockRef::from(&s);

@@ -4,7 +4,7 @@
 //! and `DCF_WAYPOINTS`, and the tools that read its block, read it here.
 
 use dcf::{DepthGoal, Vec2};
-use moos_lite::ivp::{parse_kv, parse_pts_z};
+use moos_lite::ivp::string_to_seglist;
 
 /// A way-point list: the points, and what the vertical channel holds on the way to each (None:
 /// the guidance leaves the depth to the front seat, and posts no DESIRED_DEPTH).
@@ -12,6 +12,12 @@ use moos_lite::ivp::{parse_kv, parse_pts_z};
 pub struct Waypoints {
     pub points: Vec<Vec2>,
     pub goals: Vec<Option<DepthGoal>>,
+    /// Where the string said something that MOOS-IvP reads otherwise than it looks (a pattern's
+    /// `degs` below 1 taken as 0, a width of 0 taken as the default, ...): said as warnings.
+    pub notes: Vec<String>,
+    /// A pattern of lanes (MOOS-IvP's lawnmower): way-points 0-1, 2-3, ... are its lanes, the
+    /// legs between them turns.
+    pub lanes: bool,
 }
 
 impl Waypoints {
@@ -29,66 +35,88 @@ impl Waypoints {
     }
 }
 
-/// Fields of a way-point string that only say how a viewer draws it: ignored.
-const VIEW_FIELDS: &[&str] = &[
-    "label",
-    "active",
-    "msg",
-    "vertex_color",
-    "vertex_size",
-    "edge_color",
-    "edge_size",
-    "label_color",
-];
+/// Splits `s` at its top-level commas (not those inside `{...}` or quotes), as MOOS-IvP's
+/// `parseStringQ` does.
+fn top_level_fields(s: &str) -> Vec<&str> {
+    let (mut out, mut depth, mut quoted, mut start) = (Vec::new(), 0usize, false, 0);
+    for (i, c) in s.char_indices() {
+        match c {
+            '"' => quoted = !quoted,
+            '{' if !quoted => depth += 1,
+            '}' if !quoted => depth = depth.saturating_sub(1),
+            ',' if !quoted && depth == 0 => {
+                out.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(&s[start..]);
+    out
+}
 
-/// Reads a way-point list: `pts={x,y:x,y:...}` (or the abbreviated `x,y:x,y`), with a
-/// list-wide `depth=` or `altitude=` \[m\], or a depth per vertex as its z
-/// (`pts={40,8,5:80,0,3}`; a vertex's z wins over the list's depth).
+/// Reads a way-point list: any of MOOS-IvP's seglist strings (`pts={x,y:x,y:...}`, the
+/// abbreviated `x,y:x,y`, `format=lawnmower, ...`, `format=bowtie, ...`: the points MOOS-IvP's
+/// `string2SegList` gives, moos_lite::ivp::string_to_seglist), with a list-wide `depth=` or
+/// `altitude=` \[m\] of its own, or a depth per vertex as its z (`pts={40,8,5:80,0,3}`; a
+/// vertex's z wins over the list's depth). Where MOOS-IvP silently drops a field, this refuses
+/// it (a misspelt key must not fly a survey at the wrong place); where it silently reads a value
+/// otherwise than written, [`Waypoints::notes`] says so.
 pub fn parse_waypoints(s: &str) -> Result<Waypoints, String> {
     let s = s.trim();
-    let (pts_spec, depth, altitude) = if s.contains('=') {
-        let (mut pts, mut depth, mut altitude) = (None, None, None);
-        for (k, v) in parse_kv(s).map_err(|e| e.to_string())? {
-            let metres = |key: &str| -> Result<f64, String> {
-                v.parse::<f64>()
-                    .ok()
-                    .filter(|m| m.is_finite() && *m >= 0.0)
-                    .ok_or_else(|| format!("`{key}={v}`: metres >= 0"))
-            };
-            match k.to_ascii_lowercase().as_str() {
-                "pts" => pts = Some(v.clone()),
-                "depth" => depth = Some(metres("depth")?),
-                "altitude" => altitude = Some(metres("altitude")?),
-                other if VIEW_FIELDS.contains(&other) => {}
-                other => {
-                    return Err(format!(
-                        "unknown field `{other}` (a way-point list takes pts=, depth= or altitude=)"
-                    ));
-                }
-            }
-        }
-        (pts.ok_or("no pts={x,y:...}")?, depth, altitude)
+    // `{x,y:...}` alone: the points of pts={...}
+    let owned;
+    let s = if s.starts_with('{') {
+        owned = format!("pts={s}");
+        owned.as_str()
     } else {
-        (s.to_string(), None, None)
+        s
     };
+    let (mut depth, mut altitude) = (None, None);
+    let mut rest: Vec<&str> = Vec::new();
+    for field in top_level_fields(s) {
+        let (k, v) = field.split_once('=').unwrap_or((field, ""));
+        let metres = |key: &str| -> Result<f64, String> {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|m| m.is_finite() && *m >= 0.0)
+                .ok_or_else(|| format!("`{key}={}`: metres >= 0", v.trim()))
+        };
+        match k.trim().to_ascii_lowercase().as_str() {
+            "depth" => depth = Some(metres("depth")?),
+            "altitude" => altitude = Some(metres("altitude")?),
+            _ => rest.push(field),
+        }
+    }
     if depth.is_some() && altitude.is_some() {
         return Err("a list holds a depth or an altitude, not both".into());
     }
-    let pts = parse_pts_z(&pts_spec).map_err(|e| e.to_string())?;
-    if pts.is_empty() {
+    let spec = rest.join(",");
+    let seg = string_to_seglist(&spec).map_err(|e| e.to_string())?;
+    if let Some(f) = seg.ignored.first() {
+        return Err(format!(
+            "unknown field `{f}` (a way-point list is a MOOS-IvP seglist: pts={{...}} or format=lawnmower|bowtie, ..., with depth= or altitude=)"
+        ));
+    }
+    if !seg.active || seg.vertices.is_empty() {
         return Err("no way-points".into());
     }
     let list = altitude
         .map(DepthGoal::Altitude)
         .or(depth.map(DepthGoal::Depth));
-    let mut w = Waypoints::default();
-    for (x, y, z) in pts {
-        let goal = match z {
+    let mut w = Waypoints {
+        notes: seg.notes.clone(),
+        lanes: seg.lanes,
+        ..Waypoints::default()
+    };
+    for v in &seg.vertices {
+        let goal = match v.z {
             Some(z) if z.is_finite() && z >= 0.0 => Some(DepthGoal::Depth(z)),
             Some(z) => return Err(format!("a vertex's depth (its z) must be >= 0 m, not {z}")),
             None => list,
         };
-        w.points.push(Vec2::new(x, y));
+        w.points.push(Vec2::new(v.x, v.y));
         w.goals.push(goal);
     }
     Ok(w)
@@ -134,5 +162,51 @@ mod tests {
         ] {
             assert!(parse_waypoints(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_pattern_is_a_list_as_moos_ivp_reads_it() {
+        let w = parse_waypoints(
+            "format=lawnmower, x=0, y=-40, width=100, height=60, lane_width=10, rows=north-south, degs=0, altitude=4",
+        )
+        .unwrap();
+        // MOOS-IvP's own points (shared/dive/seglist-vectors.jsonl)
+        assert_eq!(w.len(), 22);
+        for (i, (x, y)) in [(-50.0, -10.0), (-50.0, -70.0), (-40.0, -70.0)]
+            .iter()
+            .enumerate()
+        {
+            assert!(
+                (w.points[i] - Vec2::new(*x, *y)).norm() < 1e-9,
+                "{}",
+                w.points[i]
+            );
+        }
+        assert!(w.lanes);
+        assert_eq!(w.goals, vec![Some(DepthGoal::Altitude(4.0)); 22]);
+        // what MOOS-IvP reads otherwise than written is said
+        let w = parse_waypoints(
+            "format=lawnmower, x=0, y=0, width=40, height=20, lane_width=10, rows=ns, degs=-30",
+        )
+        .unwrap();
+        assert!(!w.notes.is_empty(), "degs -30 is taken as 0");
+        let w = parse_waypoints(
+            "format=bowtie, x=0, y=0, wid1=5, wid2=20, wid3=40, height=30, depth=3",
+        )
+        .unwrap();
+        assert_eq!(w.len(), 10);
+        assert!(!w.lanes);
+        // drawing fields are fine; a misspelt key is refused, where MOOS-IvP would drop it
+        assert!(parse_waypoints("pts={1,2:3,4},label=a,edge_color=white").is_ok());
+        assert!(
+            parse_waypoints("format=lawnmower, x=0, y=0, width=40, height=20, lane_widht=10")
+                .is_err()
+        );
+        assert!(
+            parse_waypoints(
+                "format=lawnmower, x=0, y=0, width=40, height=20, lane_width=10, colour=red"
+            )
+            .is_err()
+        );
     }
 }

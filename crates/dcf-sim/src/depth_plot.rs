@@ -27,6 +27,23 @@ pub struct DepthProfile {
     /// The seabed (or a rock's top) under the vehicle: its depth plus its altitude.
     pub seabed: Vec<Option<f64>>,
     pub tops: Vec<PassedTop>,
+    /// A mission's phases (pGuideDCF's DCF_PHASE): each from its time \[s\] to the next one's,
+    /// drawn as a coloured strip above the profile.
+    pub phases: Vec<(f64, String)>,
+}
+
+/// The strip's colour of a phase.
+fn phase_colour(phase: &str) -> &'static str {
+    match phase {
+        "dive" => "#9467bd",
+        "survey" => "#2ca02c",
+        "ascend" => "#ff7f0e",
+        "at_surface" => "#17becf",
+        "return" => "#8c564b",
+        "surface" => "#e377c2",
+        "hold" => "#7f7f7f",
+        _ => "#cccccc",
+    }
 }
 
 const W: f64 = 760.0;
@@ -62,8 +79,28 @@ fn draw(c: &mut dyn Canvas, p: &DepthProfile, title: &str) {
         * 1.08;
     let tx = |t: f64| ML + (t - t0) / (t1 - t0) * pw;
     let ty = |z: f64| MT + z.clamp(-0.5, deepest) / deepest * ph;
-    c.text(ML + pw / 2.0, 24.0, 15.0, "middle", title);
+    c.text(
+        ML + pw / 2.0,
+        if p.phases.is_empty() { 24.0 } else { 18.0 },
+        15.0,
+        "middle",
+        title,
+    );
     c.rect(ML, MT, pw, ph, "fill:#eaf3fb;stroke:#333;stroke-width:1");
+    // the phases, a strip above the profile
+    for (i, (pt, phase)) in p.phases.iter().enumerate() {
+        let a = pt.clamp(t0, t1);
+        let b = p.phases.get(i + 1).map_or(t1, |n| n.0.clamp(t0, t1));
+        if b > a {
+            c.rect(
+                tx(a),
+                MT - 13.0,
+                tx(b) - tx(a),
+                10.0,
+                &format!("fill:{};stroke:none", phase_colour(phase)),
+            );
+        }
+    }
     // the seabed: filled below its line
     let mut run: Vec<(f64, f64)> = Vec::new();
     let flush = |c: &mut dyn Canvas, run: &mut Vec<(f64, f64)>| {
@@ -162,6 +199,28 @@ fn draw(c: &mut dyn Canvas, p: &DepthProfile, title: &str) {
         c.line(lx, ly - 4.0, lx + 22.0, ly - 4.0, style);
         c.text(lx + 28.0, ly, 11.0, "start", label);
         ly += 16.0;
+    }
+    let mut seen: Vec<&str> = Vec::new();
+    for (_, phase) in &p.phases {
+        if !seen.contains(&phase.as_str()) {
+            seen.push(phase);
+        }
+    }
+    if !seen.is_empty() {
+        ly += 6.0;
+        c.text(lx, ly, 11.0, "start", "phase (strip above):");
+        ly += 15.0;
+        for phase in seen {
+            c.rect(
+                lx,
+                ly - 9.0,
+                22.0,
+                9.0,
+                &format!("fill:{};stroke:none", phase_colour(phase)),
+            );
+            c.text(lx + 28.0, ly, 11.0, "start", phase);
+            ly += 15.0;
+        }
     }
 }
 

@@ -5,6 +5,8 @@
 //! batch runs compare; under water also the depth tracking and the least altitude, and a
 //! depth profile beside the map.
 
+pub mod survey;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -38,6 +40,11 @@ pub struct BenchSetup {
     pub capture_radius: f64,
     pub trajectory_file: PathBuf,
     pub start_heading_deg: f64,
+    /// The survey's lanes (a lawnmower's lanes; every leg of another list).
+    pub lanes: Vec<(Vec2, Vec2)>,
+    /// The guidance's block says it flies a survey (a pattern, a return point, periodic
+    /// surfacing or lanes flown as lines).
+    pub survey: bool,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -73,6 +80,9 @@ pub struct Summary {
     /// The least altitude \[m\] (None: the seabed not known).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_altitude: Option<f64>,
+    /// A survey's figures (docs/survey.md).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub survey: Option<survey::SurveyFigures>,
 }
 
 /// A path of the mission's blocks: relative to the mission file's folder, with `..` folded
@@ -120,6 +130,21 @@ impl BenchSetup {
         })?;
         let list = dcf_moos::waypoints::parse_waypoints(&wp.value)
             .map_err(|e| anyhow::anyhow!("{}: waypoints: {e}", wp.at))?;
+        let lanes: Vec<(Vec2, Vec2)> = if list.lanes {
+            list.points.chunks_exact(2).map(|w| (w[0], w[1])).collect()
+        } else {
+            list.points.windows(2).map(|w| (w[0], w[1])).collect()
+        };
+        let survey = list.lanes
+            || [
+                "return_point",
+                "surface_period",
+                "max_dr_error",
+                "lead",
+                "time_limit",
+            ]
+            .iter()
+            .any(|k| guide.get(k).is_some());
         let (waypoints, goals) = (list.points, list.goals);
         let heading = sim
             .get_str("start_pos")
@@ -137,6 +162,8 @@ impl BenchSetup {
             capture_radius: guide.get_f64("capture_radius")?.unwrap_or(1.0),
             trajectory_file: block_path(mission, traj),
             start_heading_deg: heading,
+            lanes,
+            survey,
         })
     }
 }
@@ -198,44 +225,51 @@ fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
 
 /// A run's holding rows: from the first time the vehicle came within 0.5 m of its command
 /// to the last one that commanded a depth below the surface.
-fn holding(rows: &[Row]) -> &[Row] {
-    let first = rows.iter().position(|r| {
-        r.depth_cmd
-            .is_some_and(|c| c > 0.0 && (r.depth - c).abs() <= 0.5)
-    });
-    let last = rows
-        .iter()
-        .rposition(|r| r.depth_cmd.is_some_and(|c| c > 0.0));
-    match (first, last) {
-        (Some(a), Some(b)) if a <= b => &rows[a..=b],
-        _ => &[],
+/// The stretches of a run that hold a depth below the surface: each run of rows commanding a
+/// depth below it, from its first row where `settled` holds (a survey's surfacings for a fix
+/// end one stretch and begin the next).
+fn holding(rows: &[Row], settled: impl Fn(&Row) -> bool) -> Vec<&[Row]> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < rows.len() {
+        let below = |r: &Row| r.depth_cmd.is_some_and(|c| c > 0.0);
+        if !below(&rows[i]) {
+            i += 1;
+            continue;
+        }
+        let end = rows[i..]
+            .iter()
+            .position(|r| !below(r))
+            .map_or(rows.len(), |n| i + n);
+        if let Some(a) = rows[i..end].iter().position(&settled) {
+            out.push(&rows[i + a..end]);
+        }
+        i = end;
     }
+    out
 }
 
 /// The depth errors of a run's holding rows ([`Summary::depth_error_p50`]).
 fn depth_errors(rows: &[Row]) -> Vec<f64> {
-    holding(rows)
-        .iter()
-        .filter_map(|r| r.depth_cmd.map(|c| (r.depth - c).abs()))
-        .collect()
+    holding(rows, |r| {
+        r.depth_cmd.is_some_and(|c| (r.depth - c).abs() <= 0.5)
+    })
+    .into_iter()
+    .flatten()
+    .filter_map(|r| r.depth_cmd.map(|c| (r.depth - c).abs()))
+    .collect()
 }
 
-/// The altitude errors against `goal` \[m\]: from the first row within 0.5 m of the goal to
-/// the last one that commanded a depth below the surface.
+/// The altitude errors against `goal` \[m\] over the holding rows, each stretch from its
+/// first row within 0.5 m of the goal.
 fn altitude_errors(rows: &[Row], goal: f64) -> Vec<f64> {
-    let first = rows
-        .iter()
-        .position(|r| r.altitude.is_some_and(|a| (a - goal).abs() <= 0.5));
-    let last = rows
-        .iter()
-        .rposition(|r| r.depth_cmd.is_some_and(|c| c > 0.0));
-    match (first, last) {
-        (Some(a), Some(b)) if a <= b => rows[a..=b]
-            .iter()
-            .filter_map(|r| r.altitude.map(|a| (a - goal).abs()))
-            .collect(),
-        _ => Vec::new(),
-    }
+    holding(rows, |r| {
+        r.altitude.is_some_and(|a| (a - goal).abs() <= 0.5)
+    })
+    .into_iter()
+    .flatten()
+    .filter_map(|r| r.altitude.map(|a| (a - goal).abs()))
+    .collect()
 }
 
 /// The measures of a run.
@@ -295,6 +329,7 @@ pub fn summarise(name: &str, setup: &BenchSetup, rows: &[Row]) -> Summary {
         altitude_error_p99: quantile(&mut alt_errors, 0.99),
         max_depth: rows.iter().map(|r| r.depth).fold(0.0, f64::max),
         min_altitude,
+        survey: None,
     }
 }
 
@@ -547,7 +582,12 @@ pub fn dived(rows: &[Row]) -> bool {
 
 /// The depth profile of a run: depth, command and seabed against time, with the tops of the
 /// rocks it passed over or within 3 m of.
-pub fn depth_profile(setup: &BenchSetup, rows: &[Row]) -> dcf_sim::depth_plot::DepthProfile {
+/// `phases` are pGuideDCF's DCF_PHASE posts (MOOS time, phase), drawn as a strip above it.
+pub fn depth_profile(
+    setup: &BenchSetup,
+    rows: &[Row],
+    phases: &[(f64, String)],
+) -> dcf_sim::depth_plot::DepthProfile {
     let t0 = rows[0].t;
     let samples: Vec<(f64, Vec2)> = rows.iter().map(|r| (r.t - t0, r.p)).collect();
     let rocks: Vec<(String, &dcf::Obstacle, f64)> = setup
@@ -564,6 +604,7 @@ pub fn depth_profile(setup: &BenchSetup, rows: &[Row]) -> dcf_sim::depth_plot::D
             .map(|r| r.altitude.map(|a| r.depth + a))
             .collect(),
         tops: dcf_sim::depth_plot::passed_tops(&samples, &rocks, 3.0),
+        phases: phases.iter().map(|(t, p)| (t - t0, p.clone())).collect(),
     }
 }
 
@@ -582,6 +623,8 @@ mod tests {
             capture_radius: 1.0,
             trajectory_file: PathBuf::new(),
             start_heading_deg: 90.0,
+            lanes: vec![],
+            survey: false,
         }
     }
 

@@ -38,6 +38,13 @@ struct Args {
     /// Where to write summary.json and path.svg (default: beside the trajectory file).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// The mission's MCAP log (pLogMCAP's): a survey's phases, GPS fixes and the dead
+    /// reckoning's error at each come from it.
+    #[arg(long, value_name = "MCAP")]
+    log: Option<PathBuf>,
+    /// A survey lane's point counts as flown when the vehicle passed this close to it [m].
+    #[arg(long, default_value_t = 2.0, value_name = "M")]
+    xtrack_bound: f64,
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -174,7 +181,20 @@ fn run(args: Args) -> Result<bool> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let s = summarise(&name, &setup, &rows);
+    let mut s = summarise(&name, &setup, &rows);
+    let log = match &args.log {
+        Some(p) => Some(mission_report::survey::SurveyLog::read(p)?),
+        None => None,
+    };
+    if setup.survey || log.as_ref().is_some_and(|l| !l.phases.is_empty()) {
+        s.survey = Some(mission_report::survey::survey_figures(
+            &setup.lanes,
+            &setup.waypoints,
+            &rows,
+            log.as_ref(),
+            args.xtrack_bound,
+        ));
+    }
     let out = args.out.unwrap_or_else(|| {
         setup
             .trajectory_file
@@ -200,7 +220,11 @@ fn run(args: Args) -> Result<bool> {
     let png = out.join("path.png");
     mission_report::plot_png(&setup, &rows, &title, &png)?;
     let depth_plot = if mission_report::dived(&rows) {
-        let profile = mission_report::depth_profile(&setup, &rows);
+        let phases: Vec<(f64, String)> = log
+            .iter()
+            .flat_map(|l| l.phases.iter().map(|(t, p, _)| (*t, p.clone())))
+            .collect();
+        let profile = mission_report::depth_profile(&setup, &rows, &phases);
         let title = format!(
             "{name}: depth to {:.1} m, least altitude {}",
             s.max_depth,
@@ -256,6 +280,51 @@ fn run(args: Args) -> Result<bool> {
                 m(s.altitude_error_p50),
                 m(s.altitude_error_p99)
             );
+        }
+    }
+    if let Some(v) = &s.survey {
+        let m = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.2} m"));
+        let worst = v
+            .lanes
+            .iter()
+            .map(|l| l.within)
+            .fold(f64::INFINITY, f64::min);
+        println!(
+            "survey    coverage {:.1} % of {} lanes within {} m (the least {:.0} %); off the pattern p50 {}, p99 {}",
+            100.0 * v.coverage,
+            v.lanes.len(),
+            v.xtrack_bound,
+            if worst.is_finite() {
+                100.0 * worst
+            } else {
+                0.0
+            },
+            m(v.xtrack_p50),
+            m(v.xtrack_p99)
+        );
+        let errors: Vec<String> = v
+            .fixes
+            .iter()
+            .map(|f| f.dr_error.map_or("-".into(), |e| format!("{e:.2}")))
+            .collect();
+        println!(
+            "surface   {:.1} s at the surface; {} GPS fixes, the DR error before each [m]: {}",
+            v.time_at_surface,
+            v.fixes.len(),
+            if errors.is_empty() {
+                "-".to_string()
+            } else {
+                errors.join(", ")
+            }
+        );
+        if !v.phases.is_empty() {
+            let t0 = v.phases[0].0;
+            let list: Vec<String> = v
+                .phases
+                .iter()
+                .map(|(t, p, r)| format!("{p}@{:.0}s({r})", t - t0))
+                .collect();
+            println!("phases    {}", list.join(" "));
         }
     }
     println!("summary   {}", json.display());

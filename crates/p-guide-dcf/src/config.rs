@@ -5,6 +5,8 @@ use dcf::{DepthLimits, GuidanceParams, Occlusion, Profile, SpeedCmd, YawLaw};
 pub use dcf_moos::waypoints::{Waypoints, parse_waypoints};
 use moos_lite::mission::{Block, MissionError};
 
+use crate::phases::{DrModel, PhaseConfig};
+
 pub const KEYS: &[&str] = &[
     "waypoints",
     "profile",
@@ -72,6 +74,22 @@ pub const KEYS: &[&str] = &[
     "surface_depth",
     "column_contact_hold",
     "ascent_speed",
+    "lead",
+    "lead_damper",
+    "repeat",
+    "return_point",
+    "time_limit",
+    "surface_period",
+    "max_time_at_surface",
+    "max_dr_error",
+    "dr_drift_rate",
+    "dr_distance_fraction",
+    "dr_fix_error",
+    "dive_tolerance",
+    "hold_radius",
+    "hold_outer_radius",
+    "hold_speed",
+    "resume_lane",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
@@ -174,11 +192,36 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
                                   //   loop lags a moving command by about its time constant)
   surface_depth  = 0.5            // m: after the last way-point of a list with a depth the vehicle surfaces, and
                                   //   DCF_COMPLETE=true comes once NAV_DEPTH is shallower than this
-  ascent_speed   = 1.0            // m/s under way while surfacing after the last way-point (0: stop and float up at
-                                  //   the buoyancy's rate; it stops too when an obstacle reaching its depth is near)
+  ascent_speed   = 1.0            // m/s under way while surfacing (at the end, and for a fix; 0: stop and float up
+                                  //   at the buoyancy's rate); beside an obstacle reaching its depth it turns away first
   column_contact_hold = 5.0       // s a SONAR_CONTACT with a top_depth is held after it came, and as long after the
                                   //   vehicle is within sensor_range of it (a rock below leaves the sonar's vertical
                                   //   beam as the vehicle closes on it, and must not be forgotten before it is passed)
+
+  // A survey (docs/survey.md): the pattern, its phases, surfacing for a fix
+  //   waypoints also takes MOOS-IvP's patterns: format=lawnmower, x=, y=, width=, height=, lane_width=,
+  //   rows=north-south|east-west, degs=, startx=, starty= (or format=bowtie, ...), with depth= or altitude=
+  lead           = 0              // m: > 0 flies every leg after the first as a line, steering at the point this far
+                                  //   ahead of the vehicle's foot on it (BHV_Waypoint's lead); DCF_XTRACK is posted
+  lead_damper    = 0              // m: within this of the line the lead grows, up to 3x on it (BHV_Waypoint's)
+  repeat         = 0              // the pattern is flown repeat + 1 times (BHV_Waypoint's repeat)
+  return_point   = 0,0            // x,y [, depth=D | altitude=A]: where RETURN=true, the end of the pattern or the
+                                  //   time limit sends the vehicle (at the surface unless a depth is given); without it
+                                  //   the vehicle surfaces and holds where it is
+  time_limit     = 0              // s after DEPLOY: return (0: none)
+  surface_period = 0              // s since the last GPS fix (GPS_UPDATE_RECEIVED) before surfacing for one (0: never)
+  max_time_at_surface = 300       // s the longest wait at the surface for a fix, then down again
+  resume_lane    = true           // after the fix, back to where the ascent left the lane (false: on from
+                                  //   wherever the surfacing ended, as BHV_PeriodicSurface leaves it)
+  max_dr_error   = 0              // m: also surface when the dead reckoning's estimated error passes this (0: never)
+  dr_drift_rate  = 0.05           // m/sqrt(s) per axis: the error estimate's random walk (95 %: 2.45 x this x sqrt(t))
+  dr_distance_fraction = 0.01     // the estimate's part that grows with the distance travelled submerged
+  dr_fix_error   = 0              // m: the estimate's part that a fix leaves
+  dive_tolerance = 1.0            // m: a dive ends when the vehicle is this close to its commanded depth
+  hold_radius    = 0              // m: 0 stops at the surface at the end; > 0 keeps station there (BHV_StationKeep's
+                                  //   inner_radius): speed 0 inside, hold_speed x (d - inner) / (outer - inner) up to
+  hold_outer_radius = 15          //   the outer radius, and the guidance's own speed beyond
+  hold_speed     = 1.2            // m/s (BHV_StationKeep's outer_speed)
 }"#;
 
 pub const INTERFACE: &str = r#"pGuideDCF — interface
@@ -196,8 +239,14 @@ Subscribes:
   NODE_REPORT        string          NAME=,X=,Y=,SPD=,HDG=,... another vehicle: a circle of agent_radius that
                                      grows by peer_max_speed x the report's age, swept along its course
                                      relative to this vehicle for peer_lead_time (docs/fleet.md)
-  DCF_WAYPOINTS      string          pts={x,y:x,y:...}[,depth=D | ,altitude=A]: replaces the way-point list
+  DCF_WAYPOINTS      string          pts={x,y:x,y:...} or a pattern (format=lawnmower, ...) [,depth=D | ,altitude=A]:
+                                     replaces the way-point list
   DEPLOY, DCF_ACTIVE string/double   true/false: start or stop guiding
+  RETURN             string/double   true: to the return point (false: back to the survey, if RETURN sent it)
+  MOOS_MANUAL_OVERRIDE string        true: nothing is commanded (after one stop); false: on again
+  GPS_UPDATE_RECEIVED any            a change is a GPS fix: the surfacing's wait ends, the DR estimate resets
+  ENVELOPE_STATE     string          ok | breach,...: on a breach the guidance stops commanding, until the
+                                     envelope is reset and a new DEPLOY comes
   DCF_WPT_INDEX      double          read once at start to resume (resume = true)
 
 Publishes:
@@ -208,11 +257,17 @@ Publishes:
   DESIRED_DEPTH      double  m       the leg's depth, or seabed - altitude (filtered, rate-limited), within
                                      [0, max_depth] and min_altitude off the seabed (only when the list has a depth)
   DCF_WPT_INDEX      double          index of the active way-point
-  DCF_STATUS         string          state=,wpt=,of=,dist=,speed_cmd=,contacts=,escaping=,profile=
+  DCF_STATUS         string          state=,wpt=,of=,dist=,speed_cmd=,contacts=,escaping=,profile=,phase=
+  DCF_PHASE          string          <phase>, reason=<why> at every change: idle, dive, survey, ascend, at_surface,
+                                     return, surface, hold, manual, halted (docs/survey.md)
+  DCF_XTRACK         double  m       cross-track error on a leg flown as a line (lead > 0), + right of the leg
+  DCF_CYCLE_INDEX    double          the pass of the pattern (repeat > 0), from 0
+  PENDING_SURFACE    double  s       until the period asks for a surfacing (surface_period > 0), as BHV_PeriodicSurface
+  DCF_DR_ERROR       double  m       the dead reckoning's estimated error (while submerged)
   DCF_COMPLETE       string          "true" once the last way-point is reached (and, with a depth, the vehicle
                                      is back at the surface)
   VIEW_POINT         string          the active way-point, for pMarineViewer
-  VIEW_SEGLIST       string          the way-point list (label <name>_wpts), and the route planned through the
+  VIEW_SEGLIST       string          the way-point list (label <name>_waypoints), and the route planned through the
                                      given obstacles to the active way-point (label <name>_route), for pMarineViewer
   DCF_TICK           string          every tick, before its commands: time=,mails=[,last=KEY@TIME][,resume_until=]
                                      (the tick's MOOS time, the inputs taken since the last tick; tick_marks = true)
@@ -266,6 +321,126 @@ pub struct GuideConfig {
     pub column_contact_hold: f64,
     /// \[m/s\]: the speed while surfacing after the last way-point (0: stopped).
     pub ascent_speed: f64,
+    pub survey: SurveyConfig,
+}
+
+/// How a survey is flown: its lanes, its phases, its surfacings (docs/survey.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurveyConfig {
+    /// Legs after the first flown as lines.
+    pub lane: Option<dcf::LaneFollowing>,
+    /// The pattern is flown `repeat + 1` times.
+    pub repeat: usize,
+    /// Where the return goes, and at what depth (None: the front seat's).
+    pub return_point: Option<(dcf::Vec2, Option<dcf::DepthGoal>)>,
+    pub time_limit: f64,
+    pub surface_period: f64,
+    pub max_time_at_surface: f64,
+    pub max_dr_error: f64,
+    pub dr: DrModel,
+    pub dive_tolerance: f64,
+    /// After a surfacing, back to where it left the lane.
+    pub resume_lane: bool,
+    /// BHV_StationKeep's inner and outer radius and outer speed (inner 0: stop).
+    pub hold_radius: f64,
+    pub hold_outer_radius: f64,
+    pub hold_speed: f64,
+}
+
+impl SurveyConfig {
+    /// The phase machine's settings for a list that dives or not.
+    pub fn phases(&self, dives: bool, surface_depth: f64) -> PhaseConfig {
+        PhaseConfig {
+            dives,
+            has_return: self.return_point.is_some(),
+            return_at_surface: matches!(
+                self.return_point,
+                Some((_, None | Some(dcf::DepthGoal::Depth(0.0))))
+            ),
+            time_limit: self.time_limit,
+            surface_period: self.surface_period,
+            max_time_at_surface: self.max_time_at_surface,
+            max_dr_error: self.max_dr_error,
+            dr: self.dr,
+            surface_depth,
+        }
+    }
+}
+
+/// `w` flown `repeat + 1` times (the closing leg from its last way-point to its first between
+/// passes), at most `max` way-points.
+pub fn repeated(w: &Waypoints, repeat: usize, max: usize) -> Result<Waypoints, String> {
+    let n = w.len().saturating_mul(repeat.saturating_add(1));
+    if n > max {
+        return Err(format!(
+            "{} way-points flown {} times is more than {max}",
+            w.len(),
+            repeat + 1
+        ));
+    }
+    let mut out = Waypoints::default();
+    for _ in 0..=repeat {
+        out.points.extend_from_slice(&w.points);
+        out.goals.extend_from_slice(&w.goals);
+    }
+    Ok(out)
+}
+
+fn survey_of(block: &Block) -> Result<SurveyConfig, MissionError> {
+    let lead = nonneg(block, "lead", 0.0)?;
+    let damper = nonneg(block, "lead_damper", 0.0)?;
+    let repeat = block.app_number(
+        "pGuideDCF",
+        "repeat",
+        0.0,
+        |v| v >= 0.0 && v.fract() == 0.0 && v <= 10_000.0,
+        "a whole number >= 0 (the pattern is flown repeat + 1 times)",
+    )? as usize;
+    let return_point = match block.get("return_point") {
+        None => None,
+        Some(e) => {
+            let w = parse_waypoints(&e.value)
+                .map_err(|why| e.bad_value("x,y [, depth=D | altitude=A]", &why))?;
+            if w.len() != 1 {
+                return Err(e.bad_value(
+                    "one point: x,y [, depth=D | altitude=A]",
+                    &format!("{} points given", w.len()),
+                ));
+            }
+            Some((w.points[0], w.goals[0]))
+        }
+    };
+    let dr = DrModel {
+        drift_rate: nonneg(block, "dr_drift_rate", 0.05)?,
+        distance_fraction: nonneg(block, "dr_distance_fraction", 0.01)?,
+        fix_error: nonneg(block, "dr_fix_error", 0.0)?,
+    };
+    let hold_radius = nonneg(block, "hold_radius", 0.0)?;
+    let hold_outer_radius = positive(block, "hold_outer_radius", 15.0)?;
+    if hold_radius > 0.0
+        && hold_outer_radius <= hold_radius
+        && let Some(e) = block.get("hold_outer_radius").or(block.get("hold_radius"))
+    {
+        return Err(e.bad_value(
+            "hold_outer_radius greater than hold_radius",
+            "the speed grows from 0 at hold_radius to hold_speed at hold_outer_radius",
+        ));
+    }
+    Ok(SurveyConfig {
+        lane: (lead > 0.0).then_some(dcf::LaneFollowing { lead, damper }),
+        repeat,
+        return_point,
+        time_limit: nonneg(block, "time_limit", 0.0)?,
+        surface_period: nonneg(block, "surface_period", 0.0)?,
+        max_time_at_surface: nonneg(block, "max_time_at_surface", 300.0)?,
+        max_dr_error: nonneg(block, "max_dr_error", 0.0)?,
+        dr,
+        dive_tolerance: positive(block, "dive_tolerance", 1.0)?,
+        resume_lane: block.get_bool("resume_lane")?.unwrap_or(true),
+        hold_radius,
+        hold_outer_radius,
+        hold_speed: positive(block, "hold_speed", 1.2)?,
+    })
 }
 
 fn positive(block: &Block, key: &str, default: f64) -> Result<f64, MissionError> {
@@ -428,6 +603,12 @@ impl GuideConfig {
             Some(e) => parse_waypoints(&e.value)
                 .map_err(|why| e.bad_value("pts={x,y:x,y:...}[, depth=D | altitude=A]", &why))?,
         };
+        let survey = survey_of(block)?;
+        if let Err(why) = repeated(&waypoints, survey.repeat, crate::guide::MAX_WAYPOINTS)
+            && let Some(e) = block.get("repeat")
+        {
+            return Err(e.bad_value("fewer passes", &why));
+        }
         let mut given = Vec::new();
         for (k, e) in block.all("given_obstacle").enumerate() {
             let c = dcf_moos::parse_contact(&e.value).map_err(|why| {
@@ -474,6 +655,7 @@ impl GuideConfig {
             surface_depth: positive(block, "surface_depth", 0.5)?,
             column_contact_hold: nonneg(block, "column_contact_hold", 5.0)?,
             ascent_speed: nonneg(block, "ascent_speed", 1.0)?,
+            survey,
         })
     }
 }

@@ -16,7 +16,8 @@ use moos_lite::app::AppContext;
 use moos_lite::ivp::{KvError, NodeReport, XYPoint, XYSegList};
 use moos_lite::wire::{DataType, Message};
 
-use crate::config::{GuideConfig, Waypoints, parse_waypoints};
+use crate::config::{GuideConfig, Waypoints, parse_waypoints, repeated};
+use crate::phases::{Phase, PhaseChange, PhaseConfig, PhaseInput, Phases};
 
 /// Positions beyond this many metres from the origin are absurd input.
 const MAX_ABS_POSITION: f64 = dcf_moos::contact::MAX_EXTENT;
@@ -39,6 +40,10 @@ pub const SUBSCRIPTIONS: &[&str] = &[
     "DCF_WAYPOINTS",
     "DEPLOY",
     "DCF_ACTIVE",
+    "RETURN",
+    "MOOS_MANUAL_OVERRIDE",
+    "GPS_UPDATE_RECEIVED",
+    "ENVELOPE_STATE",
 ];
 const NO_COMMS_WARNING: &str = "no other vehicle heard: commanding speed 0";
 /// How long to wait at start for the bus's DCF_WPT_INDEX before starting from 0.
@@ -184,6 +189,10 @@ pub enum GuideState {
     /// The last way-point reached: speed 0 and depth 0 until the vehicle is at the surface.
     Surfacing,
     Complete,
+    /// MOOS_MANUAL_OVERRIDE=true: nothing commanded.
+    Manual,
+    /// The safety envelope breached: nothing commanded.
+    Halted,
 }
 
 impl GuideState {
@@ -198,15 +207,59 @@ impl GuideState {
             GuideState::Running => "running",
             GuideState::Surfacing => "surfacing",
             GuideState::Complete => "complete",
+            GuideState::Manual => "manual",
+            GuideState::Halted => "halted",
         }
     }
+}
+
+/// Which list the guidance flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Leg {
+    /// The way-point list (the pattern, `repeat + 1` times).
+    Survey,
+    /// To the return point.
+    Return,
+    /// Keeping station at the end.
+    Hold,
 }
 
 /// pGuideDCF's state between ticks.
 pub struct GuideCore {
     cfg: GuideConfig,
     own_name: String,
+    /// The pattern as written (VIEW_SEGLIST); `waypoints` is it flown `repeat + 1` times.
+    pattern: Vec<Vec2>,
     waypoints: Waypoints,
+    phases: Phases,
+    phase_cfg: PhaseConfig,
+    leg: Leg,
+    /// The survey's active way-point when the return (or the hold) took over.
+    survey_index: usize,
+    /// Where station is kept at the end.
+    station: Option<Vec2>,
+    return_requested: bool,
+    manual: bool,
+    /// The envelope's breach (ENVELOPE_STATE), if any.
+    envelope: Option<String>,
+    /// GPS_UPDATE_RECEIVED's last value, and whether it changed since the last tick.
+    gps_last: Option<String>,
+    gps_mark: bool,
+    /// The time and position of the last tick's phase step (the DR estimate's distance).
+    phase_tick_at: Option<(f64, Option<Vec2>)>,
+    /// The last cross-track error posted \[m\].
+    cross_track: Option<f64>,
+    /// Where a surfacing for a fix left the survey: the active way-point then, and the
+    /// position (`resume_lane`).
+    left_lane: Option<(usize, Vec2)>,
+    /// The point the survey's guidance goes back to first, after a surfacing (before the
+    /// list's way-points from `offset`).
+    resume_from: Option<Vec2>,
+    /// The last change of phase, and when.
+    last_change: Option<(PhaseChange, f64)>,
+    /// PENDING_SURFACE's last value.
+    pending_posted: Option<i64>,
+
     /// Index in `waypoints` of the guidance's first way-point (after a resume).
     offset: usize,
     guidance: Option<Guidance>,
@@ -277,8 +330,28 @@ impl GuideCore {
             .collect();
         let map = given.clone();
         let depth_limits = cfg.depth_limits;
+        let waypoints = repeated(&cfg.waypoints, cfg.survey.repeat, MAX_WAYPOINTS)
+            .unwrap_or_else(|_| cfg.waypoints.clone());
+        let phase_cfg = Self::phase_config(&cfg, &waypoints);
         GuideCore {
-            waypoints: cfg.waypoints.clone(),
+            pattern: cfg.waypoints.points.clone(),
+            waypoints,
+            phases: Phases::new(),
+            phase_cfg,
+            leg: Leg::Survey,
+            survey_index: 0,
+            station: None,
+            return_requested: false,
+            manual: false,
+            envelope: None,
+            gps_last: None,
+            gps_mark: false,
+            phase_tick_at: None,
+            cross_track: None,
+            left_lane: None,
+            resume_from: None,
+            last_change: None,
+            pending_posted: None,
             active: cfg.active_at_start,
             sensor: Sensor::new(cfg.params.sensor_range, cfg.params.occlusion),
             cfg,
@@ -339,10 +412,77 @@ impl GuideCore {
     /// The leg's depth goal (of the active way-point; the last one's once done), if the list
     /// has a depth.
     pub fn depth_goal(&self) -> Option<DepthGoal> {
-        let i = self
-            .active_index()
-            .min(self.waypoints.len().saturating_sub(1));
-        self.waypoints.goals.get(i).copied().flatten()
+        match self.leg {
+            Leg::Survey => {
+                let i = self
+                    .active_index()
+                    .min(self.waypoints.len().saturating_sub(1));
+                self.waypoints.goals.get(i).copied().flatten()
+            }
+            Leg::Return => self.return_goal(),
+            Leg::Hold => self.phase_cfg.dives.then_some(DepthGoal::SURFACE),
+        }
+    }
+
+    /// The return leg's depth: the return point's own, or at the surface when the survey dives.
+    fn return_goal(&self) -> Option<DepthGoal> {
+        match self.cfg.survey.return_point {
+            Some((_, Some(g))) => Some(g),
+            _ => self.phase_cfg.dives.then_some(DepthGoal::SURFACE),
+        }
+    }
+
+    /// The phases' settings for `cfg` flying `waypoints`.
+    fn phase_config(cfg: &GuideConfig, waypoints: &Waypoints) -> PhaseConfig {
+        let dives = waypoints.has_depth() || matches!(cfg.survey.return_point, Some((_, Some(_))));
+        cfg.survey.phases(dives, cfg.surface_depth)
+    }
+
+    /// The mission's phase.
+    pub fn phase(&self) -> Phase {
+        self.phases.phase()
+    }
+
+    /// The phases (the dead reckoning's estimate, the fixes).
+    pub fn phases(&self) -> (&Phases, &PhaseConfig) {
+        (&self.phases, &self.phase_cfg)
+    }
+
+    /// The last change of phase, and its MOOS time.
+    pub fn last_phase_change(&self) -> Option<(PhaseChange, f64)> {
+        self.last_change
+    }
+
+    /// Which list the guidance flies.
+    pub fn leg(&self) -> Leg {
+        self.leg
+    }
+
+    /// The last cross-track error on a leg flown as a line \[m\] (+ right of the leg).
+    pub fn cross_track(&self) -> Option<f64> {
+        self.cross_track
+    }
+
+    /// The points the guidance flies on its leg.
+    fn leg_points(&self) -> Vec<Vec2> {
+        match self.leg {
+            Leg::Survey => self
+                .resume_from
+                .into_iter()
+                .chain(
+                    self.waypoints.points[self.offset.min(self.waypoints.len())..]
+                        .iter()
+                        .copied(),
+                )
+                .collect(),
+            Leg::Return => self
+                .cfg
+                .survey
+                .return_point
+                .map(|(p, _)| vec![p])
+                .unwrap_or_default(),
+            Leg::Hold => self.station.into_iter().collect(),
+        }
     }
 
     /// The last DESIRED_DEPTH, the seabed under the vehicle as the depth command sees it, and
@@ -361,9 +501,13 @@ impl GuideCore {
 
     /// Index of the active way-point in the full list (== len once complete).
     pub fn active_index(&self) -> usize {
-        match &self.guidance {
-            Some(g) => self.offset + g.active_index().unwrap_or(g.waypoints().len()),
-            None => self.offset,
+        match (&self.guidance, self.leg) {
+            (_, Leg::Return | Leg::Hold) => self.survey_index,
+            (Some(g), Leg::Survey) => {
+                let i = g.active_index().unwrap_or(g.waypoints().len());
+                self.offset + i.saturating_sub(self.resume_from.is_some() as usize)
+            }
+            (None, Leg::Survey) => self.offset,
         }
     }
 
@@ -586,20 +730,63 @@ impl GuideCore {
                         "DCF_WAYPOINTS rejected: a way-point beyond ±{MAX_ABS_POSITION} m"
                     ))
                 }
-                Ok(w) => {
-                    ctx.event(format!("new way-point list of {}", w.len()));
-                    self.waypoints = w;
-                    self.offset = 0;
-                    self.guidance = None;
-                    self.seglist_dirty = true;
-                    self.published_wpt = None;
-                    self.map_band = None;
-                    if matches!(self.state, GuideState::Complete | GuideState::Surfacing) {
-                        self.state = GuideState::Idle;
+                Ok(w) => match repeated(&w, self.cfg.survey.repeat, MAX_WAYPOINTS) {
+                    Err(why) => ctx.run_warning(format!("DCF_WAYPOINTS rejected: {why}")),
+                    Ok(flown) => {
+                        ctx.event(format!("new way-point list of {}", w.len()));
+                        for note in &w.notes {
+                            ctx.run_warning(format!("DCF_WAYPOINTS: {note}"));
+                        }
+                        self.pattern = w.points.clone();
+                        self.waypoints = flown;
+                        self.phase_cfg = Self::phase_config(&self.cfg, &self.waypoints);
+                        self.offset = 0;
+                        self.switch_leg(Leg::Survey);
+                        self.left_lane = None;
+                        self.seglist_dirty = true;
+                        self.published_wpt = None;
+                        self.map_band = None;
+                        if matches!(self.state, GuideState::Complete | GuideState::Surfacing) {
+                            self.state = GuideState::Idle;
+                        }
+                        self.phases.restart(now);
                     }
-                }
-                Err(e) => ctx.run_warning(format!("bad DCF_WAYPOINTS: {e}")),
+                },
+                Err(e) => ctx.run_warning(format!("DCF_WAYPOINTS rejected: {e}")),
             },
+            b"RETURN" => {
+                if let Some(on) = Self::boolean(ctx, m) {
+                    self.return_requested = on;
+                }
+            }
+            b"MOOS_MANUAL_OVERRIDE" => {
+                if let Some(on) = Self::boolean(ctx, m) {
+                    self.manual = on;
+                }
+            }
+            b"GPS_UPDATE_RECEIVED" => {
+                // as BHV_PeriodicSurface's mark: any change of the value, the first one too
+                let v = if m.is_double() {
+                    format!("{}", m.dval)
+                } else {
+                    m.sval_str().into_owned()
+                };
+                if self.gps_last.as_deref() != Some(v.as_str()) {
+                    self.gps_last = Some(v);
+                    self.gps_mark = true;
+                }
+            }
+            b"ENVELOPE_STATE" if !m.is_double() => {
+                let v = m.sval_str();
+                let v = v.trim();
+                if v.eq_ignore_ascii_case("ok") {
+                    self.envelope = None;
+                } else if v.to_ascii_lowercase().starts_with("breach") {
+                    self.envelope = Some(v.to_string());
+                } else {
+                    ctx.run_warning("ENVELOPE_STATE is neither ok nor breach,...: ignored");
+                }
+            }
             b"DEPLOY" | b"DCF_ACTIVE" => {
                 if let Some(on) = Self::boolean(ctx, m) {
                     if on != self.active {
@@ -746,10 +933,11 @@ impl GuideCore {
             };
             ctx.notify("VIEW_SEGLIST", seg.spec());
         }
-        if self.seglist_dirty && !self.waypoints.is_empty() {
+        if self.seglist_dirty && !self.pattern.is_empty() {
+            // as BHV_Waypoint posts its list: `<vehicle>_<behaviour>`, the pattern once
             let seg = XYSegList {
-                pts: self.waypoints.points.iter().map(|w| (w.x, w.y)).collect(),
-                label: Some(format!("{}_wpts", self.own_name)),
+                pts: self.pattern.iter().map(|w| (w.x, w.y)).collect(),
+                label: Some(format!("{}_waypoints", self.own_name)),
                 extras: vec![],
             };
             ctx.notify("VIEW_SEGLIST", seg.spec());
@@ -759,7 +947,15 @@ impl GuideCore {
         if self.published_wpt != Some(i) {
             self.published_wpt = Some(i);
             ctx.notify("DCF_WPT_INDEX", i as f64);
-            if let Some(w) = self.waypoints.points.get(i) {
+            if self.cfg.survey.repeat > 0 && !self.pattern.is_empty() {
+                ctx.notify("DCF_CYCLE_INDEX", (i / self.pattern.len()) as f64);
+            }
+            let point = match self.leg {
+                Leg::Survey => self.waypoints.points.get(i).copied(),
+                Leg::Return => self.cfg.survey.return_point.map(|(p, _)| p),
+                Leg::Hold => self.station,
+            };
+            if let Some(w) = point.as_ref() {
                 let p = XYPoint {
                     x: w.x,
                     y: w.y,
@@ -781,7 +977,7 @@ impl GuideCore {
         ctx.notify(
             "DCF_STATUS",
             format!(
-                "state={},wpt={},of={},dist={},speed_cmd={},contacts={},escaping={},profile={}",
+                "state={},wpt={},of={},dist={},speed_cmd={},contacts={},escaping={},profile={},phase={}",
                 self.state.as_str(),
                 self.active_index(),
                 self.waypoints.len(),
@@ -794,9 +990,13 @@ impl GuideCore {
                 match self.cfg.profile {
                     dcf::Profile::Paper => "paper",
                     dcf::Profile::Robust => "robust",
-                }
+                },
+                self.phases.phase().as_str()
             ),
         );
+        if self.phases.submerged_for() > 0.0 {
+            ctx.notify("DCF_DR_ERROR", self.phases.dr_error(&self.phase_cfg));
+        }
     }
 
     /// How far (m) another vehicle can have gone `age` seconds after its last report:
@@ -860,20 +1060,12 @@ impl GuideCore {
         (0..=n).map(move |k| p + lead * (k as f64 / n.max(1) as f64))
     }
 
-    /// The last way-point reached after a dive: up to the surface. Under way at
+    /// The end (the last way-point, or the return point, reached after a dive): up to the surface. Under way at
     /// `ascent_speed` on the heading it has, DESIRED_DEPTH 0 (the fins bring it up at the depth
-    /// loop's rate, not the buoyancy's), unless the navigation is stale, the guidance is not
-    /// deployed, or an obstacle that reaches its depth band is within `margin + 3 m`: then
-    /// stopped, and it floats up. At the surface: DCF_COMPLETE.
+    /// loop's rate, not the buoyancy's); with an obstacle that reaches its depth band within
+    /// `margin + 3 m`, turned away from it first (in place while it points at it). Stopped,
+    /// floating up, when the navigation is stale or the guidance is not deployed. At the surface the phases go on to hold (DCF_COMPLETE).
     fn surface(&mut self, ctx: &mut AppContext, now: f64) {
-        let at_surface = self
-            .nav
-            .depth
-            .is_none_or(|d| d.value < self.cfg.surface_depth);
-        if at_surface {
-            self.complete(ctx);
-            return;
-        }
         let fresh = self
             .nav_age(now)
             .is_some_and(|a| a <= self.cfg.stale_nav_timeout);
@@ -893,23 +1085,263 @@ impl GuideCore {
             DepthBand::whole_column()
         };
         let keep = self.cfg.params.robust.margin + 3.0;
+        // the nearest obstacle reaching the band within `keep`: its contact
         let near = self
             .given
             .values()
             .map(|(o, t)| (o, *t))
             .chain(self.contacts.values().map(|(o, t, _)| (o, *t)))
-            .any(|(o, t)| reaches(t, band) && o.signed_distance(position) < keep);
-        if !self.active || !fresh || near || self.cfg.ascent_speed <= 0.0 {
+            .filter(|(_, t)| reaches(*t, band))
+            .map(|(o, _)| o.contact(position))
+            .filter(|c| c.d < keep)
+            .min_by(|a, b| a.d.total_cmp(&b.d));
+        if !self.active || !fresh || self.cfg.ascent_speed <= 0.0 {
             self.publish_stop(ctx, true);
-        } else {
-            ctx.notify("DESIRED_SPEED", self.cfg.ascent_speed);
-            ctx.notify("DESIRED_YAWRATE", 0.0);
-            ctx.notify("DESIRED_HEADING", stop_heading(&self.nav));
-            ctx.notify("DESIRED_DEPTH", 0.0);
-            self.depth_cmd = Some(0.0);
-            self.stop_published = false;
+            self.publish_status(ctx, None);
+            return;
         }
+        let heading = stop_heading(&self.nav);
+        let (speed, yaw_rate, toward) = match near {
+            None => (self.cfg.ascent_speed, 0.0, heading),
+            Some(c) => {
+                // up beside a rock: turned away from it (in place while the bow points at it),
+                // then on at the ascent's speed; the fins need way to bring the vehicle up
+                let away = dcf::frames::bearing(-c.a_hat);
+                let phi = compass_deg_to_paper(heading);
+                let e = wrap(away - phi);
+                let w_max = self.cfg.params.limits.w_max;
+                let w = (self.cfg.params.robust.k_heading * e).clamp(-w_max, w_max);
+                let pointed_at = heading_vector(phi).dot(&c.a_hat) > 0.0;
+                let v = if pointed_at {
+                    0.0
+                } else {
+                    self.cfg.ascent_speed
+                };
+                (v, w, paper_to_compass_deg(away))
+            }
+        };
+        ctx.notify("DESIRED_SPEED", speed);
+        ctx.notify("DESIRED_YAWRATE", paper_rate_to_compass_deg_s(yaw_rate));
+        ctx.notify("DESIRED_HEADING", toward);
+        ctx.notify("DESIRED_DEPTH", 0.0);
+        self.depth_cmd = Some(0.0);
+        self.stop_published = false;
         self.publish_status(ctx, None);
+    }
+
+    /// BHV_StationKeep's speed at `d` metres from the station: 0 inside `hold_radius`, up to
+    /// `hold_speed` at `hold_outer_radius`, and the guidance's own beyond it.
+    fn station_speed(&self, d: f64) -> f64 {
+        let sv = &self.cfg.survey;
+        let (inner, outer) = (sv.hold_radius, sv.hold_outer_radius);
+        if d <= inner {
+            0.0
+        } else if d < outer {
+            sv.hold_speed * (d - inner) / (outer - inner)
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The phases' tick: the arrival on the leg, then what the phases make of it
+    /// ([`Phases::step`]), each change posted as DCF_PHASE and acted on.
+    fn step_phases(&mut self, ctx: &mut AppContext, now: f64) -> Vec<PhaseChange> {
+        let fresh = self
+            .nav_age(now)
+            .is_some_and(|a| a <= self.cfg.stale_nav_timeout);
+        let pos = match (self.nav.x, self.nav.y) {
+            (Some(x), Some(y)) => Some(Vec2::new(x.value, y.value)),
+            _ => None,
+        };
+        if fresh
+            && self.phases.phase().under_way()
+            && self.leg != Leg::Hold
+            && let (Some(g), Some(p)) = (self.guidance.as_mut(), pos)
+            && let Some(i) = g.check_arrival(p)
+        {
+            match self.leg {
+                Leg::Survey if self.resume_from.is_some() && i == 0 => {
+                    ctx.event("back where the surfacing left the lane")
+                }
+                Leg::Survey => ctx.event(format!(
+                    "reached way-point {}",
+                    self.offset + i - self.resume_from.is_some() as usize
+                )),
+                _ => ctx.event("reached the return point"),
+            }
+        }
+        let done = self.guidance.as_ref().is_some_and(Guidance::is_done);
+        let depth = self.nav.depth.map(|d| d.value);
+        let at_leg_depth = match (self.leg_target(), depth) {
+            (Some(target), Some(d)) => (d - target).abs() <= self.cfg.survey.dive_tolerance,
+            (Some(_), None) => false,
+            (None, _) => self.depth_goal().is_none(),
+        };
+        let (dt, moved) = match self.phase_tick_at {
+            Some((t, p0)) => (
+                now - t,
+                match (p0, pos) {
+                    (Some(a), Some(b)) => (b - a).norm(),
+                    _ => 0.0,
+                },
+            ),
+            None => (0.0, 0.0),
+        };
+        self.phase_tick_at = Some((now, pos));
+        let input = PhaseInput {
+            now,
+            deployed: self.active,
+            return_requested: self.return_requested,
+            manual: self.manual,
+            breached: self.envelope.is_some(),
+            depth,
+            at_leg_depth,
+            // (a surfacing that left the lane flies the rest of it after the fix)
+            list_done: self.leg == Leg::Survey && done && self.left_lane.is_none(),
+            at_return_point: self.leg == Leg::Return && done,
+            gps_mark: std::mem::take(&mut self.gps_mark),
+            moved,
+            dt,
+        };
+        let changes = self.phases.step(&self.phase_cfg, &input);
+        for c in &changes {
+            self.enter(ctx, c, now, pos);
+        }
+        if let Some(left) = self.phases.until_surfacing(&self.phase_cfg, now) {
+            // as BHV_PeriodicSurface's PENDING_SURFACE (on change: whole seconds)
+            let v = (left + 0.5).floor() as i64;
+            if self.pending_posted != Some(v) && self.phases.phase().under_way() {
+                self.pending_posted = Some(v);
+                ctx.notify("PENDING_SURFACE", v as f64);
+            }
+        }
+        changes
+    }
+
+    /// The depth the leg's goal asks for now, within the limits (before the depth command's
+    /// smoothing): where a dive ends. None: no goal, or an altitude without an altimeter.
+    fn leg_target(&self) -> Option<f64> {
+        let lim = &self.cfg.depth_limits;
+        let depth = self.nav.depth.map(|d| d.value);
+        let floor = match (depth, self.nav.altitude) {
+            (Some(d), Some(a)) => Some(d + a.value - lim.min_altitude),
+            _ => None,
+        };
+        let target = match self.depth_goal()? {
+            DepthGoal::Depth(d) => d,
+            DepthGoal::Altitude(a) => depth? + self.nav.altitude?.value - a,
+        };
+        let target = floor.map_or(target, |f| target.min(f));
+        Some(target.clamp(0.0, lim.max_depth))
+    }
+
+    /// What a change of phase does on the way in.
+    fn enter(&mut self, ctx: &mut AppContext, c: &PhaseChange, now: f64, pos: Option<Vec2>) {
+        ctx.notify("DCF_PHASE", c.post());
+        ctx.event(format!(
+            "phase {} -> {} ({})",
+            c.from.as_str(),
+            c.to.as_str(),
+            c.reason
+        ));
+        self.last_change = Some((*c, now));
+        self.last_status = f64::NEG_INFINITY;
+        match c.to {
+            Phase::Return => {
+                if self.leg == Leg::Survey {
+                    self.survey_index = self.active_index();
+                }
+                self.switch_leg(Leg::Return);
+            }
+            Phase::Survey if c.reason == "return_cancelled" => {
+                self.offset = self.survey_index;
+                self.switch_leg(Leg::Survey);
+            }
+            Phase::AtSurface => self.publish_stop(ctx, true),
+            Phase::Surface => {
+                self.set_state(ctx, GuideState::Surfacing);
+                self.publish_stop(ctx, true);
+            }
+            Phase::Hold => {
+                if self.cfg.survey.hold_radius > 0.0 {
+                    self.station = match (self.leg, self.cfg.survey.return_point) {
+                        (Leg::Return, Some((p, _))) => Some(p),
+                        _ => pos,
+                    };
+                    if self.leg == Leg::Survey {
+                        self.survey_index = self.active_index();
+                    }
+                    if self.station.is_some() {
+                        self.switch_leg(Leg::Hold);
+                    }
+                }
+                self.complete(ctx);
+            }
+            Phase::Manual => {
+                self.set_state(ctx, GuideState::Manual);
+                self.publish_stop(ctx, true);
+            }
+            Phase::Halted => {
+                ctx.event(format!(
+                    "the safety envelope: {}: commanding nothing until it is reset and DEPLOY comes again",
+                    self.envelope.as_deref().unwrap_or("breach")
+                ));
+                self.set_state(ctx, GuideState::Halted);
+                self.publish_stop(ctx, true);
+                self.active = false;
+            }
+            Phase::Ascend => {
+                // where the lane is taken up again after the fix: far enough back along it that
+                // the vehicle is down again where it left it
+                if self.leg == Leg::Survey && self.cfg.survey.resume_lane {
+                    self.left_lane = pos.map(|p| (self.active_index(), self.lead_in(p)));
+                }
+            }
+            Phase::Dive if matches!(c.reason, "gps_fix" | "surface_timeout") => {
+                if let Some((i, p)) = self.left_lane.take()
+                    && self.leg == Leg::Survey
+                {
+                    self.offset = i;
+                    self.switch_leg(Leg::Survey);
+                    self.resume_from = Some(p);
+                }
+            }
+            Phase::Idle | Phase::Dive | Phase::Survey => {}
+        }
+    }
+
+    /// Where the survey is taken up again after a surfacing that left it at `p`: on the active
+    /// lane (from the way-point before the active one), back from `p`'s foot on it by the
+    /// distance a dive to the depth here takes (speed × depth / `depth_rate_limit`), no further
+    /// back than the lane's start. The first leg (no lane yet): `p`.
+    fn lead_in(&self, p: Vec2) -> Vec2 {
+        let i = self.active_index();
+        let (Some(&from), Some(&to)) = (
+            i.checked_sub(1).and_then(|k| self.waypoints.points.get(k)),
+            self.waypoints.points.get(i),
+        ) else {
+            return p;
+        };
+        let foot = dcf::route::segment_foot(p, from, to);
+        let back = from - foot;
+        let depth = self.nav.depth.map_or(0.0, |d| d.value);
+        let speed = self.nav.speed.map_or(0.0, |v| v.value).max(0.5);
+        let dive = speed * depth / self.cfg.depth_limits.rate_limit;
+        if back.norm() <= dive {
+            from
+        } else {
+            foot + back * (dive / back.norm())
+        }
+    }
+
+    /// The guidance flies `leg` from the next tick.
+    fn switch_leg(&mut self, leg: Leg) {
+        self.leg = leg;
+        self.resume_from = None;
+        self.guidance = None;
+        self.map_band = None;
+        self.published_wpt = None;
+        self.cross_track = None;
     }
 
     /// The list done (at the surface, after a dive): stopped, DCF_COMPLETE.
@@ -970,24 +1402,47 @@ impl GuideCore {
             return;
         }
         self.publish_views(ctx);
-        if self.state == GuideState::Complete {
-            self.publish_status(ctx, None);
-            return;
-        }
-        if self.state == GuideState::Surfacing {
-            self.surface(ctx, now);
-            return;
-        }
-        if !self.active {
-            if matches!(
-                self.state,
-                GuideState::Running | GuideState::StaleNav | GuideState::NoComms
-            ) {
-                self.publish_stop(ctx, false);
+        let changes = self.step_phases(ctx, now);
+        let phase = self.phases.phase();
+        match phase {
+            Phase::Idle => {
+                if matches!(
+                    self.state,
+                    GuideState::Running
+                        | GuideState::StaleNav
+                        | GuideState::NoComms
+                        | GuideState::Surfacing
+                ) {
+                    self.publish_stop(ctx, false);
+                }
+                self.set_state(ctx, GuideState::Idle);
+                self.publish_status(ctx, None);
+                return;
             }
-            self.set_state(ctx, GuideState::Idle);
-            self.publish_status(ctx, None);
-            return;
+            // (the stop was posted on the way in)
+            Phase::Manual | Phase::Halted => {
+                self.publish_status(ctx, None);
+                return;
+            }
+            Phase::Hold if self.leg != Leg::Hold => {
+                self.publish_status(ctx, None);
+                return;
+            }
+            Phase::Surface => {
+                // the tick it begins posts the stop; the ascent from the next
+                if !changes.iter().any(|c| c.to == Phase::Surface) {
+                    self.surface(ctx, now);
+                }
+                return;
+            }
+            Phase::AtSurface => {
+                // commanded all along, so that the front seat keeps the backseat in control
+                self.publish_stop(ctx, true);
+                self.prev_tick = None;
+                self.publish_status(ctx, None);
+                return;
+            }
+            _ => {}
         }
         match self.nav_age(now) {
             None => {
@@ -1033,12 +1488,11 @@ impl GuideCore {
             return;
         };
         if self.guidance.is_none() {
-            match Guidance::new(
-                self.cfg.params,
-                self.waypoints.points[self.offset..].to_vec(),
-                state.heading,
-            ) {
-                Ok(g) => {
+            match Guidance::new(self.cfg.params, self.leg_points(), state.heading) {
+                Ok(mut g) => {
+                    if self.leg == Leg::Survey {
+                        g.set_lane(self.cfg.survey.lane);
+                    }
                     self.guidance = Some(g);
                     self.map_dirty = true;
                     self.map_set_at = f64::NEG_INFINITY;
@@ -1065,27 +1519,30 @@ impl GuideCore {
             }
         }
         let elapsed = self.last_step.map_or(self.cfg.params.dt, |t| now - t);
-        {
-            let g = self.guidance.as_mut().expect("built above");
-            if let Some(i) = g.check_arrival(state.position) {
-                ctx.event(format!("reached way-point {}", self.offset + i));
-            }
-            if g.is_done() {
-                if self.waypoints.has_depth() {
-                    ctx.event("all way-points reached: surfacing");
-                    self.set_state(ctx, GuideState::Surfacing);
-                    self.publish_stop(ctx, true);
-                    self.publish_views(ctx);
-                    self.last_status = f64::NEG_INFINITY;
-                    self.publish_status(ctx, None);
-                } else {
-                    self.complete(ctx);
-                }
-                return;
-            }
+        if self.guidance.as_ref().is_some_and(Guidance::is_done) && phase == Phase::Ascend {
+            // the list ran out on the way up: up on the heading it has (the fix's resume flies
+            // what the ascent left of the lane)
+            self.surface(ctx, now);
+            return;
+        }
+        if self.guidance.as_ref().is_some_and(Guidance::is_done) {
+            // (the phases leave a leg the tick it is done: this is a list of no way-points)
+            self.publish_stop(ctx, true);
+            self.publish_status(ctx, None);
+            return;
         }
         // the vertical channel, and the depths that count in the horizontal field
-        let (depth_now, depth_target) = self.depth_step(ctx, elapsed);
+        let (depth_now, depth_target) = match phase {
+            Phase::Ascend | Phase::Hold => {
+                let here = self.nav.depth.map_or(0.0, |d| d.value);
+                if self.phase_cfg.dives {
+                    ctx.notify("DESIRED_DEPTH", 0.0);
+                    self.depth_cmd = Some(0.0);
+                }
+                (here, 0.0)
+            }
+            _ => self.depth_step(ctx, elapsed),
+        };
         let band = if self.cfg.depth_band {
             DepthBand::for_vehicle(
                 depth_now,
@@ -1143,9 +1600,26 @@ impl GuideCore {
         // how far it can have gone since (docs/fleet.md, "When reports stop").
         let sensed = self.sensed.iter().map(|&i| &self.scratch[i]);
         self.last_step = Some(now);
-        let cmd = g.step_after(elapsed, &state, sensed.chain(self.regions.iter()), points);
+        let mut cmd = g.step_after(elapsed, &state, sensed.chain(self.regions.iter()), points);
         let dist = g.active_waypoint().map(|w| (w - state.position).norm());
         let heading_used = g.heading_used().unwrap_or(state.heading);
+        let on_lane = g.on_lane(state.position);
+        match phase {
+            // up for a fix: the lane on, no faster than the ascent
+            Phase::Ascend => cmd.speed = cmd.speed.min(self.cfg.ascent_speed),
+            Phase::Hold => {
+                let v = self.station_speed(dist.unwrap_or(0.0));
+                cmd.speed = cmd.speed.min(v);
+                if v == 0.0 {
+                    cmd.yaw_rate = 0.0;
+                }
+            }
+            _ => {}
+        }
+        self.cross_track = on_lane.map(|o| o.cross_track_signed);
+        if let Some(e) = self.cross_track {
+            ctx.notify("DCF_XTRACK", e);
+        }
         if !(cmd.speed.is_finite() && cmd.yaw_rate.is_finite() && cmd.heading.is_finite()) {
             ctx.run_warning("guidance gave a non-finite command: commanding speed 0");
             self.publish_stop(ctx, true);

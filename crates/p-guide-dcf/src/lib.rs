@@ -7,6 +7,7 @@
 
 pub mod config;
 pub mod guide;
+pub mod phases;
 pub mod replay;
 pub mod replay_cli;
 
@@ -70,6 +71,9 @@ impl MoosApp for GuideDcf {
         if cfg.waypoints.is_empty() {
             ctx.config_warning("no `waypoints`: waiting for DCF_WAYPOINTS");
         }
+        for note in &cfg.waypoints.notes {
+            ctx.config_warning(format!("waypoints: {note}"));
+        }
         ctx.event(format!(
             "profile {:?}, T = {} s, {} way-points",
             cfg.profile,
@@ -97,11 +101,51 @@ impl MoosApp for GuideDcf {
 
     fn build_report(&self, ctx: &AppContext) -> Vec<String> {
         let c = &self.core;
+        let now = ctx.moos_time();
+        let (phases, pcfg) = c.phases();
         let mut v = vec![
             format!("state: {}", c.state().as_str()),
-            format!("way-point {} of {}", c.active_index(), c.waypoints().len()),
+            match c.last_phase_change() {
+                Some((ch, t)) => format!(
+                    "phase: {} for {:.0} s ({} from {})",
+                    c.phase().as_str(),
+                    now - t,
+                    ch.reason,
+                    ch.from.as_str()
+                ),
+                None => format!("phase: {}", c.phase().as_str()),
+            },
+            format!(
+                "way-point {} of {}{}",
+                c.active_index(),
+                c.waypoints().len(),
+                match c.leg() {
+                    guide::Leg::Survey => "",
+                    guide::Leg::Return => " (returning)",
+                    guide::Leg::Hold => " (keeping station)",
+                }
+            ),
             format!("obstacles known: {}", c.contact_count()),
         ];
+        if let Some(e) = c.cross_track() {
+            v.push(format!("lane: {e:+.2} m across (+ right)"));
+        }
+        if pcfg.surface_period > 0.0 || pcfg.max_dr_error > 0.0 {
+            let next = phases
+                .until_surfacing(pcfg, now)
+                .map_or("-".to_string(), |s| format!("{s:.0} s"));
+            v.push(format!(
+                "fixes: {}; submerged {:.0} s; DR error estimated {:.1} m (bound {}); next surfacing by the period in {next}",
+                phases.fixes(),
+                phases.submerged_for(),
+                phases.dr_error(pcfg),
+                if pcfg.max_dr_error > 0.0 {
+                    format!("{:.1} m", pcfg.max_dr_error)
+                } else {
+                    "off".into()
+                }
+            ));
+        }
         let (depth, altitude) = c.nav_depth();
         let (cmd, seabed, clamps) = c.depth_command();
         let m = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2} m"));
