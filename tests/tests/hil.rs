@@ -230,6 +230,119 @@ async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
     );
 }
 
+/// A `define: NAME = value` line of a mission, set.
+fn set_define(text: &str, name: &str, value: &str) -> String {
+    let mut hit = false;
+    let out: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let is = l
+                .strip_prefix("define:")
+                .and_then(|r| r.split_once('='))
+                .is_some_and(|(k, _)| k.trim() == name);
+            hit |= is;
+            if is {
+                format!("define: {name} = {value}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    assert!(hit, "no define {name}");
+    out.join("\n") + "\n"
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_hil_bench_flies_the_survey_over_the_serial_line() {
+    let _one = ONE_AT_A_TIME.lock().await;
+    let dir = temp_dir("hil-survey");
+    let port = free_port();
+    let ws = workspace();
+    let mission = e2e_tests::mission_for_test("hil_survey", &dir, port, |t| {
+        let t = set_define(&t, "IVER_PORT", &dir.join("ttyIver2").display().to_string());
+        let t = set_define(&t, "LOG_DIR", &dir.display().to_string());
+        t.replace(
+            "#include \"../config/iver2/",
+            &format!("#include \"{}/config/iver2/", ws.display()),
+        )
+    });
+    let launcher = launch_mission(&mission, &dir, "1500", &[]);
+    wait_for_port(port, Duration::from_secs(10));
+    let rec = Recorder::start(port, WARP, WATCHED).await;
+    let bench = Bench {
+        launcher,
+        rec,
+        mission,
+        dir,
+    };
+    let (status, out, recs, mission, dir) = bench.finish(Duration::from_secs(240)).await;
+    assert!(status.success(), "launcher failed:\n{out}");
+    assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
+    let log = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .expect("pLogMCAP's log");
+    let r = std::process::Command::new(e2e_tests::bin_dir().join("mission-report"))
+        .arg(&mission)
+        .arg("--out")
+        .arg(&dir)
+        .arg("--log")
+        .arg(&log)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&r.stdout).into_owned();
+    assert!(r.status.success(), "mission-report: {text}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["collided"], false, "{s}");
+    assert!(s["min_clearance"].as_f64().unwrap() > 0.3, "{s}");
+    let v = &s["survey"];
+    assert!(v["coverage"].as_f64().unwrap() > 0.75, "{v}");
+    let phases: Vec<&str> = v["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_str().unwrap())
+        .collect();
+    for want in [
+        "dive",
+        "survey",
+        "ascend",
+        "at_surface",
+        "return",
+        "surface",
+        "hold",
+    ] {
+        assert!(phases.contains(&want), "no {want}: {phases:?}");
+    }
+    // over the line: $GPRMC void below, a fix at each surfacing, the lawnmower's depths in $OMS
+    let fixes = v["fixes"].as_array().unwrap();
+    assert!(fixes.len() >= 2, "{v}");
+    assert!(
+        recs.iter()
+            .filter(|r| r.key == "IVER_RAW_OUT" && r.s.starts_with("$OMS,"))
+            .count()
+            > 1000
+    );
+    eprintln!(
+        "figures: HIL survey coverage {:.1} %, off the pattern p50 {} p99 {}, {} fixes (DR error {:?}), {:.1} s at the surface, min clearance {}, least altitude {}, depth tracking p50 {} p99 {}",
+        100.0 * v["coverage"].as_f64().unwrap(),
+        v["xtrack_p50"],
+        v["xtrack_p99"],
+        fixes.len(),
+        fixes
+            .iter()
+            .map(|f| f["dr_error"].as_f64().unwrap_or(f64::NAN))
+            .collect::<Vec<_>>(),
+        v["time_at_surface"].as_f64().unwrap(),
+        s["min_clearance"],
+        s["min_altitude"],
+        s["depth_error_p50"],
+        s["depth_error_p99"]
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn garbled_sentences_silence_and_a_dropped_link_and_still_it_arrives() {
     let _one = ONE_AT_A_TIME.lock().await;

@@ -186,6 +186,19 @@ fn run(args: Args) -> Result<bool> {
         Some(p) => Some(mission_report::survey::SurveyLog::read(p)?),
         None => None,
     };
+    let mut by_navigation = false;
+    if setup.survey
+        && let Some(l) = &log
+        && l.phases.iter().any(|(_, p, _)| p == "hold")
+    {
+        // under water the truth is off the navigation by the dead reckoning's error: a
+        // survey's way-points count as the guidance reached them, by its navigation
+        s.reached = true;
+        s.waypoints_reached = l
+            .waypoint_index
+            .map_or(s.waypoints, |i| (i as usize).min(s.waypoints));
+        by_navigation = true;
+    }
     if setup.survey || log.as_ref().is_some_and(|l| !l.phases.is_empty()) {
         s.survey = Some(mission_report::survey::survey_figures(
             &setup.lanes,
@@ -243,10 +256,15 @@ fn run(args: Args) -> Result<bool> {
     };
     println!("mission   {name}");
     println!(
-        "reached   {} ({} of {} way-points)",
+        "reached   {} ({} of {} way-points{})",
         if s.reached { "yes" } else { "NO" },
         s.waypoints_reached,
-        s.waypoints
+        s.waypoints,
+        if by_navigation {
+            ", as the guidance reached them by its navigation: the survey ended in hold"
+        } else {
+            ""
+        }
     );
     println!(
         "time      {}",

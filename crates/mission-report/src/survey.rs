@@ -25,6 +25,9 @@ pub struct SurveyLog {
     pub fixes: Vec<f64>,
     /// The navigated position (NAV_X with the NAV_Y after it): (MOOS time, position).
     pub nav: Vec<(f64, Vec2)>,
+    /// The highest DCF_WPT_INDEX the guidance posted: the way-points it reached by its own
+    /// navigation.
+    pub waypoint_index: Option<f64>,
 }
 
 impl SurveyLog {
@@ -39,7 +42,7 @@ impl SurveyLog {
             let topic = m.topic.strip_prefix('/').unwrap_or(&m.topic);
             if !matches!(
                 topic,
-                "DCF_PHASE" | "GPS_UPDATE_RECEIVED" | "NAV_X" | "NAV_Y"
+                "DCF_PHASE" | "GPS_UPDATE_RECEIVED" | "NAV_X" | "NAV_Y" | "DCF_WPT_INDEX"
             ) {
                 continue;
             }
@@ -59,6 +62,10 @@ impl SurveyLog {
                     out.phases.push((t, phase.trim().to_string(), reason));
                 }
                 "GPS_UPDATE_RECEIVED" => out.fixes.push(t),
+                "DCF_WPT_INDEX" if msg.is_double() && msg.dval.is_finite() => {
+                    out.waypoint_index =
+                        Some(out.waypoint_index.map_or(msg.dval, |i| i.max(msg.dval)))
+                }
                 "NAV_X" if msg.is_double() => x = Some(msg.dval),
                 "NAV_Y" if msg.is_double() => {
                     if let Some(x) = x.take() {
@@ -86,7 +93,7 @@ impl SurveyLog {
 pub struct Fix {
     /// MOOS time.
     pub t: f64,
-    /// How far the navigated position was from the truth just before it \[m\].
+    /// How far the navigated position was from the truth as the vehicle came up for it \[m\].
     pub dr_error: Option<f64>,
 }
 
@@ -194,13 +201,34 @@ pub fn survey_figures(
             .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
             .map(|r| r.p)
     };
+    // a fix is the first GPS_UPDATE_RECEIVED after a time below the surface (a front seat
+    // posts one a second while its GPS holds)
+    let below_between = |a: f64, b: f64| {
+        rows.iter()
+            .any(|r| r.t > a && r.t < b && r.depth >= SURFACE_DEPTH)
+    };
+    let mut last = f64::NEG_INFINITY;
     let fixes = log
         .map(|l| {
             l.fixes
                 .iter()
+                .filter(|&&tf| {
+                    let first = below_between(last, tf);
+                    if first {
+                        last = tf;
+                    }
+                    first
+                })
                 .map(|&tf| {
-                    // the navigated position just before the fix, against the truth then
-                    let before = l.nav.iter().rev().find(|(t, _)| *t < tf);
+                    // the navigated position as the vehicle came up (its last time below the
+                    // surface before the fix: a front seat may take the fix into its position
+                    // before it says so), against the truth then
+                    let up = rows
+                        .iter()
+                        .rev()
+                        .find(|r| r.t < tf && r.depth >= SURFACE_DEPTH)
+                        .map_or(tf, |r| r.t);
+                    let before = l.nav.iter().rev().find(|(t, _)| *t <= up);
                     let dr_error =
                         before.and_then(|(t, p)| truth_at(*t).map(|truth| (p - truth).norm()));
                     Fix { t: tf, dr_error }
@@ -303,7 +331,8 @@ mod tests {
         let log = SurveyLog {
             phases: vec![(90.0, "hold".into(), "at_surface".into())],
             fixes: vec![45.0],
-            nav: vec![(43.0, Vec2::new(43.0, 2.0)), (45.0, Vec2::new(45.0, 0.0))],
+            nav: vec![(39.0, Vec2::new(39.0, 2.0)), (45.0, Vec2::new(45.0, 0.0))],
+            waypoint_index: None,
         };
         let f = survey_figures(&[], &[], &rows, Some(&log), 2.0);
         assert_eq!(f.time_at_surface, 10.0);
@@ -314,5 +343,14 @@ mod tests {
                 dr_error: Some(2.0)
             }]
         );
+        // a front seat's fix a second while at the surface: one fix a surfacing, none before
+        // the first dive
+        let log = SurveyLog {
+            fixes: vec![1.0, 2.0, 3.0, 45.0, 46.0, 47.0, 48.0],
+            ..log
+        };
+        let f = survey_figures(&[], &[], &rows, Some(&log), 2.0);
+        assert_eq!(f.fixes.len(), 1);
+        assert_eq!(f.fixes[0].t, 45.0);
     }
 }

@@ -205,9 +205,9 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
                                   //   ahead of the vehicle's foot on it (BHV_Waypoint's lead); DCF_XTRACK is posted
   lead_damper    = 0              // m: within this of the line the lead grows, up to 3x on it (BHV_Waypoint's)
   repeat         = 0              // the pattern is flown repeat + 1 times (BHV_Waypoint's repeat)
-  return_point   = 0,0            // x,y [, depth=D | altitude=A]: where RETURN=true, the end of the pattern or the
-                                  //   time limit sends the vehicle (at the surface unless a depth is given); without it
-                                  //   the vehicle surfaces and holds where it is
+  return_point   = 0,0            // x,y [, depth=D | altitude=A], start (where the mission began) or none: where
+                                  //   RETURN=true, the end of the pattern or the time limit sends the vehicle (at the
+                                  //   surface unless a depth is given); without it the vehicle surfaces and holds where it is
   time_limit     = 0              // s after DEPLOY: return (0: none)
   surface_period = 0              // s since the last GPS fix (GPS_UPDATE_RECEIVED) before surfacing for one (0: never)
   max_time_at_surface = 300       // s the longest wait at the surface for a fix, then down again
@@ -331,8 +331,10 @@ pub struct SurveyConfig {
     pub lane: Option<dcf::LaneFollowing>,
     /// The pattern is flown `repeat + 1` times.
     pub repeat: usize,
-    /// Where the return goes, and at what depth (None: the front seat's).
-    pub return_point: Option<(dcf::Vec2, Option<dcf::DepthGoal>)>,
+    /// Where the return goes (None: no return; the vehicle surfaces and holds where it is),
+    /// and at what depth (None: at the surface when the survey dives, else the front seat's).
+    pub return_point: Option<ReturnPoint>,
+    pub return_goal: Option<dcf::DepthGoal>,
     pub time_limit: f64,
     pub surface_period: f64,
     pub max_time_at_surface: f64,
@@ -353,10 +355,7 @@ impl SurveyConfig {
         PhaseConfig {
             dives,
             has_return: self.return_point.is_some(),
-            return_at_surface: matches!(
-                self.return_point,
-                Some((_, None | Some(dcf::DepthGoal::Depth(0.0))))
-            ),
+            return_at_surface: matches!(self.return_goal, None | Some(dcf::DepthGoal::Depth(0.0))),
             time_limit: self.time_limit,
             surface_period: self.surface_period,
             max_time_at_surface: self.max_time_at_surface,
@@ -365,6 +364,14 @@ impl SurveyConfig {
             surface_depth,
         }
     }
+}
+
+/// Where a return goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ReturnPoint {
+    At(dcf::Vec2),
+    /// Where the vehicle was when the mission began (BHV_Waypoint's `point = start`).
+    Start,
 }
 
 /// `w` flown `repeat + 1` times (the closing leg from its last way-point to its first between
@@ -396,8 +403,10 @@ fn survey_of(block: &Block) -> Result<SurveyConfig, MissionError> {
         |v| v >= 0.0 && v.fract() == 0.0 && v <= 10_000.0,
         "a whole number >= 0 (the pattern is flown repeat + 1 times)",
     )? as usize;
-    let return_point = match block.get("return_point") {
-        None => None,
+    let (return_point, return_goal) = match block.get("return_point") {
+        None => (None, None),
+        Some(e) if e.value.trim().eq_ignore_ascii_case("none") => (None, None),
+        Some(e) if e.value.trim().eq_ignore_ascii_case("start") => (Some(ReturnPoint::Start), None),
         Some(e) => {
             let w = parse_waypoints(&e.value)
                 .map_err(|why| e.bad_value("x,y [, depth=D | altitude=A]", &why))?;
@@ -407,7 +416,7 @@ fn survey_of(block: &Block) -> Result<SurveyConfig, MissionError> {
                     &format!("{} points given", w.len()),
                 ));
             }
-            Some((w.points[0], w.goals[0]))
+            (Some(ReturnPoint::At(w.points[0])), w.goals[0])
         }
     };
     let dr = DrModel {
@@ -430,6 +439,7 @@ fn survey_of(block: &Block) -> Result<SurveyConfig, MissionError> {
         lane: (lead > 0.0).then_some(dcf::LaneFollowing { lead, damper }),
         repeat,
         return_point,
+        return_goal,
         time_limit: nonneg(block, "time_limit", 0.0)?,
         surface_period: nonneg(block, "surface_period", 0.0)?,
         max_time_at_surface: nonneg(block, "max_time_at_surface", 300.0)?,

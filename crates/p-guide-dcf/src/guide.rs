@@ -238,6 +238,9 @@ pub struct GuideCore {
     survey_index: usize,
     /// Where station is kept at the end.
     station: Option<Vec2>,
+    /// Where the return goes: the return point, or (`return_point = start`) where the mission
+    /// began.
+    home: Option<Vec2>,
     return_requested: bool,
     manual: bool,
     /// The envelope's breach (ENVELOPE_STATE), if any.
@@ -341,6 +344,10 @@ impl GuideCore {
             leg: Leg::Survey,
             survey_index: 0,
             station: None,
+            home: match cfg.survey.return_point {
+                Some(crate::config::ReturnPoint::At(p)) => Some(p),
+                _ => None,
+            },
             return_requested: false,
             manual: false,
             envelope: None,
@@ -426,15 +433,15 @@ impl GuideCore {
 
     /// The return leg's depth: the return point's own, or at the surface when the survey dives.
     fn return_goal(&self) -> Option<DepthGoal> {
-        match self.cfg.survey.return_point {
-            Some((_, Some(g))) => Some(g),
-            _ => self.phase_cfg.dives.then_some(DepthGoal::SURFACE),
+        match self.cfg.survey.return_goal {
+            Some(g) => Some(g),
+            None => self.phase_cfg.dives.then_some(DepthGoal::SURFACE),
         }
     }
 
     /// The phases' settings for `cfg` flying `waypoints`.
     fn phase_config(cfg: &GuideConfig, waypoints: &Waypoints) -> PhaseConfig {
-        let dives = waypoints.has_depth() || matches!(cfg.survey.return_point, Some((_, Some(_))));
+        let dives = waypoints.has_depth() || cfg.survey.return_goal.is_some();
         cfg.survey.phases(dives, cfg.surface_depth)
     }
 
@@ -475,12 +482,7 @@ impl GuideCore {
                         .copied(),
                 )
                 .collect(),
-            Leg::Return => self
-                .cfg
-                .survey
-                .return_point
-                .map(|(p, _)| vec![p])
-                .unwrap_or_default(),
+            Leg::Return => self.home.into_iter().collect(),
             Leg::Hold => self.station.into_iter().collect(),
         }
     }
@@ -952,7 +954,7 @@ impl GuideCore {
             }
             let point = match self.leg {
                 Leg::Survey => self.waypoints.points.get(i).copied(),
-                Leg::Return => self.cfg.survey.return_point.map(|(p, _)| p),
+                Leg::Return => self.home,
                 Leg::Hold => self.station,
             };
             if let Some(w) = point.as_ref() {
@@ -1205,6 +1207,18 @@ impl GuideCore {
         };
         let changes = self.phases.step(&self.phase_cfg, &input);
         for c in &changes {
+            if c.from == Phase::Idle
+                && self.home.is_none()
+                && self.cfg.survey.return_point == Some(crate::config::ReturnPoint::Start)
+            {
+                self.home = pos;
+                if let Some(p) = pos {
+                    ctx.event(format!(
+                        "the return point is the start: ({:.1}, {:.1})",
+                        p.x, p.y
+                    ));
+                }
+            }
             self.enter(ctx, c, now, pos);
         }
         if let Some(left) = self.phases.until_surfacing(&self.phase_cfg, now) {
@@ -1264,8 +1278,8 @@ impl GuideCore {
             }
             Phase::Hold => {
                 if self.cfg.survey.hold_radius > 0.0 {
-                    self.station = match (self.leg, self.cfg.survey.return_point) {
-                        (Leg::Return, Some((p, _))) => Some(p),
+                    self.station = match (self.leg, self.home) {
+                        (Leg::Return, Some(p)) => Some(p),
                         _ => pos,
                     };
                     if self.leg == Leg::Survey {

@@ -194,10 +194,10 @@ fn return_on_request_at_once_and_a_cancelled_return_goes_back_to_the_lane() {
 fn the_time_limit_sends_it_home() {
     let mut d = Dive::new(
         &format!(
-            "waypoints = {LANES}, depth=4\nactive_at_start = true\nresume = false\nreturn_point = 0,0\ntime_limit = 60"
+            "waypoints = {LANES}, depth=4\nactive_at_start = true\nresume = false\nreturn_point = start\ntime_limit = 60"
         ),
         open_water(),
-        Vec2::new(0.0, 0.0),
+        Vec2::new(-5.0, 3.0),
     );
     d.run(300.0, &[]);
     let (t, _) = d
@@ -208,6 +208,9 @@ fn the_time_limit_sends_it_home() {
     let (t0, _) = d.phases.first().unwrap();
     assert!((t - t0 - 60.0).abs() < 0.15, "{}", t - t0);
     assert!(d.complete_at.is_some());
+    // home: `start`, where the mission began
+    let (_, p, _, _) = *d.track.last().unwrap();
+    assert!((p - Vec2::new(-5.0, 3.0)).norm() < 3.0, "{p:?}");
 }
 
 #[test]
