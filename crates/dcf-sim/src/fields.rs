@@ -4,7 +4,7 @@
 use crate::batch::{BatchOptions, profile_name, run_batch};
 use crate::plot::plot_svg;
 use crate::scenario::{ObstacleSpec, Scenario, SeabedSpec, VehicleSpec};
-use dcf::{Circle, DepthBand, DepthGoal, Obstacle, Polygon, Profile, Vec2};
+use dcf::{Circle, DepthGoal, Obstacle, Polygon, Profile, Vec2};
 use std::collections::VecDeque;
 use std::fmt;
 use std::path::Path;
@@ -33,6 +33,11 @@ pub enum Family {
     /// reach the surface, a quarter stop between the surface and that depth), over a seabed
     /// that shoals to the east with a shoal under the route ([`column_field`]).
     Column,
+    /// The water column with the rocks' tops drawn uniformly: a quarter reach the surface, the
+    /// rest stop anywhere between 0.5 m down and 1 m above the seabed (about half of all the
+    /// rocks below the constant-depth band, some within it), over [`column_field`]'s seabed
+    /// ([`column_uniform_field`]).
+    ColumnUniform,
 }
 
 impl Family {
@@ -41,6 +46,7 @@ impl Family {
             Family::Classic => "classic",
             Family::Dense => "dense",
             Family::Column => "column",
+            Family::ColumnUniform => "column-uniform",
         }
     }
 }
@@ -51,6 +57,7 @@ pub fn field_of(family: Family, seed: u64, index: usize) -> Scenario {
         Family::Classic => field(seed, index),
         Family::Dense => dense_field(seed, index),
         Family::Column => column_field(seed, index),
+        Family::ColumnUniform => column_uniform_field(seed, index),
     }
 }
 
@@ -118,6 +125,28 @@ pub fn column_field(seed: u64, index: usize) -> Scenario {
         };
     }
     scn.seabed = Some(SeabedSpec::Given(auv_sim::Seabed::Grid(grid)));
+    scn
+}
+
+/// The column family's field `index` with its rocks' tops drawn again, uniformly: with
+/// probability 1/4 up to the surface (no top), else between 0.5 m down and 1 m above the
+/// seabed at the rock (from a stream of its own: the rocks, the seabed, the start and the
+/// way-point are [`column_field`]'s).
+pub fn column_uniform_field(seed: u64, index: usize) -> Scenario {
+    let mut scn = column_field(seed, index);
+    scn.name = Some(format!("column-uniform-{seed}-{index}"));
+    let mut rng = Rng::new(
+        (seed ^ 0x0B1F_0A11_70B5_D3E7) ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+    );
+    let Some(SeabedSpec::Given(seabed)) = scn.seabed.clone() else {
+        return scn;
+    };
+    for o in &mut scn.obstacles {
+        let here = seabed.depth_at(o.obstacle.location()).unwrap_or(14.0);
+        let u = rng.uniform(0.0, 1.0);
+        let t = rng.uniform(0.5, (here - 1.0).max(0.5));
+        o.top_depth = if u < 0.25 { None } else { Some(t) };
+    }
     scn
 }
 
@@ -388,6 +417,9 @@ pub struct FieldStats {
     /// the field it was in.
     pub least_altitude: f64,
     pub least_altitude_field: Option<usize>,
+    /// Solvable fields whose run came closer than the minimum altitude ([`COLUMN_MARGIN`],
+    /// the runs' default) to the seabed or a rock's top.
+    pub under_altitude: usize,
     /// The mean depth-command travel per 100 m of path over the successes \[m\].
     pub mean_depth_travel_per_100m: f64,
     /// The mean |depth − command| over the successes' samples \[m\].
@@ -543,12 +575,20 @@ pub struct FieldOptions {
     /// `guidance.depth_band`: only rocks that reach the vehicle's depth band count (the
     /// default); false: every rock is full height.
     pub depth_band: Option<bool>,
+    /// `guidance.r3`: the R³ profile (dcf::r3), over a rock or round it.
+    pub r3: bool,
+    /// The field without its rocks (the same seabed, start and way-point): the floor under
+    /// any profile's arrival.
+    pub no_rocks: bool,
 }
 
 /// Field `i` of `seed` in `opts.family`, with the options' settings (interface, margin,
 /// disturbances) applied to its scenario.
 fn field_with(opts: &FieldOptions, seed: u64, i: usize) -> Scenario {
     let mut scn = field_of(opts.family, seed, i);
+    if opts.no_rocks {
+        scn.obstacles.clear();
+    }
     if let Some(k) = opts.heading_gain {
         scn.settings.push((
             "dynamics.heading_gain".into(),
@@ -590,6 +630,10 @@ fn field_with(opts: &FieldOptions, seed: u64, i: usize) -> Scenario {
             "guidance.depth_band".into(),
             crate::scenario::Setting::Bool(b),
         ));
+    }
+    if opts.r3 {
+        scn.settings
+            .push(("guidance.r3".into(), crate::scenario::Setting::Bool(true)));
     }
     if opts.disturbance.is_active() || opts.disturbance.sonar.is_active() {
         let d = &opts.disturbance;
@@ -722,6 +766,8 @@ pub fn evaluate_with(
                 },
                 if band == Some(false) {
                     "every rock full height"
+                } else if opts_in.r3 {
+                    "R³"
                 } else {
                     "depth band"
                 }
@@ -750,6 +796,7 @@ pub fn evaluate_with(
         st.steps += f.stats.steps;
         st.rock_collided += (f.rock_hits > 0) as usize;
         st.seabed_collided += (f.seabed_hits > 0) as usize;
+        st.under_altitude += (f.min_altitude < COLUMN_MARGIN) as usize;
         if f.min_altitude < st.least_altitude {
             st.least_altitude = f.min_altitude;
             st.least_altitude_field = Some(i);
@@ -789,12 +836,13 @@ pub fn evaluate_with(
     Ok(st)
 }
 
-/// The water column's profiles ([`Family::Column`], the robust law, lower bounds on): at
-/// [`COLUMN_DEPTH`] with every rock full height (the 2D law's view), the same with the depth
-/// band, and at [`COLUMN_ALTITUDE`] with the depth band.
-pub fn water_column_profiles() -> Vec<(&'static str, FieldOptions)> {
+/// The water column's profiles on `family` (a column family; the robust law, lower bounds on):
+/// at [`COLUMN_DEPTH`] with every rock full height (the 2D law's view), the same with the depth
+/// band, the R³ profile (dcf::r3), at [`COLUMN_ALTITUDE`] with the depth band, and the floor:
+/// the same fields without their rocks.
+pub fn water_column_profiles(family: Family) -> Vec<(&'static str, FieldOptions)> {
     let base = FieldOptions {
-        family: Family::Column,
+        family,
         lower_bound: true,
         depth_goal: Some(DepthGoal::Depth(COLUMN_DEPTH)),
         ..Default::default()
@@ -808,10 +856,18 @@ pub fn water_column_profiles() -> Vec<(&'static str, FieldOptions)> {
             },
         ),
         ("2D, constant depth, depth band", base),
+        ("R³, constant depth", FieldOptions { r3: true, ..base }),
         (
             "2D, constant altitude, depth band",
             FieldOptions {
                 depth_goal: Some(DepthGoal::Altitude(COLUMN_ALTITUDE)),
+                ..base
+            },
+        ),
+        (
+            "no rocks at all (the floor), constant depth",
+            FieldOptions {
+                no_rocks: true,
                 ..base
             },
         ),
@@ -822,12 +878,12 @@ pub fn water_column_profiles() -> Vec<(&'static str, FieldOptions)> {
 pub fn water_column_table(rows: &[(&str, FieldStats)]) -> String {
     use std::fmt::Write;
     let mut s = String::from(
-        "| profile | solvable | success | rock collisions | seabed collisions | least altitude | mean arrival | t_reach / t_lower_bound | depth-command travel per 100 m | mean depth error | depth clamps |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| profile | solvable | success | rock collisions | seabed collisions | least altitude | fields under 2 m | mean arrival | t_reach / t_lower_bound | depth-command travel per 100 m | mean depth error | depth clamps |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for (name, st) in rows {
         let _ = writeln!(
             s,
-            "| {name} | {} | {}/{} ({:.1} %) | {} | {} | {:.2} m | {:.1} s | {:.3} | {:.1} m | {:.2} m | {} |",
+            "| {name} | {} | {}/{} ({:.1} %) | {} | {} | {:.2} m | {} | {:.1} s | {:.3} | {:.1} m | {:.2} m | {} |",
             st.solvable,
             st.succeeded,
             st.solvable,
@@ -835,6 +891,7 @@ pub fn water_column_table(rows: &[(&str, FieldStats)]) -> String {
             st.rock_collided,
             st.seabed_collided,
             st.least_altitude,
+            st.under_altitude,
             st.mean_t_reach,
             st.mean_lb_ratio,
             st.mean_depth_travel_per_100m,
@@ -856,6 +913,7 @@ pub fn water_column_json(name: &str, st: &FieldStats) -> serde_json::Value {
         "seabed_collided": st.seabed_collided,
         "not_reached": st.not_reached,
         "least_altitude": st.least_altitude,
+        "under_altitude": st.under_altitude,
         "mean_t_reach": st.mean_t_reach,
         "mean_lb_ratio": st.mean_lb_ratio,
         "lb_ratio_range": [st.lb_ratio_range.0, st.lb_ratio_range.1],
@@ -866,14 +924,18 @@ pub fn water_column_json(name: &str, st: &FieldStats) -> serde_json::Value {
     })
 }
 
-/// The obstacles a field's lower bound goes round: every one, or in the water column those
-/// whose top reaches the constant-depth band ([`COLUMN_DEPTH`] ± [`COLUMN_MARGIN`]), the same
-/// for every profile of a field.
+/// The obstacles a field's lower bound goes round, the same for every profile of a field:
+/// every one, or in the water column (the bound in 3D: the shortest path keeping the margin,
+/// over or round) those that no vehicle can pass over, whose top is less than the minimum
+/// altitude ([`COLUMN_MARGIN`]) under the surface. Passing over is taken to cost nothing (the
+/// vertical channel's rate is not a limit of the bound), so the bound stays a bound.
 fn bound_obstacles(scn: &Scenario) -> Vec<Obstacle> {
-    let band = DepthBand::for_vehicle(COLUMN_DEPTH, COLUMN_DEPTH, 1.0, COLUMN_MARGIN);
     scn.obstacles
         .iter()
-        .filter(|o| dcf::column::reaches(o.top_depth, band))
+        .filter(|o| match o.top_depth {
+            None => true,
+            Some(t) => t < COLUMN_MARGIN,
+        })
         .map(|o| o.obstacle.clone())
         .collect()
 }
@@ -915,8 +977,70 @@ pub fn plot_fields(
             plot_svg(&scn, &res.paths, &title, &["auv".into()]),
         )?;
         crate::plot::plot_png(&scn, &res.paths, &dir.join(format!("field-{i}.png")))?;
+        if scn.seabed.is_some() {
+            // in the water column, its depth profile beside the map: depth, command, the
+            // seabed or a rock's top under the vehicle, and the tops it passed over or beside
+            let profile = column_profile(&scn, profile)?;
+            let title = format!("field {i} ({}): depth against time", opts_label(opts));
+            std::fs::write(
+                dir.join(format!("field-{i}-depth.svg")),
+                crate::depth_plot::depth_profile_svg(&profile, &title),
+            )?;
+            crate::depth_plot::depth_profile_png(
+                &profile,
+                &title,
+                &dir.join(format!("field-{i}-depth.png")),
+            )?;
+        }
     }
     Ok(())
+}
+
+/// What a plot's title says of the options' vertical law.
+fn opts_label(opts: &FieldOptions) -> &'static str {
+    if opts.r3 {
+        "R³"
+    } else if opts.depth_band == Some(false) {
+        "2D, every rock full height"
+    } else {
+        "2D, depth band"
+    }
+}
+
+/// The depth profile of one run of `scn` (its first vehicle).
+fn column_profile(
+    scn: &Scenario,
+    profile: Profile,
+) -> anyhow::Result<crate::depth_plot::DepthProfile> {
+    let cfg = scn.run_config(profile, None)?;
+    let water = scn.water()?;
+    let mut samples: Vec<(f64, Vec2)> = Vec::new();
+    let mut out = crate::depth_plot::DepthProfile::default();
+    crate::sim::run(&cfg, &water, &scn.vehicles, |s| {
+        if s.vehicle == 0 {
+            samples.push((s.t, s.state.position));
+            out.t.push(s.t);
+            out.depth.push(s.depth);
+            out.depth_cmd.push(Some(s.depth_cmd));
+            out.seabed.push(s.altitude.map(|a| s.depth + a));
+        }
+    })?;
+    let rocks: Vec<(String, &Obstacle, f64)> = scn
+        .obstacles
+        .iter()
+        .enumerate()
+        .filter_map(|(k, o)| {
+            o.top_depth.map(|t| {
+                (
+                    o.label.clone().unwrap_or_else(|| format!("rock {k}")),
+                    &o.obstacle,
+                    t,
+                )
+            })
+        })
+        .collect();
+    out.tops = crate::depth_plot::passed_tops(&samples, &rocks, 3.0);
+    Ok(out)
 }
 
 /// One generated field for a run on the bus: the obstacle file uSimAUV reads
@@ -939,14 +1063,18 @@ pub fn export_field(
     );
     let mut shapes = Vec::new();
     for (k, o) in scn.obstacles.iter().enumerate() {
+        // a rock's top, where it has one (docs/obstacles.md's top_depth=)
+        let top = o
+            .top_depth
+            .map_or(String::new(), |t| format!(",top_depth={t}"));
         match &o.obstacle {
             Obstacle::Circle(c) => {
                 let _ = writeln!(
                     file,
-                    "circle = x={},y={},radius={},label=ob_{k}",
+                    "circle = x={},y={},radius={}{top},label=ob_{k}",
                     c.center.x, c.center.y, c.radius
                 );
-                shapes.push(serde_json::json!({"circle": [c.center.x, c.center.y, c.radius]}));
+                shapes.push(serde_json::json!({"circle": [c.center.x, c.center.y, c.radius], "top_depth": o.top_depth}));
             }
             Obstacle::Polygon(p) => {
                 let pts: Vec<String> = p
@@ -954,9 +1082,13 @@ pub fn export_field(
                     .iter()
                     .map(|q| format!("{},{}", q.x, q.y))
                     .collect();
-                let _ = writeln!(file, "polygon = pts={{{}}},label=ob_{k}", pts.join(":"));
+                let _ = writeln!(
+                    file,
+                    "polygon = pts={{{}}}{top},label=ob_{k}",
+                    pts.join(":")
+                );
                 let vs: Vec<[f64; 2]> = p.vertices().iter().map(|q| [q.x, q.y]).collect();
-                shapes.push(serde_json::json!({ "polygon": vs }));
+                shapes.push(serde_json::json!({ "polygon": vs, "top_depth": o.top_depth }));
             }
         }
     }
@@ -999,4 +1131,114 @@ pub fn export_field(
         "obstacles": shapes,
     });
     (file, json.to_string())
+}
+
+/// What the 2D special case of the R³ profile compared ([`r3_exactness`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Exactness {
+    /// Fields run by both profiles.
+    pub fields: usize,
+    /// Steps whose horizontal commands were compared.
+    pub steps: usize,
+    /// The largest difference of any command (speed, yaw rate, heading) between them.
+    pub max_diff: f64,
+    /// Steps whose commands were not the same bits, and runs of different lengths.
+    pub differing_steps: usize,
+    pub differing_lengths: usize,
+}
+
+impl std::fmt::Display for Exactness {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "R³ against 2D where every feature spans the water column: {} fields, {} steps compared, largest difference {:e}, {} steps and {} runs differing",
+            self.fields, self.steps, self.max_diff, self.differing_steps, self.differing_lengths
+        )
+    }
+}
+
+/// The 2D special case of the R³ profile: fields `0..count` of the column family (`seed`),
+/// every rock made to span the water column, the vehicle starting at the leg's depth
+/// ([`COLUMN_DEPTH`]), run by the 2D profile (the robust law with the depth band) and by the
+/// R³ profile; every step's horizontal commands (speed, yaw rate, heading) compared bit for
+/// bit. Two threads.
+pub fn r3_exactness(count: usize, seed: u64) -> anyhow::Result<Exactness> {
+    let one = |i: usize| -> anyhow::Result<Exactness> {
+        let mut scn = column_field(seed, i);
+        for o in &mut scn.obstacles {
+            o.top_depth = None;
+        }
+        scn.vehicles[0].start_depth = COLUMN_DEPTH;
+        scn.vehicles[0].depth_goal = Some(DepthGoal::Depth(COLUMN_DEPTH));
+        let water = scn.water()?;
+        let commands = |r3: bool| -> anyhow::Result<Vec<(f64, f64, f64)>> {
+            let mut s = scn.clone();
+            s.settings
+                .push(("guidance.r3".into(), crate::scenario::Setting::Bool(r3)));
+            let cfg = s.run_config(Profile::Robust, None)?;
+            let mut out = Vec::new();
+            crate::sim::run(&cfg, &water, &s.vehicles, |sample| {
+                if sample.step > 0 {
+                    out.push(sample.command);
+                }
+            })?;
+            Ok(out)
+        };
+        let (a, b) = (commands(false)?, commands(true)?);
+        let mut e = Exactness {
+            fields: 1,
+            differing_lengths: usize::from(a.len() != b.len()),
+            ..Default::default()
+        };
+        for (x, y) in a.iter().zip(&b) {
+            e.steps += 1;
+            let d = (x.0 - y.0)
+                .abs()
+                .max((x.1 - y.1).abs())
+                .max((x.2 - y.2).abs());
+            let same = x.0.to_bits() == y.0.to_bits()
+                && x.1.to_bits() == y.1.to_bits()
+                && x.2.to_bits() == y.2.to_bits();
+            if !same {
+                e.differing_steps += 1;
+                // a NaN on one side only is as different as it gets
+                e.max_diff = e.max_diff.max(if d.is_nan() { f64::INFINITY } else { d });
+            }
+        }
+        Ok(e)
+    };
+    let threads = 2;
+    let parts: Vec<anyhow::Result<Exactness>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let one = &one;
+                s.spawn(move || {
+                    let mut acc = Exactness::default();
+                    for i in (t..count).step_by(threads) {
+                        let e = one(i)?;
+                        acc.fields += e.fields;
+                        acc.steps += e.steps;
+                        acc.max_diff = acc.max_diff.max(e.max_diff);
+                        acc.differing_steps += e.differing_steps;
+                        acc.differing_lengths += e.differing_lengths;
+                    }
+                    Ok(acc)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("worker"))
+            .collect()
+    });
+    let mut total = Exactness::default();
+    for p in parts {
+        let e = p?;
+        total.fields += e.fields;
+        total.steps += e.steps;
+        total.max_diff = total.max_diff.max(e.max_diff);
+        total.differing_steps += e.differing_steps;
+        total.differing_lengths += e.differing_lengths;
+    }
+    Ok(total)
 }

@@ -41,6 +41,8 @@ enum FamilyArg {
     Classic,
     Dense,
     Column,
+    /// The water column with the rocks' tops drawn uniformly (a quarter to the surface).
+    ColumnUniform,
 }
 
 impl From<FamilyArg> for dcf_sim::fields::Family {
@@ -49,6 +51,7 @@ impl From<FamilyArg> for dcf_sim::fields::Family {
             FamilyArg::Classic => dcf_sim::fields::Family::Classic,
             FamilyArg::Dense => dcf_sim::fields::Family::Dense,
             FamilyArg::Column => dcf_sim::fields::Family::Column,
+            FamilyArg::ColumnUniform => dcf_sim::fields::Family::ColumnUniform,
         }
     }
 }
@@ -182,10 +185,14 @@ enum Cmd {
         /// Every rock counts at its full height (no depth band).
         #[arg(long)]
         full_height: bool,
+        /// The R³ law (dcf::r3): rocks on the way with room over them are passed over.
+        #[arg(long, conflicts_with = "full_height")]
+        r3: bool,
     },
     /// The water column compared: on the column family (rocks with random tops over a sloping
     /// seabed with a shoal), the robust profile at a constant depth with every rock full
-    /// height, the same with the depth band, and at a constant altitude with the depth band;
+    /// height, the same with the depth band, the R³ profile (over a rock or round it), and at
+    /// a constant altitude with the depth band;
     /// prints the table (success, collisions with rocks and the seabed, least altitude, arrival
     /// against the lower bound, depth-command activity).
     WaterColumn {
@@ -196,6 +203,16 @@ enum Cmd {
         /// Also write the table as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Also check the R³ profile's 2D special case on the same fields: every rock made
+        /// full height, the vehicle at the leg's depth, every step's horizontal commands
+        /// compared with the 2D profile's, bit for bit.
+        #[arg(long)]
+        exactness: bool,
+        /// The fields: `column` (half the rocks below the band at 4 m, a quarter to the surface,
+        /// a quarter between 0.5 and 3.5 m) or `column-uniform` (a quarter to the surface, the
+        /// rest with tops anywhere down to 1 m off the seabed).
+        #[arg(long, value_enum, default_value = "column")]
+        family: FamilyArg,
     },
 }
 
@@ -349,6 +366,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             depth,
             altitude,
             full_height,
+            r3,
         } => {
             for (name, v) in [("--depth", depth), ("--altitude", altitude)] {
                 if let Some(v) = v.filter(|v| !(*v >= 0.0 && v.is_finite())) {
@@ -415,6 +433,8 @@ fn dispatch(cli: Cli) -> Result<()> {
                     .map(dcf::DepthGoal::Depth)
                     .or(altitude.map(dcf::DepthGoal::Altitude)),
                 depth_band: full_height.then_some(false),
+                r3,
+                no_rocks: false,
             };
             let pb = progress_bar(count);
             let stats = dcf_sim::fields::evaluate_with(count, seed, profile.into(), opts, |_| {
@@ -436,8 +456,22 @@ fn dispatch(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Cmd::WaterColumn { count, seed, json } => {
-            let rows = dcf_sim::fields::water_column_profiles();
+        Cmd::WaterColumn {
+            count,
+            seed,
+            json,
+            exactness,
+            family,
+        } => {
+            let exact = if exactness {
+                eprintln!("the R³ profile's 2D special case: {count} fields");
+                let e = dcf_sim::fields::r3_exactness(count, seed)?;
+                eprintln!("{e}");
+                Some(e)
+            } else {
+                None
+            };
+            let rows = dcf_sim::fields::water_column_profiles(family.into());
             let mut table = Vec::new();
             for (name, opts) in rows {
                 eprintln!("{name}: {count} fields");
@@ -455,6 +489,13 @@ fn dispatch(cli: Cli) -> Result<()> {
                 table.push((name, st));
             }
             println!("{}", dcf_sim::fields::water_column_table(&table));
+            if let Some(e) = exact {
+                println!("{e}");
+                anyhow::ensure!(
+                    e.differing_steps == 0 && e.differing_lengths == 0,
+                    "the R³ profile's 2D special case is not exact"
+                );
+            }
             if let Some(p) = json {
                 let doc: Vec<_> = table
                     .iter()

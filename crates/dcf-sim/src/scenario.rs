@@ -120,6 +120,10 @@ pub struct ColumnConfig {
     pub beam_deg: f64,
     /// \[deg\]: the beam's tilt below the horizontal (`guidance.sonar_tilt`, default 10).
     pub tilt_deg: f64,
+    /// The R³ profile (`guidance.r3`, default false; dcf::r3): rocks on the way are passed
+    /// over where the vertical channel can, and the depth set-point is the vertical component
+    /// of the field. It needs the depth band (it passes over what the band leaves out too).
+    pub r3: bool,
 }
 
 impl Default for ColumnConfig {
@@ -131,6 +135,7 @@ impl Default for ColumnConfig {
             limits: DepthLimits::default(),
             beam_deg: 20.0,
             tilt_deg: 10.0,
+            r3: false,
         }
     }
 }
@@ -493,7 +498,8 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
             | "heading_feedforward"
             | "estimate_current"
             | "given_map"
-            | "depth_band",
+            | "depth_band"
+            | "r3",
         ) => match v.as_bool() {
             Some(b) => Setting::Bool(b),
             None => return err(field, format!("expected true or false, got {v}")),
@@ -517,6 +523,7 @@ fn setting(section: &str, key: &str, v: &Value) -> Result<Setting, ScenarioError
                         "estimate_current",
                         "given_map",
                         "depth_band",
+                        "r3",
                     ])
                     .collect(),
                 "disturbance" => DISTURBANCE_NUMBERS.to_vec(),
@@ -560,6 +567,7 @@ pub fn apply(cfg: &mut RunConfig, key: &str, s: &Setting) -> Result<(), Scenario
         ("guidance.given_map", Setting::Bool(b)) => cfg.given_map = *b,
         ("guidance.estimate_current", Setting::Bool(b)) => g.robust.estimate_current = *b,
         ("guidance.depth_band", Setting::Bool(b)) => cfg.column.depth_band = *b,
+        ("guidance.r3", Setting::Bool(b)) => cfg.column.r3 = *b,
         ("guidance.depth_margin", Setting::Number(x)) => {
             cfg.column.depth_margin = if *x >= 0.0 {
                 *x

@@ -53,6 +53,9 @@ pub struct Sample {
     pub altitude: Option<f64>,
     /// \[m\]: the depth commanded in this step.
     pub depth_cmd: f64,
+    /// The horizontal command of this step (speed \[m/s\], yaw rate \[rad/s\], heading
+    /// \[rad\]); zeros at step 0 and after arrival.
+    pub command: (f64, f64, f64),
 }
 
 /// How long the guidance holds a contact of the noisy sonar after its last sighting \[s\]:
@@ -251,12 +254,32 @@ pub fn run(
             depth: s.vertical.depth,
             altitude: s.altitude(water),
             depth_cmd: s.vertical.depth,
+            command: (0.0, 0.0, 0.0),
         });
     }
     let steps = (cfg.t_max / cfg.dt).round() as usize;
     let mut snapshot: Vec<Vec2> = sims.iter().map(|s| s.state.position).collect();
     let mut stepped = vec![false; n];
     let mut cmds_this_step = vec![0.0f64; n];
+    let mut cmd_this_step = vec![(0.0f64, 0.0f64, 0.0f64); n];
+    // the R³ profile (dcf::r3): its vertical channel and its parameters, from the depth loop
+    // (planned at 0.8 of its rate and pitch) and the law's margin, speed and sensor range
+    let r3 = cfg.column.r3 && in_beam;
+    let r3_params = dcf::r3::R3Params {
+        max_rate: 0.8 * cfg.column.depth.max_depth_rate,
+        max_pitch: (0.8 * cfg.column.depth.max_pitch_deg).to_radians(),
+        v_max: cfg.guidance.limits.v_max,
+        lead_time: cfg.column.depth.time_constant,
+        margin: cfg.guidance.robust.margin,
+        look_ahead: cfg
+            .guidance
+            .sensor_range
+            .max(dcf::r3::R3Params::default().look_ahead),
+        ..Default::default()
+    };
+    r3_params.validate()?;
+    let mut verticals = vec![dcf::r3::VerticalChannel::new(); n];
+    let mut over: Vec<bool> = Vec::new();
     for k in 0..steps {
         if done.iter().all(|&d| d) {
             break;
@@ -318,7 +341,47 @@ pub fn run(
                 }
             };
             let mut band = band_of(depth_cmd);
-            if in_beam {
+            if r3 {
+                // the way-point in R³: its horizontal position and the leg's depth; each held
+                // rock passed over (below the band, or over it by dcf::r3::pass_of) or round
+                let hold = &noisy[i].1;
+                let goal = guides[i].active_waypoint().unwrap_or(nav.position);
+                // (the depth command's, within its limits; a leg below the surface margin not
+                // above it: the seabed's lead over a rock's edge is the ceiling's to keep)
+                let z_wp = match goals[i] {
+                    DepthGoal::Depth(d) if d > r3_params.surface_margin => {
+                        depth_cmd.max(r3_params.surface_margin)
+                    }
+                    _ => depth_cmd,
+                };
+                let b = band_of(z_wp);
+                over.clear();
+                over.extend(hold.held.iter().map(|h| {
+                    !dcf::column::reaches(h.2, b)
+                        || dcf::r3::pass_of(
+                            &r3_params,
+                            &cfg.column.limits,
+                            &h.1,
+                            h.2,
+                            nav.position,
+                            goal,
+                            nav.depth,
+                        ) == dcf::r3::Pass::Over
+                }));
+                let rocks = hold.held.iter().zip(&over).filter_map(|(h, &o)| match h.2 {
+                    Some(t) if o => Some(dcf::r3::OverRock::new(&h.1, t, nav.position, goal)),
+                    _ => None,
+                });
+                depth_cmd = verticals[i].step(
+                    &r3_params,
+                    &cfg.column.limits,
+                    Some(nav.depth),
+                    nav.altitude,
+                    z_wp,
+                    rocks,
+                    cfg.dt,
+                );
+            } else if in_beam {
                 // the rocks it passes over keep the minimum altitude under it
                 let reach = cfg.column.depth_margin
                     + seen.speed.max(0.0) * cfg.column.limits.lead_time
@@ -329,12 +392,24 @@ pub fn run(
                 band = band_of(depth_cmd);
             }
             cmds_this_step[i] = depth_cmd;
-            let cmd = if noisy_sonar {
+            let cmd = if r3 {
+                // the horizontal channel: the 2D law over the features gone round, in the
+                // order held
+                let gone_round = noisy[i]
+                    .1
+                    .held
+                    .iter()
+                    .zip(&over)
+                    .filter(|(_, o)| !**o)
+                    .map(|(h, _)| &h.1);
+                guides[i].step(&seen, gone_round, others)
+            } else if noisy_sonar {
                 guides[i].step(&seen, noisy[i].1.obstacles(band), others)
             } else {
                 let sensed = sonars[i].sense(snapshot[i], obstacles);
                 guides[i].step(&seen, sensed.iter().map(|&j| &obstacles[j]), others)
             };
+            cmd_this_step[i] = (cmd.speed, cmd.yaw_rate, cmd.heading);
             max_w[i] = max_w[i].max(cmd.yaw_rate.abs());
             let h = &mut w_hist[i];
             *h = [h[1], h[2], cmd.yaw_rate];
@@ -417,10 +492,12 @@ pub fn run(
                 depth: sims[i].vertical.depth,
                 altitude: sims[i].altitude(water),
                 depth_cmd: cmds_this_step[i],
+                command: cmd_this_step[i],
             });
         }
     }
-    stats.depth_clamps = depth_cmds.iter().map(|c| c.clamps.total()).sum();
+    stats.depth_clamps = depth_cmds.iter().map(|c| c.clamps.total()).sum::<u64>()
+        + verticals.iter().map(|v| v.clamps.total()).sum::<u64>();
     let outcomes = (0..n)
         .map(|i| {
             let s = &sims[i];

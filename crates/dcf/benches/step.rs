@@ -147,6 +147,77 @@ fn bench(c: &mut Criterion) {
         }
     }
     group.finish();
+    // The R³ law's step (dcf::r3) against the 2D law's with the depth band, at a constant
+    // depth of 4 m over 20 m of water: the same rocks (a quarter of them below the band, a
+    // quarter with room over them, a quarter too near the surface, a quarter full height);
+    // the R³ step adds the choice over or round for each rock reaching the band, the vertical
+    // channel's field and ceilings, then the 2D step on the rocks gone round.
+    let mut group = c.benchmark_group("guidance_step_r3");
+    let limits = dcf::DepthLimits::default();
+    let r3 = dcf::r3::R3Params::default();
+    let goal = Vec2::new(100.0, 5.0);
+    for n in [10usize, 100] {
+        let shapes = obstacles(n, true);
+        let column: Vec<dcf::ColumnObstacle> = shapes
+            .iter()
+            .enumerate()
+            .map(|(i, o)| dcf::ColumnObstacle {
+                shape: o.clone(),
+                top: match i % 4 {
+                    0 => Some(9.0 + i as f64 * 0.01),
+                    1 => Some(5.5),
+                    2 => Some(2.0),
+                    _ => None,
+                },
+            })
+            .collect();
+        group.throughput(Throughput::Elements(n as u64));
+        let band = dcf::DepthBand::for_vehicle(4.0, 4.0, 1.0, 2.0);
+        let mut g2 = Guidance::new(GuidanceParams::robust(), vec![goal], 0.4).unwrap();
+        group.bench_with_input(BenchmarkId::new("2d_depth_band", n), &column, |b, obs| {
+            b.iter(|| {
+                black_box(g2.step(
+                    black_box(&state),
+                    obs.iter().filter(|o| o.reaches(band)).map(|o| &o.shape),
+                    std::iter::empty(),
+                ))
+            })
+        });
+        let mut g3 = Guidance::new(GuidanceParams::robust(), vec![goal], 0.4).unwrap();
+        let mut vertical = dcf::r3::VerticalChannel::new();
+        let mut over: Vec<bool> = Vec::with_capacity(n);
+        let mut k = 0u64;
+        group.bench_with_input(BenchmarkId::new("r3", n), &column, |b, obs| {
+            b.iter(|| {
+                k += 1;
+                let x = state.position;
+                let depth = black_box(4.0 + 0.01 * (k % 3) as f64);
+                over.clear();
+                over.extend(obs.iter().map(|o| {
+                    !o.reaches(band)
+                        || dcf::r3::pass_of(&r3, &limits, &o.shape, o.top, x, goal, depth)
+                            == dcf::r3::Pass::Over
+                }));
+                let rocks = obs.iter().zip(&over).filter_map(|(o, &ov)| match o.top {
+                    Some(t) if ov => Some(dcf::r3::OverRock::new(&o.shape, t, x, goal)),
+                    _ => None,
+                });
+                let z = vertical.step(&r3, &limits, Some(depth), Some(16.0), 4.0, rocks, 0.1);
+                black_box(z);
+                black_box(
+                    g3.step(
+                        black_box(&state),
+                        obs.iter()
+                            .zip(&over)
+                            .filter(|(_, o)| !**o)
+                            .map(|(o, _)| &o.shape),
+                        std::iter::empty(),
+                    ),
+                )
+            })
+        });
+    }
+    group.finish();
     // One plan across the 60 m square of obstacles, as the robust law makes it (0.5 m cells).
     let mut group = c.benchmark_group("route_plan");
     group.sample_size(20);

@@ -19,6 +19,7 @@
 //! - [`robust`]: the `robust` profile's command law;
 //! - [`column`]: the water column: obstacles with a top, the depth band, 3D clearance;
 //! - [`depth_command`]: a leg's depth or altitude as the depth command, within the limits;
+//! - [`r3`]: the R³ profile: the vertical channel, over a rock or round it;
 //! - [`route`]: the shortest way through known obstacles, and following it;
 //! - [`lane`]: a leg flown as a line (the track point a lead ahead, the cross-track error);
 //! - [`current`]: the water current estimated from the navigated track;
@@ -43,6 +44,7 @@ pub mod heading_filter;
 pub mod lane;
 pub mod nav_filter;
 pub mod params;
+pub mod r3;
 pub mod ray;
 pub mod robust;
 pub mod rotor;
