@@ -88,6 +88,62 @@ fn the_dive_mission_dives_passes_over_low_rocks_and_surfaces_at_the_end() {
     assert!(last[7] < 0.6, "depth at the end {}", last[7]);
 }
 
+/// The dive mission with the R³ law: over the ledge (top 6.2 m, within the band at 5 m) that
+/// the depth band goes round, 2 m above its top at least, round the rock whose top is at 3.5 m
+/// (no room over it for the surface margin), and up at the end.
+#[test]
+fn the_dive_mission_with_the_r3_law_climbs_over_the_ledge() {
+    let dir = temp_dir("dive-r3");
+    let mission = mission_for_test("dive", &dir, free_port(), |t| {
+        t.replacen(
+            "  depth_band      = true\n",
+            "  depth_band      = true\n  r3              = true\n",
+            1,
+        )
+    });
+    assert!(
+        std::fs::read_to_string(&mission)
+            .unwrap()
+            .contains("r3              = true")
+    );
+    let mut l = launch(&mission, &dir, &[]);
+    let status = l.wait_for(MISSION_LIMIT);
+    let out = l.output();
+    assert!(status.success(), "launcher failed:\n{out}");
+    assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
+    let s = assert_reached(&mission, &dir);
+    assert!(s["min_altitude"].as_f64().unwrap() >= 2.0, "{s}");
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    // over ledge_e (x=54, y=1, radius 2, top 6.2 m), every sample over it 2 m above its top
+    let over: Vec<&Vec<f64>> = rows
+        .iter()
+        .filter(|r| ((r[1] - 54.0).powi(2) + (r[2] - 1.0).powi(2)).sqrt() < 2.0)
+        .collect();
+    assert!(!over.is_empty(), "went round ledge_e");
+    let least = over
+        .iter()
+        .map(|r| 6.2 - r[7])
+        .fold(f64::INFINITY, f64::min);
+    assert!(least >= 2.0, "{least} m over ledge_e's top");
+    let near = |x: f64, y: f64| {
+        rows.iter()
+            .map(|r| ((r[1] - x).powi(2) + (r[2] - y).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min)
+    };
+    assert!(near(31.0, 3.0) > 2.0 + 0.5, "too near mid_c");
+    let last = rows.last().unwrap();
+    assert!(last[7] < 0.6, "depth at the end {}", last[7]);
+}
+
 /// Opens a MOOS connection by hand, subscribes to the navigation, and then never reads.
 #[test]
 fn the_survey_mission_covers_its_lanes_surfaces_for_fixes_returns_and_holds() {

@@ -73,6 +73,12 @@ pub const KEYS: &[&str] = &[
     "depth_lead_time",
     "surface_depth",
     "column_contact_hold",
+    "r3",
+    "r3_max_rate",
+    "r3_max_pitch",
+    "r3_surface_margin",
+    "r3_vertical_margin",
+    "r3_max_climb",
     "ascent_speed",
     "lead",
     "lead_damper",
@@ -197,6 +203,14 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   column_contact_hold = 5.0       // s a SONAR_CONTACT with a top_depth is held after it came, and as long after the
                                   //   vehicle is within sensor_range of it (a rock below leaves the sonar's vertical
                                   //   beam as the vehicle closes on it, and must not be forgotten before it is passed)
+  r3             = false          // the R3 law (docs/guidance.md, "In three dimensions"): a rock on the way whose top
+                                  //   leaves room is passed over, DESIRED_DEPTH is the field's vertical channel, with
+                                  //   a ceiling over each rock passed over; needs depth_band = true
+  r3_max_rate    = 0.4            // m/s: the vertical rate the R3 law plans a climb with (the depth loop's, with spare)
+  r3_max_pitch   = 16             // deg: the pitch it plans with
+  r3_surface_margin = 1.0         // m: no pass over a rock shallower than this
+  r3_vertical_margin = 0.5        // m: kept over a rock's top beyond min_altitude
+  r3_max_climb   = 3.0            // m: the most a pass over climbs from the vehicle's depth (a taller rock is gone round)
 
   // A survey (docs/survey.md): the pattern, its phases, surfacing for a fix
   //   waypoints also takes MOOS-IvP's patterns: format=lawnmower, x=, y=, width=, height=, lane_width=,
@@ -319,6 +333,8 @@ pub struct GuideConfig {
     pub surface_depth: f64,
     /// \[s\]: a SONAR_CONTACT with a top is held at least this long after it came.
     pub column_contact_hold: f64,
+    /// The R³ law's vertical channel (`r3 = true`); None: the leg's depth as it is.
+    pub r3: Option<dcf::r3::R3Params>,
     /// \[m/s\]: the speed while surfacing after the last way-point (0: stopped).
     pub ascent_speed: f64,
     pub survey: SurveyConfig,
@@ -633,6 +649,30 @@ impl GuideConfig {
                 c.top_depth,
             ));
         }
+        let r3 = if block.get_bool("r3")?.unwrap_or(false) {
+            let d = dcf::r3::R3Params::default();
+            let pitch = block.app_number(
+                "pGuideDCF",
+                "r3_max_pitch",
+                d.max_pitch.to_degrees(),
+                |v| v > 0.0 && v < 90.0,
+                "a number of degrees in (0, 90)",
+            )?;
+            Some(dcf::r3::R3Params {
+                max_rate: positive(block, "r3_max_rate", d.max_rate)?,
+                max_pitch: pitch.to_radians(),
+                surface_margin: nonneg(block, "r3_surface_margin", d.surface_margin)?,
+                vertical_margin: nonneg(block, "r3_vertical_margin", d.vertical_margin)?,
+                max_climb: positive(block, "r3_max_climb", d.max_climb)?,
+                v_max: p.limits.v_max,
+                lead_time: nonneg(block, "depth_lead_time", DepthLimits::default().lead_time)?,
+                margin: p.robust.margin,
+                look_ahead: p.sensor_range.max(d.look_ahead),
+                ..d
+            })
+        } else {
+            None
+        };
         Ok(GuideConfig {
             params: p,
             profile,
@@ -664,6 +704,7 @@ impl GuideConfig {
             },
             surface_depth: positive(block, "surface_depth", 0.5)?,
             column_contact_hold: nonneg(block, "column_contact_hold", 5.0)?,
+            r3,
             ascent_speed: nonneg(block, "ascent_speed", 1.0)?,
             survey,
         })

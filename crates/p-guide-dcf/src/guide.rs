@@ -289,6 +289,8 @@ pub struct GuideCore {
     depth: DepthCommander,
     /// The last DESIRED_DEPTH posted.
     depth_cmd: Option<f64>,
+    /// The R³ law's vertical channel (`r3 = true`).
+    vertical: dcf::r3::VerticalChannel,
     /// The map changed since the guidance's map was set.
     map_dirty: bool,
     /// When the guidance's map was last set (MOOS time).
@@ -377,6 +379,7 @@ impl GuideCore {
             map_band: None,
             depth: DepthCommander::new(depth_limits),
             depth_cmd: None,
+            vertical: dcf::r3::VerticalChannel::new(),
             map_dirty: false,
             map_set_at: f64::NEG_INFINITY,
             published_route: Vec::new(),
@@ -485,6 +488,28 @@ impl GuideCore {
             Leg::Return => self.home.into_iter().collect(),
             Leg::Hold => self.station.into_iter().collect(),
         }
+    }
+
+    /// The configuration it runs with.
+    pub fn config(&self) -> &GuideConfig {
+        &self.cfg
+    }
+
+    /// The clamps of the R³ law's vertical channel (all 0 without `r3`).
+    pub fn r3_clamps(&self) -> dcf::r3::R3Clamps {
+        self.vertical.clamps
+    }
+
+    /// Whether the R³ law passes over the rock `o` with its `top` (one that reaches the
+    /// vehicle's band: dcf::r3::pass_of), from `x` at `depth` toward the active way-point.
+    fn r3_over(&self, o: &Obstacle, top: Option<f64>, x: Vec2, depth: f64) -> bool {
+        let (Some(r3), Some(goal)) = (
+            self.cfg.r3.as_ref(),
+            self.guidance.as_ref().and_then(Guidance::active_waypoint),
+        ) else {
+            return false;
+        };
+        dcf::r3::pass_of(r3, &self.cfg.depth_limits, o, top, x, goal, depth) == dcf::r3::Pass::Over
     }
 
     /// The last DESIRED_DEPTH, the seabed under the vehicle as the depth command sees it, and
@@ -837,6 +862,7 @@ impl GuideCore {
                 ctx.notify("DESIRED_DEPTH", 0.0);
                 self.depth_cmd = Some(0.0);
             }
+            self.vertical.reset();
             self.stop_published = true;
         }
     }
@@ -854,10 +880,58 @@ impl GuideCore {
         let here = depth.unwrap_or(0.0);
         match self.depth_goal() {
             Some(goal) => {
-                let cmd = self.depth.step(goal, depth, altitude, elapsed);
+                let mut cmd = self.depth.step(goal, depth, altitude, elapsed);
+                let leg = cmd;
+                if let (Some(r3), Some(d), Some(x), Some(y)) =
+                    (self.cfg.r3, depth, self.nav.x, self.nav.y)
+                {
+                    // the R³ law: the leg's depth is the way-point's in R³; the set-point is
+                    // the field's vertical channel, under a ceiling over every rock passed over
+                    // (below the leg's band, or over it by dcf::r3::pass_of)
+                    let x = Vec2::new(x.value, y.value);
+                    let band = DepthBand::for_vehicle(
+                        d,
+                        cmd,
+                        self.cfg.depth_margin,
+                        self.cfg.depth_limits.min_altitude,
+                    );
+                    let wp = self
+                        .guidance
+                        .as_ref()
+                        .and_then(Guidance::active_waypoint)
+                        .unwrap_or(x);
+                    let rocks: Vec<dcf::r3::OverRock> = self
+                        .given
+                        .values()
+                        .map(|(o, t)| (o, *t))
+                        .chain(self.contacts.values().map(|(o, t, _)| (o, *t)))
+                        .filter_map(|(o, t)| {
+                            let top = t?;
+                            (!reaches(t, band) || self.r3_over(o, t, x, d))
+                                .then(|| dcf::r3::OverRock::new(o, top, x, wp))
+                        })
+                        .collect();
+                    // (the depth command's, within its limits; a leg below the surface margin
+                    // not above it: the seabed's lead over a rock's edge is the ceiling's)
+                    let z_wp = match goal {
+                        DepthGoal::Depth(g) if g > r3.surface_margin => cmd.max(r3.surface_margin),
+                        _ => cmd,
+                    };
+                    cmd = self.vertical.step(
+                        &r3,
+                        &self.cfg.depth_limits,
+                        depth,
+                        altitude,
+                        z_wp,
+                        rocks,
+                        elapsed,
+                    );
+                }
                 ctx.notify("DESIRED_DEPTH", cmd);
                 self.depth_cmd = Some(cmd);
-                (here, cmd)
+                // the band is taken about the leg's depth (with r3 too: the rocks it leaves
+                // out are the ones the vertical channel passes over)
+                (here, leg)
             }
             None => (here, here),
         }
@@ -1553,6 +1627,7 @@ impl GuideCore {
                     ctx.notify("DESIRED_DEPTH", 0.0);
                     self.depth_cmd = Some(0.0);
                 }
+                self.vertical.reset();
                 (here, 0.0)
             }
             _ => self.depth_step(ctx, elapsed),
@@ -1585,10 +1660,18 @@ impl GuideCore {
         let g = self.guidance.as_mut().expect("built above");
         // (a new map plans the route again: at most every MAP_PERIOD, whatever a peer posts)
         if self.map_dirty && self.cfg.plan_route && now - self.map_set_at >= MAP_PERIOD {
+            // (with r3, not the rocks with room over them: the law passes over those it can
+            // climb over in time, and goes round the others as it senses them)
+            let r3 = self.cfg.r3;
+            let min_altitude = self.cfg.depth_limits.min_altitude;
+            let room_over = |t: Option<f64>| match (r3, t) {
+                (Some(r3), Some(t)) => r3.pass_depth(t, min_altitude) >= r3.surface_margin,
+                _ => false,
+            };
             g.set_map(
                 self.map
                     .values()
-                    .filter(|(_, t)| reaches(*t, map_band))
+                    .filter(|(_, t)| reaches(*t, map_band) && !room_over(*t))
                     .map(|(o, _)| o.clone())
                     .collect(),
             );
@@ -1596,18 +1679,23 @@ impl GuideCore {
             self.map_set_at = now;
         }
         self.scratch.clear();
-        self.scratch.extend(
+        // (the R³ law leaves out the rocks it passes over: their rotor is vertical)
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let r3_from = (state.position, depth_now);
+        scratch.extend(
             self.given
                 .values()
-                .filter(|(_, t)| reaches(*t, band))
+                .filter(|(o, t)| reaches(*t, band) && !self.r3_over(o, *t, r3_from.0, r3_from.1))
                 .map(|(o, _)| o.clone()),
         );
-        self.scratch.extend(
+        scratch.extend(
             self.contacts
                 .values()
-                .filter(|(_, t, _)| reaches(*t, band))
+                .filter(|(o, t, _)| reaches(*t, band) && !self.r3_over(o, *t, r3_from.0, r3_from.1))
                 .map(|(o, _, _)| o.clone()),
         );
+        self.scratch = scratch;
+        let g = self.guidance.as_mut().expect("built above");
         self.sensor
             .sense(state.position, &self.scratch, &mut self.sensed);
         // Other vehicles are not sensed: each is where its last report put it, give or take

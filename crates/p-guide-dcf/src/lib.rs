@@ -166,6 +166,13 @@ impl MoosApp for GuideDcf {
                 "depth clamps: max_depth {}, min_altitude {}, surface {}, not finite {}",
                 clamps.max_depth, clamps.min_altitude, clamps.surface, clamps.not_finite
             ));
+            if c.config().r3.is_some() {
+                let r = c.r3_clamps();
+                v.push(format!(
+                    "R3 vertical channel clamps: ceiling {}, anti-windup {}, surface {}, max_depth {}, min_altitude {}, not finite {}",
+                    r.ceiling, r.anti_windup, r.surface, r.max_depth, r.min_altitude, r.not_finite
+                ));
+            }
         }
         for (name, p, age, r) in c.peer_regions(ctx.moos_time()) {
             let lead = c.peer_lead(&name).unwrap_or_default();

@@ -88,6 +88,87 @@ fn with_every_rock_full_height_it_goes_round_the_low_one_too() {
     );
 }
 
+/// A rock whose top (6 m) reaches the band at 5 m, with room over it for the minimum
+/// altitude, across the way; the tall one behind it.
+fn ledge_field() -> (Water, Vec<Message>) {
+    let water = Water {
+        obstacles: vec![circle(20.0, 0.0, 3.0), circle(40.0, 0.5, 2.0)],
+        tops: vec![Some(6.0), None],
+        seabed: Some(Seabed::Flat(15.0)),
+    };
+    let given = vec![
+        msg(
+            "GIVEN_OBSTACLE",
+            "x=20,y=0,radius=3,label=ledge,top_depth=6",
+        ),
+        msg("GIVEN_OBSTACLE", "x=40,y=0.5,radius=2,label=tall"),
+    ];
+    (water, given)
+}
+
+#[test]
+fn the_r3_law_climbs_over_a_rock_the_depth_band_goes_round_and_comes_back_down() {
+    let (water, given) = ledge_field();
+    let body = "waypoints = pts={60,0}, depth=5\nactive_at_start = true\nresume = false";
+    // the depth band: the ledge reaches the band (4 to 7 m), so it is gone round
+    let mut band = Dive::new(body, water.clone(), Vec2::new(0.0, 0.0));
+    band.run(200.0, &given);
+    assert_eq!(band.core.state(), GuideState::Complete);
+    assert!(
+        band.nearest(Vec2::new(20.0, 0.0)) > 3.0,
+        "the band went over the ledge"
+    );
+    // the R³ law: over it, 2 m above its top at least, then back to 5 m and round the tall one
+    let mut r3 = Dive::new(&format!("{body}\nr3 = true"), water, Vec2::new(0.0, 0.0));
+    r3.run(200.0, &given);
+    assert_eq!(
+        r3.core.state(),
+        GuideState::Complete,
+        "at {:?}",
+        r3.sim.state
+    );
+    assert!(
+        r3.nearest(Vec2::new(20.0, 0.0)) < 3.0,
+        "went round the ledge"
+    );
+    let over: Vec<_> = r3
+        .track
+        .iter()
+        .filter(|(_, p, _, _)| (p - Vec2::new(20.0, 0.0)).norm() < 3.0)
+        .collect();
+    assert!(!over.is_empty());
+    assert!(
+        over.iter().all(|(_, _, z, _)| 6.0 - z >= 2.0),
+        "least height over the top {:.2} m",
+        over.iter()
+            .map(|(_, _, z, _)| 6.0 - z)
+            .fold(f64::INFINITY, f64::min)
+    );
+    assert!(
+        r3.nearest(Vec2::new(40.0, 0.5)) > 2.0 + 0.5,
+        "over the tall one"
+    );
+    let near_tall: Vec<f64> = r3
+        .track
+        .iter()
+        .filter(|(_, p, _, _)| p.x > 36.0 && p.x < 44.0)
+        .map(|(_, _, z, _)| *z)
+        .collect();
+    assert!(
+        !near_tall.is_empty() && near_tall.iter().all(|z| (z - 5.0).abs() < 0.5),
+        "back at its leg's depth: {near_tall:?}"
+    );
+    assert!(r3.core.r3_clamps().ceiling > 0);
+    assert!(
+        r3.depth_cmds
+            .iter()
+            .all(|c| c.is_finite() && (0.0..=100.0).contains(c))
+    );
+    // and sooner than going round
+    let (t_band, t_r3) = (band.complete_at.unwrap(), r3.complete_at.unwrap());
+    assert!(t_r3 < t_band, "{t_r3} s against {t_band} s");
+}
+
 #[test]
 fn at_an_altitude_it_follows_a_sloping_seabed_and_never_comes_closer_than_its_limit() {
     // 8 m at the start, shoaling 0.1 m per metre east: 4 m deep at x = 40
