@@ -199,7 +199,9 @@ fn run(args: Args) -> Result<bool> {
             .map_or(s.waypoints, |i| (i as usize).min(s.waypoints));
         by_navigation = true;
     }
-    if setup.survey || log.as_ref().is_some_and(|l| !l.phases.is_empty()) {
+    // (a survey's figures for a survey: a dive along a list of legs has phases too, but no
+    // lanes to cover)
+    if setup.survey {
         s.survey = Some(mission_report::survey::survey_figures(
             &setup.lanes,
             &setup.waypoints,
