@@ -144,7 +144,14 @@ impl BenchSetup {
                 "time_limit",
             ]
             .iter()
-            .any(|k| guide.get(k).is_some());
+            // a key that says a survey: set, and not to its "off" (0, none), as the vehicle's
+            // configuration leaves them on a plain leg
+            .any(|k| {
+                guide.get_str(k).is_some_and(|v| {
+                    let v = v.trim();
+                    !(v.eq_ignore_ascii_case("none") || v.parse::<f64>().is_ok_and(|x| x == 0.0))
+                })
+            });
         let (waypoints, goals) = (list.points, list.goals);
         let heading = sim
             .get_str("start_pos")
