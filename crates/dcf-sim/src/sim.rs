@@ -366,6 +366,7 @@ pub fn run(
                             nav.position,
                             goal,
                             nav.depth,
+                            z_wp,
                         ) == dcf::r3::Pass::Over
                 }));
                 let rocks = hold.held.iter().zip(&over).filter_map(|(h, &o)| match h.2 {

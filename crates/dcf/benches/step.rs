@@ -195,7 +195,7 @@ fn bench(c: &mut Criterion) {
                 over.clear();
                 over.extend(obs.iter().map(|o| {
                     !o.reaches(band)
-                        || dcf::r3::pass_of(&r3, &limits, &o.shape, o.top, x, goal, depth)
+                        || dcf::r3::pass_of(&r3, &limits, &o.shape, o.top, x, goal, depth, 4.0)
                             == dcf::r3::Pass::Over
                 }));
                 let rocks = obs.iter().zip(&over).filter_map(|(o, &ov)| match o.top {

@@ -93,7 +93,7 @@ pub struct R3Params {
     pub margin: f64,
     /// \[m\]: how far ahead on the way to the goal a rock is passed over rather than round.
     pub look_ahead: f64,
-    /// \[m\]: the most a pass over may climb from the vehicle's depth; a rock that needs
+    /// \[m\]: the most a pass over may climb, from the deeper of the vehicle and its leg; one that needs
     /// more is gone round, and the leg keeps its depth (a survey its altitude).
     pub max_climb: f64,
 }
@@ -212,7 +212,9 @@ pub enum Pass {
 }
 
 /// Which way a rock is passed (the module's rule): `shape` and `top` (None: it reaches the
-/// surface) seen from a vehicle at `x` and `depth` going to `goal`.
+/// surface) seen from a vehicle at `x` and `depth` going to `goal` on a leg at `leg` depth.
+/// The climb is counted from the deeper of the two: a vehicle diving to its leg does not hold
+/// itself above a rock it would have to climb over from the leg.
 #[allow(clippy::too_many_arguments)]
 pub fn pass_of(
     p: &R3Params,
@@ -222,12 +224,18 @@ pub fn pass_of(
     x: Vec2,
     goal: Vec2,
     depth: f64,
+    leg: f64,
 ) -> Pass {
     let Some(top) = top.filter(|t| t.is_finite()) else {
         return Pass::Round;
     };
     let pass = p.pass_depth(top, limits.min_altitude);
-    if !(pass >= p.surface_margin) || !depth.is_finite() || depth - pass > p.max_climb {
+    let from = if leg.is_finite() {
+        depth.max(leg)
+    } else {
+        depth
+    };
+    if !(pass >= p.surface_margin) || !depth.is_finite() || from - pass > p.max_climb {
         return Pass::Round;
     }
     // (the cheap tests first: beyond the look-ahead by the bounding circle, then the climb in
@@ -517,30 +525,37 @@ mod tests {
         let rock = rock_at(20.0, 2.0);
         // top 5 m: pass at 2.5 m, 18 m away, the vehicle at 4 m: over
         assert_eq!(
-            pass_of(&p, &lim, &rock, Some(5.0), x, goal, 4.0),
+            pass_of(&p, &lim, &rock, Some(5.0), x, goal, 4.0, 4.0),
             Pass::Over
         );
         // a full-height obstacle, or a top too near the surface: round
-        assert_eq!(pass_of(&p, &lim, &rock, None, x, goal, 4.0), Pass::Round);
         assert_eq!(
-            pass_of(&p, &lim, &rock, Some(3.0), x, goal, 4.0),
+            pass_of(&p, &lim, &rock, None, x, goal, 4.0, 4.0),
+            Pass::Round
+        );
+        assert_eq!(
+            pass_of(&p, &lim, &rock, Some(3.0), x, goal, 4.0, 4.0),
             Pass::Round
         );
         // beside the way: the horizontal law's
         let beside = Obstacle::Circle(Circle::new(Vec2::new(20.0, 8.0), 2.0).unwrap());
         assert_eq!(
-            pass_of(&p, &lim, &beside, Some(5.0), x, goal, 4.0),
+            pass_of(&p, &lim, &beside, Some(5.0), x, goal, 4.0, 4.0),
             Pass::Round
         );
-        // too tall to climb over from 7 m down (4.5 m of climb)
+        // too tall to climb over from 7 m down (4.5 m of climb), or from a leg at 7 m
         assert_eq!(
-            pass_of(&p, &lim, &rock, Some(5.0), x, goal, 7.0),
+            pass_of(&p, &lim, &rock, Some(5.0), x, goal, 2.0, 7.0),
+            Pass::Round
+        );
+        assert_eq!(
+            pass_of(&p, &lim, &rock, Some(5.0), x, goal, 7.0, 7.0),
             Pass::Round
         );
         // too deep to climb in time: 12 m down, 3 m from the rim
         let near = Vec2::new(15.0, 0.0);
         assert_eq!(
-            pass_of(&p, &lim, &rock, Some(5.0), near, goal, 12.0),
+            pass_of(&p, &lim, &rock, Some(5.0), near, goal, 12.0, 12.0),
             Pass::Round
         );
     }

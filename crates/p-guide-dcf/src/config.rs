@@ -210,7 +210,7 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pGuideDCF
   r3_max_pitch   = 16             // deg: the pitch it plans with
   r3_surface_margin = 1.0         // m: no pass over a rock shallower than this
   r3_vertical_margin = 0.5        // m: kept over a rock's top beyond min_altitude
-  r3_max_climb   = 3.0            // m: the most a pass over climbs from the vehicle's depth (a taller rock is gone round)
+  r3_max_climb   = 3.0            // m: the most a pass over climbs, from the deeper of the vehicle and its leg (a taller rock is gone round)
 
   // A survey (docs/survey.md): the pattern, its phases, surfacing for a fix
   //   waypoints also takes MOOS-IvP's patterns: format=lawnmower, x=, y=, width=, height=, lane_width=,

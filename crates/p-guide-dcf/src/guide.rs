@@ -291,6 +291,8 @@ pub struct GuideCore {
     depth_cmd: Option<f64>,
     /// The R³ law's vertical channel (`r3 = true`).
     vertical: dcf::r3::VerticalChannel,
+    /// The leg's depth the R³ law counts a climb from (this tick's depth command).
+    r3_leg: f64,
     /// The map changed since the guidance's map was set.
     map_dirty: bool,
     /// When the guidance's map was last set (MOOS time).
@@ -380,6 +382,7 @@ impl GuideCore {
             depth: DepthCommander::new(depth_limits),
             depth_cmd: None,
             vertical: dcf::r3::VerticalChannel::new(),
+            r3_leg: f64::NAN,
             map_dirty: false,
             map_set_at: f64::NEG_INFINITY,
             published_route: Vec::new(),
@@ -509,7 +512,16 @@ impl GuideCore {
         ) else {
             return false;
         };
-        dcf::r3::pass_of(r3, &self.cfg.depth_limits, o, top, x, goal, depth) == dcf::r3::Pass::Over
+        dcf::r3::pass_of(
+            r3,
+            &self.cfg.depth_limits,
+            o,
+            top,
+            x,
+            goal,
+            depth,
+            self.r3_leg,
+        ) == dcf::r3::Pass::Over
     }
 
     /// The last DESIRED_DEPTH, the seabed under the vehicle as the depth command sees it, and
@@ -882,6 +894,7 @@ impl GuideCore {
             Some(goal) => {
                 let mut cmd = self.depth.step(goal, depth, altitude, elapsed);
                 let leg = cmd;
+                self.r3_leg = leg;
                 if let (Some(r3), Some(d), Some(x), Some(y)) =
                     (self.cfg.r3, depth, self.nav.x, self.nav.y)
                 {
