@@ -12,7 +12,7 @@ mod node_report;
 pub use appcast::{AppCast, AppCastRequest};
 pub use geometry::{
     ConvexPolygon, MAX_SPEC_BYTES, MAX_VERTICES, PatternError, PolyFormat, SegFormat, SegList,
-    Vertex, XYCircle, XYPoint, XYPolygon, XYSegList, format_pts, is_convex, parse_pts, parse_pts_z,
+    Vertex, XYCircle, XYPoint, XYPolygon, XYSegList, format_pts, is_convex, parse_pts,
     string_to_polygon, string_to_seglist,
 };
 pub use kv::{KvError, format_num, parse_kv};

@@ -36,32 +36,6 @@ pub fn parse_pts(s: &str) -> Result<Vec<(f64, f64)>, KvError> {
     Ok(pts)
 }
 
-/// Reads `{x,y[,z]:x,y[,z]:...}` (braces optional), each vertex with its z when it has one
-/// (MOOS-IvP's seglists carry a z per vertex; a fourth field, a vertex property, is ignored).
-pub fn parse_pts_z(s: &str) -> Result<Vec<(f64, f64, Option<f64>)>, KvError> {
-    let inner = s.trim();
-    let inner = inner
-        .strip_prefix('{')
-        .map(|r| r.strip_suffix('}'))
-        .unwrap_or(Some(inner));
-    let Some(inner) = inner else {
-        return Err(KvError::BadPoints(s.to_string()));
-    };
-    let mut pts = Vec::new();
-    for v in inner.split(':').map(str::trim).filter(|v| !v.is_empty()) {
-        let mut it = v.split(',');
-        let (Some(x), Some(y)) = (it.next(), it.next()) else {
-            return Err(KvError::BadPoints(s.to_string()));
-        };
-        let z = match it.next().map(str::trim).filter(|z| !z.is_empty()) {
-            Some(z) => Some(num("z", z)?),
-            None => None,
-        };
-        pts.push((num("x", x)?, num("y", y)?, z));
-    }
-    Ok(pts)
-}
-
 /// Writes `{x,y:x,y:...}` with at most `decimals` places.
 pub fn format_pts(pts: &[(f64, f64)], decimals: usize) -> String {
     let body: Vec<String> = pts

@@ -137,6 +137,45 @@ impl Obj {
     }
 }
 
+/// One `x,y[,z]` field of an abbreviated seglist or polygon (`field` whole, for the error), read
+/// as MOOS-IvP's abbreviated readers read it: z (when given), x and y must each be a number
+/// (`isNumber`, z checked first), then the vertex joins `obj` without a property.
+pub(super) fn push_abbreviated(
+    obj: &mut Obj,
+    field: &str,
+    xs: &str,
+    ys: &str,
+    zs: &str,
+) -> Result<(), PatternError> {
+    let bad = |key: &str, value: &str| PatternError::NotANumber {
+        format: "x,y:x,y",
+        key: format!("{key} of `{field}`"),
+        value: value.to_string(),
+    };
+    if !zs.is_empty() && !is_number(zs) {
+        return Err(bad("z", zs));
+    }
+    if !is_number(xs) {
+        return Err(bad("x", xs));
+    }
+    if !is_number(ys) {
+        return Err(bad("y", ys));
+    }
+    let x = read_num(xs, &mut obj.notes)?;
+    let y = read_num(ys, &mut obj.notes)?;
+    let z = if zs.is_empty() {
+        None
+    } else {
+        Some(read_num(zs, &mut obj.notes)?)
+    };
+    obj.push(Vertex {
+        x,
+        y,
+        z,
+        property: String::new(),
+    })
+}
+
 /// `atof` of a value, refused when it is not finite, with a note when MOOS-IvP's reading
 /// differs from what was written (`--5` reads as 0).
 pub(super) fn read_num(value: &str, notes: &mut Vec<String>) -> Result<f64, PatternError> {

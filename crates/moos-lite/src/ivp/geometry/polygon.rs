@@ -7,7 +7,7 @@ use super::error::{MAX_SPEC_BYTES, MAX_VERTICES, PatternError};
 use super::mbutil::{
     atof, atoi, bite_x, is_number, parse_string, parse_string_q, project_exact, remove_white, strip,
 };
-use super::object::{Obj, Vertex, get_spec, read_num};
+use super::object::{Obj, Vertex, get_spec, push_abbreviated, read_num};
 use super::seglist::{snap_all, standard_fields};
 
 /// Which of MOOS-IvP's polygon forms a spec was read as.
@@ -400,33 +400,7 @@ fn abbreviated(s: &str) -> Result<Obj, PatternError> {
             continue;
         }
         let (ys, zs) = bite_x(rest, ',');
-        let bad = |key: &str, value: &str| PatternError::NotANumber {
-            format: "x,y:x,y",
-            key: format!("{key} of `{field}`"),
-            value: value.to_string(),
-        };
-        if !zs.is_empty() && !is_number(zs) {
-            return Err(bad("z", zs));
-        }
-        if !is_number(&left) {
-            return Err(bad("x", &left));
-        }
-        if !is_number(ys) {
-            return Err(bad("y", ys));
-        }
-        let x = read_num(&left, &mut obj.notes)?;
-        let y = read_num(ys, &mut obj.notes)?;
-        let z = if zs.is_empty() {
-            None
-        } else {
-            Some(read_num(zs, &mut obj.notes)?)
-        };
-        obj.push(Vertex {
-            x,
-            y,
-            z,
-            property: String::new(),
-        })?;
+        push_abbreviated(&mut obj, field, &left, ys, zs)?;
     }
     Ok(obj)
 }

@@ -8,7 +8,7 @@ use super::mbutil::{
     angle360, bite, bite_x, is_boolean, is_number, parse_string, parse_string_q, project,
     project_exact, rel_ang, remove_white, snap_to_step, strip,
 };
-use super::object::{Obj, Vertex, get_spec, read_num, read_pts_block};
+use super::object::{Obj, Vertex, get_spec, push_abbreviated, read_num, read_pts_block};
 
 /// Which of MOOS-IvP's seglist forms a spec was read as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -248,33 +248,7 @@ fn abbreviated(spec: &str) -> Read {
         }
         let (ys, zs) = bite(rest, ',');
         let (ys, zs) = (strip(ys), strip(zs));
-        let bad = |key: &str, value: &str| PatternError::NotANumber {
-            format: "x,y:x,y",
-            key: format!("{key} of `{field}`"),
-            value: value.to_string(),
-        };
-        if !zs.is_empty() && !is_number(zs) {
-            return Err(bad("z", zs));
-        }
-        if !is_number(&left) {
-            return Err(bad("x", &left));
-        }
-        if !is_number(ys) {
-            return Err(bad("y", ys));
-        }
-        let x = read_num(&left, &mut obj.notes)?;
-        let y = read_num(ys, &mut obj.notes)?;
-        let z = if zs.is_empty() {
-            None
-        } else {
-            Some(read_num(zs, &mut obj.notes)?)
-        };
-        obj.push(Vertex {
-            x,
-            y,
-            z,
-            property: String::new(),
-        })?;
+        push_abbreviated(&mut obj, field, &left, ys, zs)?;
     }
     Ok(obj)
 }
