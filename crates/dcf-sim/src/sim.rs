@@ -346,28 +346,21 @@ pub fn run(
                 // rock passed over (below the band, or over it by dcf::r3::pass_of) or round
                 let hold = &noisy[i].1;
                 let goal = guides[i].active_waypoint().unwrap_or(nav.position);
-                // (the depth command's, within its limits; a leg below the surface margin not
-                // above it: the seabed's lead over a rock's edge is the ceiling's to keep)
-                let z_wp = match goals[i] {
-                    DepthGoal::Depth(d) if d > r3_params.surface_margin => {
-                        depth_cmd.max(r3_params.surface_margin)
-                    }
-                    _ => depth_cmd,
-                };
+                let z_wp = dcf::r3::leg_depth(&r3_params, goals[i], depth_cmd);
                 let b = band_of(z_wp);
                 over.clear();
                 over.extend(hold.held.iter().map(|h| {
-                    !dcf::column::reaches(h.2, b)
-                        || dcf::r3::pass_of(
-                            &r3_params,
-                            &cfg.column.limits,
-                            &h.1,
-                            h.2,
-                            nav.position,
-                            goal,
-                            nav.depth,
-                            z_wp,
-                        ) == dcf::r3::Pass::Over
+                    dcf::r3::passes_over(
+                        &r3_params,
+                        &cfg.column.limits,
+                        &h.1,
+                        h.2,
+                        b,
+                        nav.position,
+                        goal,
+                        nav.depth,
+                        z_wp,
+                    )
                 }));
                 let rocks = hold.held.iter().zip(&over).filter_map(|(h, &o)| match h.2 {
                     Some(t) if o => Some(dcf::r3::OverRock::new(&h.1, t, nav.position, goal)),

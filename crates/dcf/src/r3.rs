@@ -56,9 +56,9 @@
 //! fields).
 
 use crate::Vec2;
-use crate::column::column_clearance;
+use crate::column::{DepthBand, column_clearance, reaches};
 use crate::control::{Guard, GuardLogs, a_obs, a_obs_pair, a_wp};
-use crate::depth_command::DepthLimits;
+use crate::depth_command::{DepthGoal, DepthLimits};
 use crate::features::Obstacle;
 use crate::ray;
 use crate::rotor::past_midpoint;
@@ -185,6 +185,13 @@ impl R3Params {
         top - min_altitude - self.vertical_margin
     }
 
+    /// Whether a rock whose top is at `top` leaves room to pass over it: its pass depth is
+    /// no shallower than the surface margin.
+    #[inline]
+    pub fn room_over(&self, top: f64, min_altitude: f64) -> bool {
+        self.pass_depth(top, min_altitude) >= self.surface_margin
+    }
+
     /// The ceiling a rock passed over puts on the depth set-point \[m\], at horizontal distance
     /// `h` from it: its pass depth over it and within the margin and the loop's lead of it,
     /// and beyond that deeper by the slope the vehicle can climb, so that a set-point under
@@ -235,7 +242,7 @@ pub fn pass_of(
     } else {
         depth
     };
-    if !(pass >= p.surface_margin) || !depth.is_finite() || from - pass > p.max_climb {
+    if !p.room_over(top, limits.min_altitude) || !depth.is_finite() || from - pass > p.max_climb {
         return Pass::Round;
     }
     // (the cheap tests first: beyond the look-ahead by the bounding circle, then the climb in
@@ -260,6 +267,34 @@ pub fn pass_of(
         false
     };
     if on_the_way { Pass::Over } else { Pass::Round }
+}
+
+/// Whether the rock `shape` with its `top` is passed over: below `band` (the leg's depth band:
+/// crate::column), or over it by [`pass_of`]. The features gone round are the others.
+#[allow(clippy::too_many_arguments)]
+pub fn passes_over(
+    p: &R3Params,
+    limits: &DepthLimits,
+    shape: &Obstacle,
+    top: Option<f64>,
+    band: DepthBand,
+    x: Vec2,
+    goal: Vec2,
+    depth: f64,
+    leg: f64,
+) -> bool {
+    !reaches(top, band) || pass_of(p, limits, shape, top, x, goal, depth, leg) == Pass::Over
+}
+
+/// The leg's depth the vertical channel flies to: the depth command `cmd` (its seabed filter
+/// and its limits), and on a leg below the surface margin never above that margin: over a
+/// rock's edge the depth command's lead on a rising seabed would lift it, and the ceiling, not
+/// the lead, keeps the rock.
+pub fn leg_depth(p: &R3Params, goal: DepthGoal, cmd: f64) -> f64 {
+    match goal {
+        DepthGoal::Depth(d) if d > p.surface_margin => cmd.max(p.surface_margin),
+        _ => cmd,
+    }
 }
 
 /// A rock passed over, as the vertical channel sees it.

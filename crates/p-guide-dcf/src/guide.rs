@@ -503,25 +503,34 @@ impl GuideCore {
         self.vertical.clamps
     }
 
-    /// Whether the R³ law passes over the rock `o` with its `top` (one that reaches the
-    /// vehicle's band: dcf::r3::pass_of), from `x` at `depth` toward the active way-point.
-    fn r3_over(&self, o: &Obstacle, top: Option<f64>, x: Vec2, depth: f64) -> bool {
-        let (Some(r3), Some(goal)) = (
+    /// Whether the rock `o` with its `top` is passed over from `x` at `depth`: below `band`,
+    /// or with the R³ law over it too (dcf::r3::passes_over, toward the active way-point).
+    /// The horizontal field keeps the others.
+    fn passed_over(
+        &self,
+        o: &Obstacle,
+        top: Option<f64>,
+        band: DepthBand,
+        x: Vec2,
+        depth: f64,
+    ) -> bool {
+        match (
             self.cfg.r3.as_ref(),
             self.guidance.as_ref().and_then(Guidance::active_waypoint),
-        ) else {
-            return false;
-        };
-        dcf::r3::pass_of(
-            r3,
-            &self.cfg.depth_limits,
-            o,
-            top,
-            x,
-            goal,
-            depth,
-            self.r3_leg,
-        ) == dcf::r3::Pass::Over
+        ) {
+            (Some(r3), Some(goal)) => dcf::r3::passes_over(
+                r3,
+                &self.cfg.depth_limits,
+                o,
+                top,
+                band,
+                x,
+                goal,
+                depth,
+                self.r3_leg,
+            ),
+            _ => !reaches(top, band),
+        }
     }
 
     /// The last DESIRED_DEPTH, the seabed under the vehicle as the depth command sees it, and
@@ -894,7 +903,6 @@ impl GuideCore {
             Some(goal) => {
                 let mut cmd = self.depth.step(goal, depth, altitude, elapsed);
                 let leg = cmd;
-                self.r3_leg = leg;
                 if let (Some(r3), Some(d), Some(x), Some(y)) =
                     (self.cfg.r3, depth, self.nav.x, self.nav.y)
                 {
@@ -902,6 +910,7 @@ impl GuideCore {
                     // the field's vertical channel, under a ceiling over every rock passed over
                     // (below the leg's band, or over it by dcf::r3::pass_of)
                     let x = Vec2::new(x.value, y.value);
+                    self.r3_leg = dcf::r3::leg_depth(&r3, goal, cmd);
                     let band = DepthBand::for_vehicle(
                         d,
                         cmd,
@@ -920,22 +929,16 @@ impl GuideCore {
                         .chain(self.contacts.values().map(|(o, t, _)| (o, *t)))
                         .filter_map(|(o, t)| {
                             let top = t?;
-                            (!reaches(t, band) || self.r3_over(o, t, x, d))
+                            self.passed_over(o, t, band, x, d)
                                 .then(|| dcf::r3::OverRock::new(o, top, x, wp))
                         })
                         .collect();
-                    // (the depth command's, within its limits; a leg below the surface margin
-                    // not above it: the seabed's lead over a rock's edge is the ceiling's)
-                    let z_wp = match goal {
-                        DepthGoal::Depth(g) if g > r3.surface_margin => cmd.max(r3.surface_margin),
-                        _ => cmd,
-                    };
                     cmd = self.vertical.step(
                         &r3,
                         &self.cfg.depth_limits,
                         depth,
                         altitude,
-                        z_wp,
+                        self.r3_leg,
                         rocks,
                         elapsed,
                     );
@@ -1678,7 +1681,7 @@ impl GuideCore {
             let r3 = self.cfg.r3;
             let min_altitude = self.cfg.depth_limits.min_altitude;
             let room_over = |t: Option<f64>| match (r3, t) {
-                (Some(r3), Some(t)) => r3.pass_depth(t, min_altitude) >= r3.surface_margin,
+                (Some(r3), Some(t)) => r3.room_over(t, min_altitude),
                 _ => false,
             };
             g.set_map(
@@ -1692,19 +1695,20 @@ impl GuideCore {
             self.map_set_at = now;
         }
         self.scratch.clear();
-        // (the R³ law leaves out the rocks it passes over: their rotor is vertical)
+        // (the rocks passed over are left out: below the band, and with the R³ law those it
+        // climbs over, whose rotor is vertical)
         let mut scratch = std::mem::take(&mut self.scratch);
         let r3_from = (state.position, depth_now);
         scratch.extend(
             self.given
                 .values()
-                .filter(|(o, t)| reaches(*t, band) && !self.r3_over(o, *t, r3_from.0, r3_from.1))
+                .filter(|(o, t)| !self.passed_over(o, *t, band, r3_from.0, r3_from.1))
                 .map(|(o, _)| o.clone()),
         );
         scratch.extend(
             self.contacts
                 .values()
-                .filter(|(o, t, _)| reaches(*t, band) && !self.r3_over(o, *t, r3_from.0, r3_from.1))
+                .filter(|(o, t, _)| !self.passed_over(o, *t, band, r3_from.0, r3_from.1))
                 .map(|(o, _, _)| o.clone()),
         );
         self.scratch = scratch;
