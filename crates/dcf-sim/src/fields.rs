@@ -717,26 +717,7 @@ pub fn evaluate_with(
             min_altitude: v.min_altitude.unwrap_or(f64::INFINITY),
         }))
     };
-    let threads = 2;
-    let results: Vec<anyhow::Result<Option<_>>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let one = &one;
-                s.spawn(move || {
-                    (t..count)
-                        .step_by(threads)
-                        .map(|i| (i, one(i)))
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        let mut all: Vec<_> = handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("worker"))
-            .collect();
-        all.sort_by_key(|(i, _)| *i);
-        all.into_iter().map(|(_, r)| r).collect()
-    });
+    let results = on_two_threads(count, one);
     let mut st = FieldStats {
         profile: profile_name(profile).into(),
         family: opts_in.family.name().into(),
@@ -1207,33 +1188,9 @@ pub fn r3_exactness(count: usize, seed: u64) -> anyhow::Result<Exactness> {
         }
         Ok(e)
     };
-    let threads = 2;
-    let parts: Vec<anyhow::Result<Exactness>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let one = &one;
-                s.spawn(move || {
-                    let mut acc = Exactness::default();
-                    for i in (t..count).step_by(threads) {
-                        let e = one(i)?;
-                        acc.fields += e.fields;
-                        acc.steps += e.steps;
-                        acc.max_diff = acc.max_diff.max(e.max_diff);
-                        acc.differing_steps += e.differing_steps;
-                        acc.differing_lengths += e.differing_lengths;
-                    }
-                    Ok(acc)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("worker"))
-            .collect()
-    });
     let mut total = Exactness::default();
-    for p in parts {
-        let e = p?;
+    for e in on_two_threads(count, one) {
+        let e = e?;
         total.fields += e.fields;
         total.steps += e.steps;
         total.max_diff = total.max_diff.max(e.max_diff);
@@ -1241,4 +1198,28 @@ pub fn r3_exactness(count: usize, seed: u64) -> anyhow::Result<Exactness> {
         total.differing_lengths += e.differing_lengths;
     }
     Ok(total)
+}
+
+/// `one(i)` for `i` in `0..count` on two threads (alternate indices each), in index order.
+fn on_two_threads<T: Send>(count: usize, one: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = 2;
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let one = &one;
+                s.spawn(move || {
+                    (t..count)
+                        .step_by(threads)
+                        .map(|i| (i, one(i)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        let mut all: Vec<_> = handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("worker"))
+            .collect();
+        all.sort_by_key(|(i, _)| *i);
+        all.into_iter().map(|(_, r)| r).collect()
+    })
 }
