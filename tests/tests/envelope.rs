@@ -447,6 +447,21 @@ fn assert_locked_out(recs: &[Rec], reason: &str, t_violation: f64, out: &str) ->
     (t_state, first, after.len())
 }
 
+/// [`assert_locked_out`], then the test's figures: the breach's times, the $OMS after it and
+/// what the rogue posted, and when the vehicle surfaced.
+fn locked_out(
+    recs: &[Rec],
+    reason: &str,
+    t_violation: f64,
+    out: &str,
+    rogue: u64,
+    surfaced: f64,
+) -> Oms {
+    let (t_state, first, n) = assert_locked_out(recs, reason, t_violation, out);
+    figures(reason, t_violation, t_state, &first, n, rogue, surfaced);
+    first
+}
+
 fn figures(
     reason: &str,
     t_violation: f64,
@@ -497,8 +512,7 @@ async fn region_outside_for_the_exit_time_is_a_breach_and_only_the_safe_state_go
     })
     .expect("the vehicle left the region");
     let t_violation = t_out + 0.5;
-    let (t_state, first, n) = assert_locked_out(&recs, "region", t_violation, &out);
-    figures("region", t_violation, t_state, &first, n, rogue, surfaced);
+    locked_out(&recs, "region", t_violation, &out, rogue, surfaced);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -534,7 +548,14 @@ async fn region_predicted_a_vehicle_that_could_not_stop_in_time_is_stopped_insid
         d < margin && d < inside(x, y)
     })
     .expect("a predicted breach in the records");
-    let (t_state, first, n) = assert_locked_out(&recs, "region_predicted", t_violation, &out);
+    locked_out(
+        &recs,
+        "region_predicted",
+        t_violation,
+        &out,
+        rogue,
+        surfaced,
+    );
     // the point of predicting: it stopped inside the region
     let furthest = recs
         .iter()
@@ -544,15 +565,6 @@ async fn region_predicted_a_vehicle_that_could_not_stop_in_time_is_stopped_insid
     assert!(
         furthest < REGION_BOX.3,
         "it left the region: y = {furthest}"
-    );
-    figures(
-        "region_predicted",
-        t_violation,
-        t_state,
-        &first,
-        n,
-        rogue,
-        surfaced,
     );
     eprintln!(
         "figures: region_predicted: the vehicle stopped {:.1} m inside the region's edge",
@@ -576,16 +588,7 @@ async fn max_depth_deeper_than_the_limit_stops_the_vehicle_and_it_floats_up() {
     let rogue = b.rogue.as_ref().unwrap().posts();
     let (out, recs, _dir) = b.stop().await;
     let t_violation = first_when(&recs, |n| n.depth.is_some_and(|d| d > limit)).unwrap();
-    let (t_state, first, n) = assert_locked_out(&recs, "max_depth", t_violation, &out);
-    figures(
-        "max_depth",
-        t_violation,
-        t_state,
-        &first,
-        n,
-        rogue,
-        surfaced,
-    );
+    locked_out(&recs, "max_depth", t_violation, &out, rogue, surfaced);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -606,7 +609,7 @@ async fn min_altitude_near_the_seabed_it_climbs_first_then_stops() {
     let (out, recs, _dir) = b.stop().await;
     let t_violation =
         first_when(&recs, |n| n.altitude.is_some_and(|a| a > 0.0 && a < limit)).unwrap();
-    let (t_state, first, n) = assert_locked_out(&recs, "min_altitude", t_violation, &out);
+    let first = locked_out(&recs, "min_altitude", t_violation, &out, rogue, surfaced);
     assert_eq!(first.speed, CLIMB_KN, "the first safe $OMS is the climb");
     // the climb ends above climb_altitude, and then the vehicle is stopped
     let all = oms(&recs);
@@ -627,15 +630,6 @@ async fn min_altitude_near_the_seabed_it_climbs_first_then_stops() {
     assert!(
         altitude_then > climb - 0.3,
         "the climb ended at an altitude of {altitude_then} m"
-    );
-    figures(
-        "min_altitude",
-        t_violation,
-        t_state,
-        &first,
-        n,
-        rogue,
-        surfaced,
     );
     eprintln!(
         "figures: min_altitude: climbed for {:.1} s at 1 m/s, to an altitude of {altitude_then:.2} m",
@@ -667,8 +661,7 @@ async fn max_time_twenty_seconds_after_deploy_the_mission_is_over() {
         "the guidance never commanded"
     );
     let t_violation = t_deploy + 20.0;
-    let (t_state, first, n) = assert_locked_out(&recs, "max_time", t_violation, &out);
-    figures("max_time", t_violation, t_state, &first, n, rogue, surfaced);
+    locked_out(&recs, "max_time", t_violation, &out, rogue, surfaced);
 }
 
 /// The last record of any of `keys` before `t`.
@@ -701,16 +694,7 @@ async fn nav_stale_a_front_seat_that_falls_silent_is_a_breach() {
         .map(|k| last_before(&recs, &[k], breach.t, None))
         .fold(f64::INFINITY, f64::min);
     let t_violation = t_last + timeout;
-    let (t_state, first, n) = assert_locked_out(&recs, "nav_stale", t_violation, &out);
-    figures(
-        "nav_stale",
-        t_violation,
-        t_state,
-        &first,
-        n,
-        rogue,
-        surfaced,
-    );
+    locked_out(&recs, "nav_stale", t_violation, &out, rogue, surfaced);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -742,16 +726,7 @@ async fn guidance_silent_a_dead_helm_is_a_breach() {
     );
     assert!(t_last <= t_kill + 0.1, "{t_last} {t_kill}");
     let t_violation = t_last + timeout;
-    let (t_state, first, n) = assert_locked_out(&recs, "guidance_silent", t_violation, &out);
-    figures(
-        "guidance_silent",
-        t_violation,
-        t_state,
-        &first,
-        n,
-        rogue,
-        surfaced,
-    );
+    locked_out(&recs, "guidance_silent", t_violation, &out, rogue, surfaced);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

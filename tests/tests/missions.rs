@@ -32,6 +32,28 @@ fn assert_reached(mission: &std::path::Path, dir: &std::path::Path) -> serde_jso
     summary
 }
 
+/// The rows of uSimAUV's trajectory file in `dir` (t, x, y, heading, speed, yaw rate,
+/// clearance, depth, ...), a number that does not read as NaN.
+fn trajectory_rows(dir: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(dir.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect()
+}
+
+/// The least distance of the trajectory's positions from (x, y).
+fn nearest(rows: &[Vec<f64>], x: f64, y: f64) -> f64 {
+    rows.iter()
+        .map(|r| ((r[1] - x).powi(2) + (r[2] - y).powi(2)).sqrt())
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[test]
 fn bench_mission_through_the_launcher_reaches_its_waypoints() {
     let dir = temp_dir("bench");
@@ -65,21 +87,8 @@ fn the_dive_mission_dives_passes_over_low_rocks_and_surfaces_at_the_end() {
     assert!(s["depth_error_p99"].as_f64().unwrap() < 1.0, "{s}");
     assert!(s["min_altitude"].as_f64().unwrap() >= 2.0, "{s}");
     assert!(dir.join("depth.png").is_file() && dir.join("depth.svg").is_file());
-    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("trajectory.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    let near = |x: f64, y: f64| {
-        rows.iter()
-            .map(|r| ((r[1] - x).powi(2) + (r[2] - y).powi(2)).sqrt())
-            .fold(f64::INFINITY, f64::min)
-    };
+    let rows = trajectory_rows(&dir);
+    let near = |x: f64, y: f64| nearest(&rows, x, y);
     // over the low rock (top 9 m, radius 2.5 m) at 5 m; round the one whose top is at 3.5 m
     assert!(near(15.0, 0.5) < 2.5, "went round low_a");
     assert!(near(31.0, 3.0) > 2.0 + 0.5, "too near mid_c");
@@ -113,16 +122,7 @@ fn the_dive_mission_with_the_r3_law_climbs_over_the_ledge() {
     assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
     let s = assert_reached(&mission, &dir);
     assert!(s["min_altitude"].as_f64().unwrap() >= 2.0, "{s}");
-    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("trajectory.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
+    let rows = trajectory_rows(&dir);
     // over ledge_e (x=54, y=1, radius 2, top 6.2 m), every sample over it 2 m above its top
     let over: Vec<&Vec<f64>> = rows
         .iter()
@@ -134,11 +134,7 @@ fn the_dive_mission_with_the_r3_law_climbs_over_the_ledge() {
         .map(|r| 6.2 - r[7])
         .fold(f64::INFINITY, f64::min);
     assert!(least >= 2.0, "{least} m over ledge_e's top");
-    let near = |x: f64, y: f64| {
-        rows.iter()
-            .map(|r| ((r[1] - x).powi(2) + (r[2] - y).powi(2)).sqrt())
-            .fold(f64::INFINITY, f64::min)
-    };
+    let near = |x: f64, y: f64| nearest(&rows, x, y);
     assert!(near(31.0, 3.0) > 2.0 + 0.5, "too near mid_c");
     let last = rows.last().unwrap();
     assert!(last[7] < 0.6, "depth at the end {}", last[7]);

@@ -465,6 +465,19 @@ mod tests {
         }
     }
 
+    /// Deployed at 0 s, at the leg's depth (5 m) and surveying from 10 s: the phases, and
+    /// the input that keeps it so.
+    fn surveying(c: &PhaseConfig) -> (Phases, PhaseInput) {
+        let mut ph = Phases::new();
+        run(c, &mut ph, 0.0, deployed(0.0));
+        let down = PhaseInput {
+            at_leg_depth: true,
+            ..deployed(5.0)
+        };
+        run(c, &mut ph, 10.0, down);
+        (ph, down)
+    }
+
     #[test]
     fn a_survey_goes_through_every_phase_in_order() {
         let c = cfg();
@@ -651,13 +664,7 @@ mod tests {
             time_limit: 300.0,
             ..cfg()
         };
-        let mut ph = Phases::new();
-        run(&c, &mut ph, 0.0, deployed(0.0));
-        let down = PhaseInput {
-            at_leg_depth: true,
-            ..deployed(5.0)
-        };
-        run(&c, &mut ph, 10.0, down);
+        let (mut ph, down) = surveying(&c);
         let ret = PhaseInput {
             return_requested: true,
             ..down
@@ -697,13 +704,7 @@ mod tests {
             return_at_surface: true,
             ..cfg()
         };
-        let mut ph = Phases::new();
-        run(&c, &mut ph, 0.0, deployed(0.0));
-        let down = PhaseInput {
-            at_leg_depth: true,
-            ..deployed(5.0)
-        };
-        run(&c, &mut ph, 10.0, down);
+        let (mut ph, down) = surveying(&c);
         let done = PhaseInput {
             list_done: true,
             ..down
@@ -727,13 +728,7 @@ mod tests {
     #[test]
     fn manual_override_and_the_envelope_take_over_from_any_phase() {
         let c = cfg();
-        let mut ph = Phases::new();
-        run(&c, &mut ph, 0.0, deployed(0.0));
-        let down = PhaseInput {
-            at_leg_depth: true,
-            ..deployed(5.0)
-        };
-        run(&c, &mut ph, 10.0, down);
+        let (mut ph, down) = surveying(&c);
         let manual = PhaseInput {
             manual: true,
             ..down
