@@ -247,21 +247,23 @@ pub fn parse_asc(text: &str) -> Result<Bathymetry, AscError> {
     })
 }
 
-/// Writes a grid as an ESRI ASCII file (corner registration, NODATA as -9999, or below the
-/// lowest depth where a cell is -9999 itself), which [`parse_asc`] reads back to the same grid.
+/// Writes a grid as an ESRI ASCII file (corner registration, NODATA as -9999, or the first of
+/// -10000, -10001, … that no cell holds), which [`parse_asc`] reads back to the same grid.
 pub fn write_asc(g: &Bathymetry) -> String {
     use std::fmt::Write as _;
     let (lo, _) = g.extent();
-    let mut nodata = -9999.0;
-    if g.depths.contains(&nodata) {
-        let lowest = g
-            .depths
-            .iter()
-            .copied()
-            .filter(|d| d.is_finite())
-            .fold(nodata, f64::min);
-        nodata = (lowest - 1.0).floor();
-    }
+    // whole numbers this small are exact, so one that no depth equals stays distinct from
+    // every depth however large; of `n` depths, one of the first `n + 1` candidates is free
+    let taken: std::collections::HashSet<u64> = g
+        .depths
+        .iter()
+        .filter(|d| d.is_finite())
+        .map(|d| d.to_bits())
+        .collect();
+    let nodata = (0..)
+        .map(|k| -9999.0 - f64::from(k))
+        .find(|v: &f64| !taken.contains(&v.to_bits()))
+        .expect("a free NODATA value among the first n + 1");
     let mut s = format!(
         "ncols {}\nnrows {}\nxllcorner {}\nyllcorner {}\ncellsize {}\nNODATA_value {nodata}\n",
         g.cols, g.rows, lo.x, lo.y, g.cell
@@ -310,6 +312,16 @@ mod tests {
         assert_eq!(land.at_cell(0, 2), -9999.0);
         let again = parse_asc(&write_asc(&land)).unwrap();
         assert_eq!(again.at_cell(0, 2), -9999.0);
+        // nor is a depth so large that one less is the same number, beside a cell of -9999
+        // (the fuzz target's second find: NODATA was once taken one below the lowest depth)
+        let huge = "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n-9999 -9.5e124\n";
+        let g = parse_asc(huge).unwrap();
+        let again = parse_asc(&write_asc(&g)).unwrap();
+        assert_eq!(again.depths, vec![-9999.0, -9.5e124]);
+        // and the first free candidate is taken
+        let both = "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n-9999 -10000\n";
+        let text = write_asc(&parse_asc(both).unwrap());
+        assert!(text.contains("NODATA_value -10001\n"), "{text}");
     }
 
     #[test]
