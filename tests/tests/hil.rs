@@ -547,3 +547,196 @@ async fn killing_the_helm_lets_the_front_seats_timeout_take_over() {
         last - t_kill
     );
 }
+
+/// The pid the launcher last gave a run name: its `started NAME (pid N)` or `restarted NAME
+/// (pid N, ...)` line.
+fn launched_pid(out: &str, name: &str) -> Option<i32> {
+    out.lines()
+        .filter_map(|l| {
+            l.strip_prefix(&format!("moos-launch: started {name} (pid "))
+                .or_else(|| l.strip_prefix(&format!("moos-launch: restarted {name} (pid ")))
+        })
+        .filter_map(|r| r.split([')', ',']).next()?.parse().ok())
+        .next_back()
+}
+
+/// Every log pLogMCAP wrote in `dir`, a killed one's truncated file recovered first: the
+/// MOOS times of each variable's messages, over all of them.
+fn logged_times(dir: &Path, vars: &[&str]) -> std::collections::HashMap<String, Vec<f64>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| Some(e.ok()?.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    files.sort();
+    let mut times: std::collections::HashMap<String, Vec<f64>> = Default::default();
+    for f in &files {
+        let whole = f.with_extension("recovered");
+        let out = std::process::Command::new(e2e_tests::bin_dir().join("moos-mcap"))
+            .arg("recover")
+            .arg(f)
+            .arg(&whole)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "recover {}: {out:?}", f.display());
+        let mut cat = std::process::Command::new(e2e_tests::bin_dir().join("moos-mcap"));
+        cat.args(["cat", "--json"]);
+        for v in vars {
+            cat.args(["--var", v]);
+        }
+        let out = cat.arg(&whole).output().unwrap();
+        assert!(out.status.success(), "cat {}: {out:?}", whole.display());
+        for line in String::from_utf8_lossy(&out.stdout).lines() {
+            let m: serde_json::Value = serde_json::from_str(line).unwrap();
+            times
+                .entry(m["key"].as_str().unwrap().to_string())
+                .or_default()
+                .push(m["time"].as_f64().unwrap());
+        }
+    }
+    for t in times.values_mut() {
+        t.sort_by(f64::total_cmp);
+    }
+    times
+}
+
+#[test]
+fn each_app_killed_once_comes_back_and_the_mission_completes_with_nothing_lost_outside_the_dead_time()
+ {
+    let _one = ONE_AT_A_TIME.blocking_lock();
+    // warp 4: the route takes some 20 s of wall time, room for a kill every 2 s
+    const WARP4: f64 = 4.0;
+    let dir = temp_dir("hil-restarts");
+    let port = free_port();
+    let mission = hil_mission(&dir, port, "");
+    let restartable = [
+        "pLogMCAP",
+        "pSafetyEnvelope",
+        "iIver2",
+        "uSimAUV",
+        "pGuideDCF",
+    ];
+    let mut text = replace_key(
+        &std::fs::read_to_string(&mission).unwrap(),
+        "MOOSTimeWarp",
+        "4",
+    );
+    for app in restartable {
+        let line = text
+            .lines()
+            .find(|l| {
+                l.trim_start().starts_with("Run")
+                    && l.split('=')
+                        .nth(1)
+                        .and_then(|v| v.split_whitespace().next())
+                        == Some(app)
+            })
+            .unwrap_or_else(|| panic!("no Run line for {app}"))
+            .to_string();
+        let head = line.split("//").next().unwrap().trim_end().to_string();
+        text = text.replace(
+            &line,
+            &format!("{head}, Restart = true, RestartDelay = 0.2"),
+        );
+    }
+    std::fs::write(&mission, &text).unwrap();
+    let mut l = launch_mission(&mission, &dir, "600", &[]);
+    wait_for_port(port, Duration::from_secs(10));
+    let t0 = std::time::Instant::now();
+    // (run name, wall seconds after the DB listens): every restartable app, then the DB
+    let schedule = [
+        ("pLogMCAP", 3.0),
+        ("iIver2", 5.0),
+        ("pSafetyEnvelope", 7.0),
+        ("pGuideDCF", 9.0),
+        ("uSimAUV", 11.0),
+        ("MOOSDB", 13.0),
+    ];
+    // MOOS time (the local clock times the warp) at each kill
+    let mut kills: Vec<(&str, f64)> = Vec::new();
+    for (name, at) in schedule {
+        let wait = Duration::from_secs_f64(at).saturating_sub(t0.elapsed());
+        std::thread::sleep(wait);
+        let out = l.output();
+        assert!(
+            l.child.try_wait().unwrap().is_none(),
+            "the mission ended before {name} was killed:\n{out}"
+        );
+        let pid = launched_pid(&out, name).unwrap_or_else(|| panic!("no pid of {name}:\n{out}"));
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs_f64();
+        nix::sys::signal::kill(
+            nix::unistd::Pid::from_raw(pid),
+            nix::sys::signal::Signal::SIGKILL,
+        )
+        .unwrap();
+        kills.push((name, now * WARP4));
+    }
+    let status = l.wait_for(Duration::from_secs(240));
+    let out = l.output();
+    assert!(status.success(), "the mission did not complete:\n{out}");
+    assert!(out.contains("PASSED: DCF_COMPLETE=true"), "{out}");
+    for app in restartable {
+        assert!(
+            out.contains(&format!("moos-launch: restarted {app} (pid ")),
+            "{app} did not come back:\n{out}"
+        );
+    }
+    assert!(
+        out.contains("moos-launch: restarted MOOSDB (pid "),
+        "the DB did not come back:\n{out}"
+    );
+    assert_arrived(&mission, &dir);
+
+    // The log: whatever stopped, only a dead time. Each variable below comes several times a
+    // second of MOOS time from its app; any gap of more than 2 s of MOOS time must begin in a
+    // kill's dead time (from the kill to 3 s of wall time later: the restart's 0.2 s, the
+    // app's start and connection, or the DB's clients reconnecting) and end within it.
+    let dead = 3.0 * WARP4;
+    let vars = ["NAV_X", "DESIRED_HEADING", "ENVELOPE_STATE", "IVER_RAW_OUT"];
+    let times = logged_times(&dir, &vars);
+    let files = std::fs::read_dir(&*dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "mcap")
+        })
+        .count();
+    assert!(files >= 2, "the logger's restart wrote a file of its own");
+    let mut worst: Vec<String> = Vec::new();
+    for v in vars {
+        let t = times.get(v).unwrap_or_else(|| panic!("{v} never logged"));
+        assert!(t.len() > 50, "{v}: {} messages", t.len());
+        let mut longest = 0.0f64;
+        for w in t.windows(2) {
+            let gap = w[1] - w[0];
+            if gap <= 2.0 {
+                continue;
+            }
+            longest = longest.max(gap);
+            let explained = kills
+                .iter()
+                .any(|(_, k)| w[0] >= k - 2.0 && w[1] <= k + dead);
+            assert!(
+                explained,
+                "{v}: {gap:.1} s of MOOS time without a message from {:.1} s, outside every kill's dead time \
+                 (kills at {:?})",
+                w[0] - t[0],
+                kills
+                    .iter()
+                    .map(|(n, k)| format!("{n} {:.1}", k - t[0]))
+                    .collect::<Vec<_>>()
+            );
+        }
+        worst.push(format!("{v} {:.2} s wall", longest / WARP4));
+    }
+    eprintln!(
+        "figures: 6 processes killed (SIGKILL) and back, {files} log files; longest gap per variable: {}",
+        worst.join(", ")
+    );
+}

@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use moos_lite::client::{Client, ClientConfig, Event};
-use moos_lite::launch::{Antler, RunSpec};
+use moos_lite::launch::{Antler, RESTART_STABLE, Restart, RunSpec};
 use moos_lite::mission::Mission;
 use moos_lite::wire::Value;
 use nix::sys::signal::{Signal, kill};
@@ -40,7 +40,11 @@ Before anything starts, every app whose --help offers --check is asked to check 
 (`App --check mission.moos [Alias]`); a refusal stops the launch with nothing started. An app that \
 was not asked and exits with 2 within 10 s of its start stops the whole mission the same way.\n\n\
 Every child's exit is reported. A MOOSDB that dies is started again (--db-restarts times at most): \
-the apps reconnect and re-register by themselves. Apps are not restarted.\n\n\
+the apps reconnect and re-register by themselves. An app is started again only when its line \
+asks for it: `Run = pLogMCAP @ NewConsole = false, Restart = true, RestartDelay = 1, RestartLimit = 10` \
+starts it again when it dies of a signal or exits with a code other than 0, after RestartDelay \
+seconds (default 1), doubled after each run shorter than 30 s up to 60 s, at most RestartLimit \
+times (default 10). The others stay up meanwhile.\n\n\
 Several mission files (`moos-launch a.moos b.moos ...`) start one community per file, as \
 MOOS-IvP's launch.sh does: each file's ANTLER block and MOOSDB on its own ServerPort, every \
 file checked before anything starts, output prefixed `[community:RunName]` (the file's \
@@ -97,6 +101,12 @@ struct Running {
     exited: bool,
     /// The tasks that copy its stdout and stderr, line by line, to the launcher's.
     output: Vec<tokio::task::JoinHandle<()>>,
+    /// Restarts so far (`Restart = true`), and deaths in a row after runs shorter than
+    /// RESTART_STABLE (the back-off's exponent).
+    restarts: u32,
+    quick: u32,
+    /// When it is to be started again, once it has died.
+    restart_at: Option<Instant>,
 }
 
 /// How long the launcher waits, once a process has exited, for the last lines it wrote (a
@@ -174,6 +184,9 @@ fn spawn(spec_name: &str, exe: &Path, args: &[String]) -> Result<Running> {
         plan: 0,
         exited: false,
         output,
+        restarts: 0,
+        quick: 0,
+        restart_at: None,
     })
 }
 
@@ -629,13 +642,16 @@ async fn run(args: Args) -> Result<Outcome> {
 }
 
 /// Watches the children: reports every exit, restarts the MOOSDB (at most `db_restarts`
-/// times), and ends the mission when an app refuses its configuration. Returns only for that.
+/// times) and every app whose line has `Restart = true` (after its back-off, at most its
+/// RestartLimit times), and ends the mission when an app refuses its configuration. Returns
+/// only for that.
 async fn supervise(children: &mut [Running], comms: &[Community], db_restarts: u32) -> Outcome {
     // per community
     let mut restart_counts = vec![0u32; comms.len()];
     let mut poll = tokio::time::interval(Duration::from_millis(50));
     loop {
         poll.tick().await;
+        restart_due(children, comms);
         for r in children.iter_mut().filter(|r| !r.exited) {
             let Ok(Some(status)) = r.child.try_wait() else {
                 continue;
@@ -654,6 +670,7 @@ async fn supervise(children: &mut [Running], comms: &[Community], db_restarts: u
                 return Outcome::ConfigRefused;
             }
             if !spec.is_moosdb() {
+                schedule_restart(r, spec.restart, status.code());
                 continue;
             }
             if *restarts >= db_restarts {
@@ -690,6 +707,68 @@ async fn supervise(children: &mut [Running], comms: &[Community], db_restarts: u
                     moos_lite::app::error_text(e.as_ref())
                 ),
             }
+        }
+    }
+}
+
+/// After an app's exit: when its line asks for a restart and the exit was a failure, sets the
+/// time of its restart (its back-off) and says so; else says why it stays down.
+fn schedule_restart(r: &mut Running, policy: Option<Restart>, code: Option<i32>) {
+    let Some(policy) = policy else { return };
+    if !Restart::wanted(code) {
+        eprintln!("moos-launch: {} exited cleanly: not restarted", r.name);
+        return;
+    }
+    if r.restarts >= policy.limit {
+        eprintln!(
+            "moos-launch: {} is not restarted again ({} restarts allowed, RestartLimit)",
+            r.name, policy.limit
+        );
+        return;
+    }
+    if r.started.elapsed() >= RESTART_STABLE {
+        r.quick = 0;
+    }
+    let wait = policy.backoff(r.quick);
+    r.quick += 1;
+    r.restart_at = Some(Instant::now() + wait);
+    eprintln!(
+        "moos-launch: restarting {} in {:.2} s (restart {} of {})",
+        r.name,
+        wait.as_secs_f64(),
+        r.restarts + 1,
+        policy.limit
+    );
+}
+
+/// Starts again every app whose restart time has come, keeping its counts.
+fn restart_due(children: &mut [Running], comms: &[Community]) {
+    let now = Instant::now();
+    for r in children
+        .iter_mut()
+        .filter(|r| r.exited && r.restart_at.is_some_and(|t| t <= now))
+    {
+        r.restart_at = None;
+        let (_, exe, a) = &comms[r.comm].plan[r.plan];
+        match spawn(&r.name, exe, a) {
+            Ok(mut new) => {
+                new.plan = r.plan;
+                new.comm = r.comm;
+                new.restarts = r.restarts + 1;
+                new.quick = r.quick;
+                eprintln!(
+                    "moos-launch: restarted {} (pid {}, restart {})",
+                    new.name,
+                    new.child.id().unwrap_or(0),
+                    new.restarts
+                );
+                *r = new;
+            }
+            Err(e) => eprintln!(
+                "moos-launch: cannot restart {}: {}",
+                r.name,
+                moos_lite::app::error_text(e.as_ref())
+            ),
         }
     }
 }

@@ -14,10 +14,59 @@
 //! is the `~ Alias`, else the executable's name without its directory, followed by the words of
 //! the `ExtraProcessParams = NAME` launch option (`NAME = a,b,c` in the ANTLER block). With
 //! `InhibitMOOSParams = true` the mission file and the run name are left out.
+//!
+//! A line may ask for its process to be started again when it dies, in the same `Key = value`
+//! launch options (pAntler has none; the names follow its own):
+//!
+//! ```text
+//!   Run = pLogMCAP @ NewConsole = false, Restart = true, RestartDelay = 1, RestartLimit = 10
+//! ```
+//!
+//! - `Restart = true`: started again when it dies of a signal or exits with a code other than 0
+//!   (systemd's `on-failure`). A clean exit (0) is left alone, and so is a refusal of its
+//!   configuration (2, at once).
+//! - `RestartDelay` (s, default 1, 0.05 to 60): the wait before the first restart. Each restart
+//!   that follows a run shorter than [`RESTART_STABLE`] doubles it, up to [`RESTART_DELAY_MAX`]
+//!   (the back-off); a run that lasted longer starts again from `RestartDelay`.
+//! - `RestartLimit` (default 10, 0 to 1000): restarts at most, over the mission.
 
 use std::time::Duration;
 
 use crate::mission::{Entry, Mission, MissionError};
+
+/// A run shorter than this counts as a crash loop: the next restart waits twice as long.
+pub const RESTART_STABLE: Duration = Duration::from_secs(30);
+/// The longest wait before a restart, however often the process died.
+pub const RESTART_DELAY_MAX: Duration = Duration::from_secs(60);
+
+/// How a process that dies is started again (`Restart = true` and its options).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Restart {
+    /// `RestartDelay`: the wait before the first restart, and after a stable run.
+    pub delay: Duration,
+    /// `RestartLimit`: restarts at most over the mission.
+    pub limit: u32,
+}
+
+impl Restart {
+    /// The wait before the next restart: `delay` after a run of at least [`RESTART_STABLE`]
+    /// (`quick` = 0), else doubled for each quick death in a row, at most [`RESTART_DELAY_MAX`].
+    pub fn backoff(&self, quick: u32) -> Duration {
+        let factor = 2f64.powi(quick.min(20) as i32);
+        Duration::from_secs_f64(
+            (self.delay.as_secs_f64() * factor).min(
+                RESTART_DELAY_MAX
+                    .as_secs_f64()
+                    .max(self.delay.as_secs_f64()),
+            ),
+        )
+    }
+
+    /// Whether an exit asks for a restart: a signal, or a code other than 0.
+    pub fn wanted(code: Option<i32>) -> bool {
+        code != Some(0)
+    }
+}
 
 /// One `Run = ...` line.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +79,9 @@ pub struct RunSpec {
     pub options: Vec<(String, String)>,
     /// The words of the `ExtraProcessParams` option, resolved in the ANTLER block.
     pub extra_params: Vec<String>,
+    /// `Restart = true` and its back-off: whether and how the process is started again when
+    /// it dies.
+    pub restart: Option<Restart>,
     /// Where the line is, for messages.
     pub line: usize,
 }
@@ -109,13 +161,80 @@ impl RunSpec {
                 .ok_or_else(|| bad("launch options are `Key = value`"))?;
             options.push((k.trim().to_string(), v.trim().to_string()));
         }
-        Ok(RunSpec {
+        let mut spec = RunSpec {
             app: app.to_string(),
             alias,
             options,
             extra_params: Vec::new(),
+            restart: None,
             line: e.at.line,
-        })
+        };
+        spec.restart = spec.parse_restart(e)?;
+        Ok(spec)
+    }
+
+    /// `Restart`, `RestartDelay` and `RestartLimit`; the two numbers only beside `Restart =
+    /// true`, so that a misspelt `Restart` is not silently a process never restarted.
+    fn parse_restart(&self, e: &Entry) -> Result<Option<Restart>, MissionError> {
+        let bad = |expected: &str, hint: &str| MissionError::BadValue {
+            at: e.at.clone(),
+            key: e.key.clone(),
+            value: e.value.clone(),
+            expected: expected.into(),
+            hint: hint.into(),
+        };
+        let on = match self.option("Restart") {
+            None => false,
+            Some(v) if v.eq_ignore_ascii_case("true") => true,
+            Some(v) if v.eq_ignore_ascii_case("false") => false,
+            Some(_) => {
+                return Err(bad(
+                    "`Restart = true` or `Restart = false`",
+                    "`Restart = true` starts the process again when it dies",
+                ));
+            }
+        };
+        let delay = self.option("RestartDelay");
+        let limit = self.option("RestartLimit");
+        if !on {
+            if delay.is_some() || limit.is_some() {
+                return Err(bad(
+                    "RestartDelay and RestartLimit beside `Restart = true`",
+                    "add `Restart = true` to the line, or remove them",
+                ));
+            }
+            return Ok(None);
+        }
+        let delay = match delay {
+            None => 1.0,
+            Some(v) => v
+                .parse::<f64>()
+                .ok()
+                .filter(|d| (0.05..=60.0).contains(d))
+                .ok_or_else(|| {
+                    bad(
+                        "RestartDelay in seconds, 0.05 to 60",
+                        "e.g. `RestartDelay = 1`: the wait before the first restart",
+                    )
+                })?,
+        };
+        let limit = match limit {
+            None => 10,
+            Some(v) => v
+                .parse::<u32>()
+                .ok()
+                .filter(|n| *n <= 1000)
+                .ok_or_else(|| {
+                    bad(
+                        "RestartLimit, a whole number of restarts from 0 to 1000",
+                        "e.g. `RestartLimit = 10`",
+                    )
+                })?,
+        };
+        Ok(Some(Restart {
+            delay: Duration::from_secs_f64(delay),
+            limit,
+        }))
     }
 }
 
@@ -259,6 +378,40 @@ mod tests {
         let e = antler("ProcessConfig = ANTLER\n{\n Run = uX @ ExtraProcessParams = nope\n}\n")
             .unwrap_err();
         assert_eq!(e.location().unwrap().line, 3);
+    }
+
+    #[test]
+    fn restart_options_and_their_backoff() {
+        let a = antler(
+            "ProcessConfig = ANTLER\n{\n Run = MOOSDB @ NewConsole = false\n \
+             Run = pLogMCAP @ NewConsole = false, Restart = true\n \
+             Run = iIver2 @ restart = TRUE, RestartDelay = 0.5, RestartLimit = 3\n \
+             Run = uSimAUV @ Restart = false\n}\n",
+        )
+        .unwrap();
+        assert_eq!(a.runs[0].restart, None);
+        let r = a.runs[1].restart.unwrap();
+        assert_eq!((r.delay, r.limit), (Duration::from_secs(1), 10));
+        let r = a.runs[2].restart.unwrap();
+        assert_eq!((r.delay, r.limit), (Duration::from_millis(500), 3));
+        assert_eq!(a.runs[3].restart, None);
+        // the back-off doubles for each quick death in a row, up to a minute
+        let waits: Vec<f64> = (0..10).map(|q| r.backoff(q).as_secs_f64()).collect();
+        assert_eq!(waits[..5], [0.5, 1.0, 2.0, 4.0, 8.0]);
+        assert_eq!(waits[8], 60.0);
+        assert_eq!(waits[9], 60.0);
+        assert!(Restart::wanted(None) && Restart::wanted(Some(1)) && !Restart::wanted(Some(0)));
+        // refusals name the line
+        for bad in [
+            "Run = uX @ Restart = yes",
+            "Run = uX @ Restart = true, RestartDelay = 0",
+            "Run = uX @ Restart = true, RestartDelay = x",
+            "Run = uX @ Restart = true, RestartLimit = -1",
+            "Run = uX @ RestartDelay = 1",
+        ] {
+            let e = antler(&format!("ProcessConfig = ANTLER\n{{\n {bad}\n}}\n")).unwrap_err();
+            assert_eq!(e.location().unwrap().line, 3, "{bad}");
+        }
     }
 
     #[test]
