@@ -518,3 +518,358 @@ async fn a_logger_killed_with_sigkill_loses_at_most_the_last_second_and_recover_
         lost as f64 / rate
     );
 }
+
+/// A tmpfs of `size` (mount's syntax, e.g. `8m`) on a fresh folder, unmounted when dropped. It
+/// needs root, as CI here has: without it the test fails, saying so.
+struct Tmpfs {
+    dir: scratch::Scratch,
+}
+
+impl Tmpfs {
+    fn mount(name: &str, size: &str) -> Tmpfs {
+        let dir = temp_dir(name);
+        let out = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(&*dir)
+            .output()
+            .expect("mount");
+        assert!(
+            out.status.success(),
+            "cannot mount a {size} tmpfs on {} (the disk tests need root): {}",
+            dir.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Tmpfs { dir }
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg("-l").arg(&*self.dir).status();
+    }
+}
+
+/// A client that posts `BULK` (1 kB of random text, 400 Hz: about 300 kB/s in the file
+/// after compression) and `COUNT` (0, 1, 2, ... at 100 Hz) until told to stop; the last COUNT
+/// posted is in the returned handle's value.
+fn bulk_poster(
+    c: moos_lite::client::Client,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> tokio::task::JoinHandle<u64> {
+    tokio::spawn(async move {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let alphabet = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let start = Instant::now();
+        let mut i = 0u64;
+        let mut count = 0u64;
+        while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            let s: String = (0..1024)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    alphabet[(x % 64) as usize] as char
+                })
+                .collect();
+            let _ = c.notify("BULK", s).await;
+            if i.is_multiple_of(4) {
+                let _ = c.notify("COUNT", count as f64).await;
+                count += 1;
+            }
+            i += 1;
+            tokio::time::sleep_until(tokio::time::Instant::from_std(
+                start + Duration::from_secs_f64(i as f64 / 400.0),
+            ))
+            .await;
+        }
+        count.saturating_sub(1)
+    })
+}
+
+/// The latest APPCAST of pLogMCAP and the latest value of each of `keys`, read for `d`.
+async fn read_for(
+    mail: &mut moos_lite::client::MailReceiver,
+    d: Duration,
+    keys: &[&str],
+    seen: &mut std::collections::HashMap<String, String>,
+) {
+    let end = tokio::time::Instant::now() + d;
+    while let Ok(Some(ev)) = tokio::time::timeout_at(end, mail.recv()).await {
+        let Event::Mail(m) = ev else { continue };
+        let k = m.key_str().into_owned();
+        if k == "APPCAST" && m.sval_str().contains("proc=pLogMCAP") {
+            seen.insert(k, m.sval_str().into_owned());
+        } else if keys.contains(&k.as_str()) {
+            let v = match m.value() {
+                Some(moos_lite::wire::Value::Double(d)) => d.to_string(),
+                _ => m.sval_str().into_owned(),
+            };
+            seen.insert(k, v);
+        }
+    }
+}
+
+/// The logs of a folder with their sizes, oldest name first.
+fn logs_in(dir: &Path) -> Vec<(PathBuf, u64)> {
+    mcap_files(dir)
+        .into_iter()
+        .map(|p| {
+            let n = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+            (p, n)
+        })
+        .collect()
+}
+
+/// pLogMCAP on a logs-only mission on `dir`, with `extra` lines in its block; the DB and the
+/// logger, and a client registered for what the tests read. The mission and the processes'
+/// output are in `out`, off the file system under test.
+async fn disk_bench(
+    dir: &Path,
+    out: &Path,
+    name: &str,
+    extra: &str,
+) -> (
+    Proc,
+    Proc,
+    moos_lite::client::Client,
+    moos_lite::client::MailReceiver,
+) {
+    let port = free_port();
+    let mission = out.join(format!("{name}.moos"));
+    std::fs::write(
+        &mission,
+        format!(
+            "ServerPort = {port}\nCommunity = disk\n\nProcessConfig = pLogMCAP\n{{\n  AppTick = 20\n  log_dir = {}\n  flush_period = 0.2\n  derived_channels = false\n{extra}}}\n",
+            dir.display()
+        ),
+    )
+    .unwrap();
+    let m = mission.to_str().unwrap();
+    let db = Proc::start("moosdb-lite", &[m], out);
+    wait_for_port(port, Duration::from_secs(10));
+    let logger = Proc::start("pLogMCAP", &[m], out);
+    let (c, mail) = Client::connect(ClientConfig::new("uDiskTest").server("127.0.0.1", port))
+        .await
+        .unwrap();
+    for k in ["MCAP_FILE", "PLOGMCAP_UNWRITTEN", "APPCAST", "ECHO"] {
+        c.register(k, 0.0).await.unwrap();
+    }
+    c.notify(
+        "APPCAST_REQ",
+        "node=all,app=pLogMCAP,duration=60,key=uDiskTest,thresh=any",
+    )
+    .await
+    .unwrap();
+    (db, logger, c, mail)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_logger_rotates_keeps_its_space_and_stops_at_the_free_space_floor_without_stopping_the_bus()
+ {
+    let fs = Tmpfs::mount("mcap-budget", "12m");
+    let logs = fs.dir.join("logs");
+    std::fs::create_dir_all(&logs).unwrap();
+    // a file of another program in the folder: never deleted
+    std::fs::write(logs.join("notes.txt"), b"not a log").unwrap();
+    let out = temp_dir("mcap-budget-out");
+    let (_db, mut logger, c, mut mail) = disk_bench(
+        &logs,
+        &out,
+        "budget",
+        "  rotate_size = 0.4\n  max_log_space = 0.0015\n  min_free_space = 4\n",
+    )
+    .await;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let poster = bulk_poster(c.clone(), stop.clone());
+    let mut seen = std::collections::HashMap::new();
+    // 1. Rotation and the cap: some 2 MB written in 7 s, 1.5 MB kept.
+    read_for(&mut mail, Duration::from_secs(7), &["MCAP_FILE"], &mut seen).await;
+    let files = logs_in(&logs);
+    let total: u64 = files.iter().map(|(_, n)| n).sum();
+    let current = PathBuf::from(&seen["MCAP_FILE"]);
+    assert!(current.exists(), "the current file {current:?} is there");
+    assert!(
+        files.len() >= 2,
+        "rotated at 0.4 MB: {files:?}\n{}",
+        logger.output()
+    );
+    assert!(
+        !files[0].0.ends_with("disk_") && total <= 1_500_000 + 450_000,
+        "{total} bytes kept against a cap of 1.5 MB (and one file's growth between checks): {files:?}"
+    );
+    assert!(
+        logs.join("notes.txt").exists(),
+        "another program's file was deleted"
+    );
+    let out = logger.output();
+    assert!(
+        out.contains("(the logs' budget)"),
+        "nothing deleted:\n{out}"
+    );
+    assert!(out.contains("rotated: logging to"), "{out}");
+    // every file but the current one is closed (complete) and rotated whole
+    for (p, _) in files.iter().filter(|(p, _)| *p != current) {
+        let f = LogFile::open(p).unwrap();
+        assert!(f.complete, "{p:?} closed at its rotation");
+    }
+    // 2. The floor: another program takes the room; the logger deletes its closed logs, then
+    //    stops writing and counts what it cannot write; the bus goes on.
+    let free_before = nix::sys::statvfs::statvfs(&*fs.dir).unwrap();
+    let free_before = free_before.blocks_available() as u64 * free_before.fragment_size() as u64;
+    let filler = fs.dir.join("filler.bin");
+    // 1.5 MB left: under the 4 MB floor even once every closed log (at most 1.5 MB) is gone
+    std::fs::write(&filler, vec![7u8; (free_before - 1_500_000) as usize]).unwrap();
+    read_for(
+        &mut mail,
+        Duration::from_secs(4),
+        &["MCAP_FILE", "PLOGMCAP_UNWRITTEN"],
+        &mut seen,
+    )
+    .await;
+    let unwritten: f64 = seen
+        .get("PLOGMCAP_UNWRITTEN")
+        .unwrap_or_else(|| {
+            panic!(
+                "no PLOGMCAP_UNWRITTEN under the floor:\n{}",
+                logger.output()
+            )
+        })
+        .parse()
+        .unwrap();
+    assert!(unwritten > 0.0);
+    let cast = seen.get("APPCAST").expect("pLogMCAP's AppCast");
+    assert!(
+        cast.contains("NOT WRITING") && cast.contains("under min_free_space"),
+        "{cast}"
+    );
+    assert!(
+        cast.contains("messages not written"),
+        "the run warning: {cast}"
+    );
+    assert_eq!(
+        logs_in(&logs).len(),
+        1,
+        "only the current (closed) file left: {:?}",
+        logs_in(&logs)
+    );
+    // the bus is untouched: a round trip through the DB
+    c.notify("ECHO", "still here").await.unwrap();
+    read_for(&mut mail, Duration::from_millis(500), &["ECHO"], &mut seen).await;
+    assert_eq!(seen.get("ECHO").map(String::as_str), Some("still here"));
+    assert!(
+        logger.child.try_wait().unwrap().is_none(),
+        "the logger died"
+    );
+    // 3. Room again: it opens a new file and writes on.
+    std::fs::remove_file(&filler).unwrap();
+    let before = seen["MCAP_FILE"].clone();
+    read_for(&mut mail, Duration::from_secs(3), &["MCAP_FILE"], &mut seen).await;
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let last_count = poster.await.unwrap();
+    assert_ne!(
+        seen["MCAP_FILE"], before,
+        "no new file after the room came back"
+    );
+    logger.terminate();
+    logger.wait_for(Duration::from_secs(10));
+    // the files kept since: each closed whole, and together the last second's COUNTs in order
+    let mut counts: Vec<f64> = Vec::new();
+    for (p, _) in logs_in(&logs) {
+        let f = LogFile::open(&p).unwrap();
+        assert!(f.complete, "{p:?}");
+        counts.extend(
+            f.moos_messages()
+                .map(|(_, m)| m.unwrap())
+                .filter(|m| m.key_str() == "COUNT")
+                .map(|m| m.dval),
+        );
+    }
+    let tail: Vec<f64> = counts
+        .iter()
+        .copied()
+        .filter(|c| *c as u64 + 100 > last_count)
+        .collect();
+    assert!(
+        tail.len() >= 95 && tail.windows(2).all(|w| w[1] == w[0] + 1.0),
+        "the last 100 COUNTs (of {last_count}) logged once there was room, in order: {} of them",
+        tail.len()
+    );
+    eprintln!(
+        "figures: {} files rotated at 0.4 MB, {total} bytes kept (cap 1.5 MB); under the 4 MB floor {unwritten} messages counted unwritten; the last {} COUNTs logged once there was room",
+        files.len(),
+        tail.len()
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_disk_keeps_the_logger_running_counts_what_it_lost_and_it_resumes_when_there_is_room()
+ {
+    let fs = Tmpfs::mount("mcap-full", "6m");
+    let logs = fs.dir.join("logs");
+    std::fs::create_dir_all(&logs).unwrap();
+    let out = temp_dir("mcap-full-out");
+    let (_db, mut logger, c, mut mail) = disk_bench(&logs, &out, "full", "").await;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let poster = bulk_poster(c.clone(), stop.clone());
+    let mut seen = std::collections::HashMap::new();
+    read_for(&mut mail, Duration::from_secs(2), &["MCAP_FILE"], &mut seen).await;
+    let first = seen.get("MCAP_FILE").cloned().expect("MCAP_FILE");
+    // another program fills the disk to the last byte
+    let filler = fs.dir.join("filler.bin");
+    {
+        use std::io::Write;
+        let mut f = std::fs::File::create(&filler).unwrap();
+        let block = vec![7u8; 64 * 1024];
+        while f.write_all(&block).is_ok() {}
+        while f.write_all(&[7u8]).is_ok() {}
+    }
+    read_for(
+        &mut mail,
+        Duration::from_secs(4),
+        &["PLOGMCAP_UNWRITTEN"],
+        &mut seen,
+    )
+    .await;
+    let unwritten: f64 = seen
+        .get("PLOGMCAP_UNWRITTEN")
+        .unwrap_or_else(|| panic!("no PLOGMCAP_UNWRITTEN on a full disk:\n{}", logger.output()))
+        .parse()
+        .unwrap();
+    assert!(unwritten > 100.0, "{unwritten}");
+    let cast = seen.get("APPCAST").expect("pLogMCAP's AppCast");
+    assert!(cast.contains("NOT WRITING: cannot write"), "{cast}");
+    assert!(
+        logger.child.try_wait().unwrap().is_none(),
+        "the logger died"
+    );
+    c.notify("ECHO", "still here").await.unwrap();
+    read_for(&mut mail, Duration::from_millis(500), &["ECHO"], &mut seen).await;
+    assert_eq!(seen.get("ECHO").map(String::as_str), Some("still here"));
+    // room again
+    std::fs::remove_file(&filler).unwrap();
+    read_for(&mut mail, Duration::from_secs(3), &["MCAP_FILE"], &mut seen).await;
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    poster.await.unwrap();
+    let second = seen["MCAP_FILE"].clone();
+    assert_ne!(
+        second,
+        first,
+        "a new file once there was room:\n{}",
+        logger.output()
+    );
+    logger.terminate();
+    logger.wait_for(Duration::from_secs(10));
+    // the first file, cut by the full disk, reads as far as it got; the second is whole
+    let cut = LogFile::open(Path::new(&first)).unwrap();
+    let whole = LogFile::open(Path::new(&second)).unwrap();
+    assert!(whole.complete);
+    let n_cut = cut.moos_messages().count();
+    let n_whole = whole.moos_messages().count();
+    assert!(
+        n_cut > 100 && n_whole > 100,
+        "{n_cut} and {n_whole} messages"
+    );
+    eprintln!(
+        "figures: full disk: {unwritten} messages counted unwritten, {n_cut} in the cut file, {n_whole} in the one opened after"
+    );
+}

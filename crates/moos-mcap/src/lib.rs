@@ -12,6 +12,7 @@
 
 pub mod alog;
 pub mod derive;
+pub mod disk;
 pub mod foxglove;
 pub mod logger;
 pub mod reader;

@@ -2,7 +2,7 @@
 //! what the include and omit patterns let through, and hands each message to the writer thread
 //! ([`crate::sink`]) without ever waiting for it.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
@@ -13,8 +13,9 @@ use moos_lite::ivp::AppCast;
 use moos_lite::mission::{Block, Mission, MissionError};
 use moos_lite::wire::Message;
 
+use crate::disk::{DiskBudget, fresh_path};
 use crate::foxglove::{LEVEL_INFO, LEVEL_WARNING};
-use crate::sink::{Sink, SinkOptions};
+use crate::sink::{NextPath, Sink, SinkOptions};
 use crate::writer::{LayoutOptions, RunInfo};
 
 /// How long the logger's connection waits after draining its read buffer before reading again.
@@ -29,6 +30,9 @@ pub const KEYS: &[&str] = &[
     "flush_period",
     "derived_channels",
     "appcast_request",
+    "rotate_size",
+    "max_log_space",
+    "min_free_space",
 ];
 
 pub const EXAMPLE: &str = r#"ProcessConfig = pLogMCAP
@@ -42,6 +46,11 @@ pub const EXAMPLE: &str = r#"ProcessConfig = pLogMCAP
   flush_period = 0.5              // wall seconds between flushes (at most 1)
   derived_channels = true         // /nav/pose, /nav/path, /nav/fix, /scene, /log for Foxglove
   appcast_request  = true         // ask every app for AppCasts, so run warnings reach /log
+  rotate_size      = 0            // MB: a new file once the current one is this big (0: never)
+  max_log_space    = 0            // GB: the logs of log_dir kept at most, the oldest closed ones
+                                  //     deleted first, never the current one (0: no limit)
+  min_free_space   = 0            // MB: free space kept on log_dir's file system, the same way;
+                                  //     with nothing left to delete the log stops (0: no floor)
 }"#;
 
 pub const INTERFACE: &str = r#"pLogMCAP — interface
@@ -53,6 +62,7 @@ Publishes:
   LOGGER_DIRECTORY  string  the folder of the log file (as pLogger)
   MCAP_FILE         string  the log file's path
   PLOGMCAP_DROPS    double  messages dropped because the writer thread fell behind (posted when it changes)
+  PLOGMCAP_UNWRITTEN double messages that could not be written (a full disk, or under min_free_space; posted when it changes)
   APPCAST_REQ       string  node=all,app=all,duration=3,key=pLogMCAP,thresh=run_warning (every 2 s, appcast_request = true)
 "#;
 
@@ -72,6 +82,23 @@ pub struct LoggerConfig {
     pub flush_period: f64,
     pub derived: bool,
     pub appcast_request: bool,
+    /// Bytes of a file before the next one (0: never).
+    pub rotate_bytes: u64,
+    /// Bytes of logs kept at most (0: no limit), and free bytes kept at least (0: no floor).
+    pub max_log_space: u64,
+    pub min_free_space: u64,
+}
+
+/// A size key in `unit` (bytes per unit): a number 0 or above, 0 meaning off.
+#[allow(clippy::result_large_err)]
+fn size_key(block: &Block, key: &str, unit: f64, hint: &str) -> Result<u64, MissionError> {
+    match block.get(key) {
+        None => Ok(0),
+        Some(e) => match e.as_f64()? {
+            v if v.is_finite() && v >= 0.0 && v * unit < 1e18 => Ok((v * unit) as u64),
+            _ => Err(e.bad_value("a size, 0 or more (0: off)", hint)),
+        },
+    }
 }
 
 /// The comma-separated globs of every `key` entry of a block.
@@ -146,6 +173,9 @@ impl LoggerConfig {
             flush_period,
             derived: block.get_bool("derived_channels")?.unwrap_or(true),
             appcast_request: block.get_bool("appcast_request")?.unwrap_or(true),
+            rotate_bytes: size_key(block, "rotate_size", 1e6, "in MB, e.g. 100")?,
+            max_log_space: size_key(block, "max_log_space", 1e9, "in GB, e.g. 20")?,
+            min_free_space: size_key(block, "min_free_space", 1e6, "in MB, e.g. 500")?,
         })
     }
 
@@ -171,28 +201,15 @@ impl LoggerConfig {
     }
 }
 
-/// A path that does not exist yet: `name`, else `name` with `_2`, `_3`... before the extension.
-fn fresh_path(dir: &Path, name: &str) -> PathBuf {
-    let p = dir.join(name);
-    if !p.exists() {
-        return p;
-    }
-    let (stem, ext) = match name.rsplit_once('.') {
-        Some((s, e)) => (s.to_string(), format!(".{e}")),
-        None => (name.to_string(), String::new()),
-    };
-    (2..)
-        .map(|i| dir.join(format!("{stem}_{i}{ext}")))
-        .find(|p| !p.exists())
-        .expect("some suffix is free")
-}
-
 pub struct LogMcap {
     cfg: LoggerConfig,
     sink: Option<Sink>,
     last_ns: u64,
     omitted: u64,
     reported_drops: u64,
+    reported_unwritten: u64,
+    /// The file MCAP_FILE last named.
+    posted_file: PathBuf,
     appcast_poll: AppCastPoll,
     /// Run warnings already sent to `/log`.
     warnings: RunWarnings,
@@ -273,6 +290,28 @@ impl RunWarnings {
             }
         }
         out
+    }
+}
+
+impl LogMcap {
+    /// LOGGER_DIRECTORY and MCAP_FILE, at the connection and whenever the file changes.
+    fn post_file(&mut self, ctx: &mut AppContext) {
+        let Some(s) = &self.sink else { return };
+        let path = s.path();
+        if path == self.posted_file {
+            return;
+        }
+        let p = std::path::absolute(&path).unwrap_or_else(|_| path.clone());
+        let dir = p
+            .parent()
+            .map(|d| d.display().to_string())
+            .unwrap_or_default();
+        ctx.notify("LOGGER_DIRECTORY", dir);
+        ctx.notify("MCAP_FILE", p.display().to_string());
+        if !self.posted_file.as_os_str().is_empty() {
+            ctx.event(format!("logging to {}", p.display()));
+        }
+        self.posted_file = path;
     }
 }
 
@@ -364,6 +403,28 @@ impl MoosApp for LogMcap {
                 },
                 ..Default::default()
             },
+            ..Default::default()
+        };
+        let (dir, pattern, community) = (
+            cfg.dir.clone(),
+            cfg.clone(),
+            mission.community().to_string(),
+        );
+        let opts = SinkOptions {
+            rotate_bytes: cfg.rotate_bytes,
+            budget: (cfg.max_log_space > 0 || cfg.min_free_space > 0).then(|| DiskBudget {
+                dir: cfg.dir.clone(),
+                glob: DiskBudget::glob_of(&cfg.pattern, mission.community()),
+                max_total: cfg.max_log_space,
+                min_free: cfg.min_free_space,
+            }),
+            next_path: Some(NextPath(std::sync::Arc::new(move || {
+                fresh_path(
+                    &dir,
+                    &pattern.file_name(&community, (crate::unix_ns() / 1_000_000_000) as i64),
+                )
+            }))),
+            ..opts
         };
         let sink = Sink::create(path.clone(), &run, opts)
             .map_err(|e| io_err(format!("cannot create {}: {e}", path.display())))?;
@@ -380,6 +441,8 @@ impl MoosApp for LogMcap {
             last_ns: start_ns,
             omitted: 0,
             reported_drops: 0,
+            reported_unwritten: 0,
+            posted_file: PathBuf::new(),
             appcast_poll: AppCastPoll::default(),
             warnings: Default::default(),
         })
@@ -387,15 +450,8 @@ impl MoosApp for LogMcap {
 
     fn on_connect(&mut self, ctx: &mut AppContext) {
         ctx.register_wildcard("*", "*", 0.0);
-        if let Some(s) = &self.sink {
-            let p = std::path::absolute(s.path()).unwrap_or_else(|_| s.path().to_path_buf());
-            let dir = p
-                .parent()
-                .map(|d| d.display().to_string())
-                .unwrap_or_default();
-            ctx.notify("LOGGER_DIRECTORY", dir);
-            ctx.notify("MCAP_FILE", p.display().to_string());
-        }
+        self.posted_file = PathBuf::new();
+        self.post_file(ctx);
     }
 
     fn client_config(&self, mut cfg: ClientConfig) -> ClientConfig {
@@ -448,9 +504,16 @@ impl MoosApp for LogMcap {
             ctx.run_warning("messages dropped before they reached the file (the writer fell behind or the bus outran the logger)");
             ctx.notify("PLOGMCAP_DROPS", dropped as f64);
         }
-        if s.counters().failed.load(Ordering::Relaxed) != 0 {
-            ctx.run_warning("the log file cannot be written");
+        let unwritten = s.counters().unwritten.load(Ordering::Relaxed);
+        if unwritten > self.reported_unwritten {
+            self.reported_unwritten = unwritten;
+            ctx.run_warning(format!(
+                "messages not written: {} ({unwritten} so far)",
+                s.counters().reason()
+            ));
+            ctx.notify("PLOGMCAP_UNWRITTEN", unwritten as f64);
         }
+        self.post_file(ctx);
         if self.cfg.appcast_request {
             self.appcast_poll.poll(ctx);
         }
@@ -461,8 +524,23 @@ impl MoosApp for LogMcap {
             return vec!["closed".into()];
         };
         let c = s.counters();
+        let free = match c.free.load(Ordering::Relaxed) {
+            u64::MAX => "not read".to_string(),
+            f => format!("{:.1} MB", f as f64 / 1e6),
+        };
+        let state = match c.reason() {
+            r if r.is_empty() => "writing".to_string(),
+            r => format!("NOT WRITING: {r}"),
+        };
         vec![
             format!("file: {}", s.path().display()),
+            format!("state: {state}"),
+            format!(
+                "disk: {} files opened, {} old logs deleted, {free} free; {} messages not written",
+                c.files.load(Ordering::Relaxed),
+                c.deleted.load(Ordering::Relaxed),
+                c.unwritten.load(Ordering::Relaxed)
+            ),
             format!(
                 "messages: {} queued, {} written, {} dropped, {} omitted",
                 c.queued.load(Ordering::Relaxed),
@@ -480,11 +558,13 @@ impl MoosApp for LogMcap {
 
     fn on_shutdown(&mut self, _ctx: &mut AppContext) {
         if let Some(s) = self.sink.take() {
-            let path = s.path().to_path_buf();
+            let path = s.path();
             let dropped = s.counters().dropped.load(Ordering::Relaxed);
+            let files = s.counters().files.load(Ordering::Relaxed);
+            let unwritten = s.counters().unwritten.load(Ordering::Relaxed);
             match s.finish() {
                 Ok(st) => tracing::info!(
-                    "{}: {} messages in {} channels, {} derived, {dropped} dropped",
+                    "{}: {} messages in {} channels, {} derived, {dropped} dropped, {unwritten} not written, {files} files",
                     path.display(),
                     st.messages,
                     st.channels,
