@@ -33,7 +33,7 @@ use tokio::process::{Child, Command};
 ANTLER block, each as `App mission.moos [Alias]`, with its output prefixed by its run name. \
 `Run = MOOSDB` starts moosdb-lite (unless --external-db). Executables are looked up in --bin-dir, \
 then beside moos-launch itself, then on PATH. Ctrl-C stops every child.\n\n\
-Exit codes: 0 mission passed (--until held) or ended by Ctrl-C without a condition; \
+Exit codes: 0 mission passed (--until held), ended by Ctrl-C without a condition, or --check passed; \
 1 the condition did not hold before --timeout, or a child could not start; 2 bad mission file or \
 arguments, or an app refused its configuration.\n\n\
 Before anything starts, every app whose --help offers --check is asked to check its block \
@@ -83,6 +83,11 @@ struct Args {
     /// Wall seconds each process has to exit after SIGTERM before it is killed.
     #[arg(long, value_name = "SECONDS", default_value_t = 5.0)]
     stop_grace: f64,
+    /// Check the mission and start nothing: every file read, every executable found, every
+    /// app that offers --check asked to check its block. Exit 0 when all pass, 2 when one
+    /// refuses (its file, line and hint printed).
+    #[arg(long)]
+    check: bool,
 }
 
 /// An app that exits with code 2 this soon after its start refused its configuration: the
@@ -229,7 +234,7 @@ impl std::error::Error for Refused {}
 /// `--check` (the apps of this workspace do). A foreign MOOS app is never asked: a CMOOSApp
 /// given an unknown flag just runs. A refusal (exit code 2) stops the launch before anything
 /// starts; the app's own lines (file, line, hint) are printed under its run name.
-async fn preflight(name: &str, exe: &Path, args: &[String]) -> Result<()> {
+async fn preflight(name: &str, exe: &Path, args: &[String]) -> Result<bool> {
     let run = |extra: &[&str]| {
         let mut c = Command::new(exe);
         c.args(extra)
@@ -241,10 +246,10 @@ async fn preflight(name: &str, exe: &Path, args: &[String]) -> Result<()> {
     };
     let help = tokio::time::timeout(Duration::from_secs(5), run(&["--help"]).output()).await;
     let Ok(Ok(help)) = help else {
-        return Ok(());
+        return Ok(false);
     };
     if !String::from_utf8_lossy(&help.stdout).contains("--check") {
-        return Ok(());
+        return Ok(false);
     }
     let mut cmd = run(&["--check"]);
     cmd.args(args);
@@ -257,10 +262,13 @@ async fn preflight(name: &str, exe: &Path, args: &[String]) -> Result<()> {
                 }
                 return Err(Refused(name.to_string()).into());
             }
+            Ok(true)
         }
-        _ => eprintln!("moos-launch: {name} --check did not answer within 10 s: not checked"),
+        _ => {
+            eprintln!("moos-launch: {name} --check did not answer within 10 s: not checked");
+            Ok(false)
+        }
     }
-    Ok(())
 }
 
 /// Stops the children in two rounds: every app (last started first), then the MOOSDB, so no app
@@ -324,6 +332,8 @@ enum Outcome {
     Interrupted,
     /// An app refused its configuration (exit code 2) right after its start.
     ConfigRefused,
+    /// `--check`: everything checked, nothing started.
+    Checked,
 }
 
 /// How a child ended, in words.
@@ -446,9 +456,30 @@ async fn run(args: Args) -> Result<Outcome> {
 
     // Every app that can check its block does so before anything starts.
     for c in &comms {
+        let mut unchecked = Vec::new();
         for (spec, exe, a) in c.plan.iter().filter(|(spec, _, _)| !spec.is_moosdb()) {
-            preflight(&c.prefix(spec.run_name()), exe, a).await?;
+            let name = c.prefix(spec.run_name());
+            if !preflight(&name, exe, a).await? {
+                unchecked.push(name);
+            }
         }
+        if args.check {
+            eprintln!(
+                "moos-launch: {}: {} processes, every executable found, {} blocks checked{}",
+                c.file.display(),
+                c.plan.len(),
+                c.plan.iter().filter(|(s, _, _)| !s.is_moosdb()).count() - unchecked.len(),
+                if unchecked.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({} offer no --check)", unchecked.join(", "))
+                }
+            );
+        }
+    }
+    if args.check {
+        eprintln!("moos-launch: check passed: nothing started");
+        return Ok(Outcome::Checked);
     }
 
     let mut children: Vec<Running> = Vec::new();
@@ -778,7 +809,7 @@ async fn main() -> ExitCode {
     let args = Args::parse();
     let has_until = args.until.is_some();
     match run(args).await {
-        Ok(Outcome::Passed) => ExitCode::SUCCESS,
+        Ok(Outcome::Passed | Outcome::Checked) => ExitCode::SUCCESS,
         Ok(Outcome::Interrupted) => {
             if has_until {
                 ExitCode::from(1)
