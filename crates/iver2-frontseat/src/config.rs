@@ -54,7 +54,7 @@ ProcessConfig = iver2-frontseat
   //   tcp:PORT        listen on 127.0.0.1:PORT, one backseat at a time (tcp:ADDR:PORT for another
   //                   address)
   link = pty:/tmp/iver2/ttyIver2
-  baud = 19200                 // serial only, 8N1
+  baud = 19200                 // 8N1; on a pty, a backseat whose end is at another speed reads noise
 
   start_pos = x=0, y=0, heading=90, speed=0, depth=0   // m, m, compass deg, m/s, m (local, about the origin)
 
@@ -162,6 +162,9 @@ pub enum OnTimeout {
 #[derive(Debug, Clone)]
 pub struct FrontSeatConfig {
     pub link: LinkSpec,
+    /// The line's speed (`baud`): a serial device's, and on a pty the speed the backseat's end
+    /// must be set to for the two to understand each other.
+    pub baud: u32,
     pub start: StartPos,
     pub sample_time: f64,
     pub dynamics: DynamicsParams,
@@ -452,6 +455,7 @@ impl FrontSeatConfig {
         }
         Ok(FrontSeatConfig {
             link,
+            baud,
             start,
             sample_time,
             dynamics,

@@ -82,7 +82,7 @@ pub async fn serve(setup: Setup) -> Result<Counters, FrontSeatError> {
     };
     let mut sigint = signal(SignalKind::interrupt()).map_err(FrontSeatError::Runtime)?;
     let mut sigterm = signal(SignalKind::terminate()).map_err(FrontSeatError::Runtime)?;
-    let mut link = Link::open(&cfg.link).await.map_err(link_error)?;
+    let mut link = Link::open(&cfg.link, cfg.baud).await.map_err(link_error)?;
     for w in &setup.warnings {
         say(&format!("config warning: {w}"));
     }

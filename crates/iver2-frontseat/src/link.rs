@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use nix::fcntl::{FcntlArg, OFlag, fcntl};
-use nix::sys::termios::{SetArg, cfmakeraw, tcgetattr, tcsetattr};
+use nix::sys::termios::{BaudRate, SetArg, cfmakeraw, cfsetspeed, tcgetattr, tcsetattr};
 use tokio::io::unix::AsyncFd;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
@@ -44,12 +44,16 @@ fn io_err(e: nix::errno::Errno) -> io::Error {
 }
 
 impl Pty {
-    /// A new pair with the slave raw (no echo, no CR/LF translation: `cfmakeraw`), the master
+    /// A new pair with the slave raw (no echo, no CR/LF translation: `cfmakeraw`) at `baud`
+    /// (so a backseat that opens it without setting a speed is at the front seat's), the master
     /// non-blocking.
-    fn open() -> io::Result<Pty> {
+    fn open(baud: u32) -> io::Result<Pty> {
         let pair = nix::pty::openpty(None, None).map_err(io_err)?;
         let mut t = tcgetattr(&pair.slave).map_err(io_err)?;
         cfmakeraw(&mut t);
+        if let Some(b) = baud_rate(baud) {
+            cfsetspeed(&mut t, b).map_err(io_err)?;
+        }
         tcsetattr(&pair.slave, SetArg::TCSANOW, &t).map_err(io_err)?;
         let flags = fcntl(&pair.master, FcntlArg::F_GETFL).map_err(io_err)?;
         let flags = OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK;
@@ -64,6 +68,22 @@ impl Pty {
             _slave: pair.slave,
             slave_path,
         })
+    }
+
+    /// The speed the backseat's end is set to (a pty carries bytes at any speed, but both
+    /// ends see the one termios, so the front seat can tell what a real line would do).
+    fn slave_speed(&self) -> Option<u32> {
+        use std::os::fd::AsRawFd;
+        // The speed as a number: a serial library sets any rate with termios2's BOTHER
+        // (tokio-serial does, for 19200 too), which the old termios calls cannot read.
+        nix::ioctl_read_bad!(tcgets2, nix::libc::TCGETS2, nix::libc::termios2);
+        let mut t = std::mem::MaybeUninit::<nix::libc::termios2>::zeroed();
+        // SAFETY: TCGETS2 writes one termios2 through the pointer, which points to a zeroed
+        // termios2 we own; the descriptor is the slave, open for as long as `self` is.
+        unsafe { tcgets2(self._slave.as_raw_fd(), t.as_mut_ptr()) }.ok()?;
+        // SAFETY: zeroed is a valid termios2 (plain integers), and the ioctl succeeded.
+        let t = unsafe { t.assume_init() };
+        Some(t.c_ospeed)
     }
 
     async fn read(&self, buf: &mut [u8]) -> io::Result<usize> {
@@ -87,6 +107,35 @@ impl Pty {
         }
         Ok(())
     }
+}
+
+/// The termios speeds of the usual serial rates.
+const RATES: &[(u32, BaudRate)] = &[
+    (1200, BaudRate::B1200),
+    (2400, BaudRate::B2400),
+    (4800, BaudRate::B4800),
+    (9600, BaudRate::B9600),
+    (19200, BaudRate::B19200),
+    (38400, BaudRate::B38400),
+    (57600, BaudRate::B57600),
+    (115200, BaudRate::B115200),
+    (230400, BaudRate::B230400),
+];
+
+fn baud_rate(baud: u32) -> Option<BaudRate> {
+    RATES.iter().find(|(n, _)| *n == baud).map(|(_, b)| *b)
+}
+
+/// What a UART at the wrong speed makes of a line: framing errors, bytes with the high bit
+/// set, the line ends where they were (so the far end reads noise, line by line).
+pub fn at_wrong_speed(bytes: &[u8]) -> Vec<u8> {
+    bytes
+        .iter()
+        .map(|&b| match b {
+            b'\r' | b'\n' => b,
+            _ => b.rotate_left(3) | 0x80,
+        })
+        .collect()
 }
 
 /// Points `link` at `target`: the parent folder made, an old symlink replaced atomically (a
@@ -145,6 +194,10 @@ enum Inner {
 #[derive(Debug)]
 pub struct Link {
     inner: Inner,
+    /// The front seat's speed, against which a pty's backseat end is compared.
+    baud: u32,
+    /// The backseat's speed when it last differed (a pty), for the note.
+    mismatch: Option<u32>,
 }
 
 fn open_serial(device: &Path, baud: u32) -> io::Result<SerialStream> {
@@ -159,10 +212,12 @@ fn open_serial(device: &Path, baud: u32) -> io::Result<SerialStream> {
 
 impl Link {
     /// Opens the link `spec` names (a pty pair and its symlink, the device, the listener).
-    pub async fn open(spec: &LinkSpec) -> io::Result<Link> {
+    /// `baud` is the front seat's speed: on a pty, a backseat that sets its end to another
+    /// speed reads noise and is not understood, as on a real line.
+    pub async fn open(spec: &LinkSpec, baud: u32) -> io::Result<Link> {
         let inner = match spec {
             LinkSpec::Pty(symlink) => {
-                let pty = Pty::open()?;
+                let pty = Pty::open(baud)?;
                 make_symlink(&pty.slave_path, symlink)?;
                 Inner::Pty {
                     symlink: symlink.clone(),
@@ -180,7 +235,19 @@ impl Link {
                 down: false,
             },
         };
-        Ok(Link { inner })
+        Ok(Link {
+            inner,
+            baud,
+            mismatch: None,
+        })
+    }
+
+    /// The backseat end's speed when it is not the front seat's (a pty; None otherwise).
+    fn wrong_speed(&self) -> Option<u32> {
+        match &self.inner {
+            Inner::Pty { pty: Some(p), .. } => p.slave_speed().filter(|b| *b != self.baud),
+            _ => None,
+        }
     }
 
     /// What the link is and where, e.g. `pty /dev/pts/5 at /tmp/iver2/ttyIver2`.
@@ -223,7 +290,22 @@ impl Link {
     /// (tcp: refusing clients).
     pub async fn next(&mut self, buf: &mut [u8]) -> io::Result<LinkEvent> {
         match &mut self.inner {
-            Inner::Pty { pty: Some(p), .. } => p.read(buf).await.map(LinkEvent::Data),
+            Inner::Pty { pty: Some(p), .. } => {
+                let n = p.read(buf).await?;
+                let wrong = self.wrong_speed();
+                if wrong != self.mismatch {
+                    self.mismatch = wrong;
+                    return Ok(LinkEvent::Note(match wrong {
+                        Some(b) => format!(
+                            "the backseat's end is at {b} baud, the front seat's at {}: each reads the other as noise",
+                            self.baud
+                        ),
+                        None => format!("the backseat's end is at {} baud again", self.baud),
+                    }));
+                }
+                // what a UART at the wrong speed reads is noise: nothing the front seat takes
+                Ok(LinkEvent::Data(if wrong.is_some() { 0 } else { n }))
+            }
             Inner::Serial { port: Some(s), .. } => s.read(buf).await.map(LinkEvent::Data),
             Inner::Pty { pty: None, .. } | Inner::Serial { port: None, .. } => {
                 std::future::pending().await
@@ -271,6 +353,13 @@ impl Link {
     /// Sends one line. Without a backseat (tcp) it goes nowhere; a backseat that does not
     /// take it within [`WRITE_TIMEOUT`] loses it (an error of kind `TimedOut`).
     pub async fn send(&mut self, bytes: &[u8]) -> io::Result<()> {
+        let noise;
+        let bytes = if self.wrong_speed().is_some() {
+            noise = at_wrong_speed(bytes);
+            &noise[..]
+        } else {
+            bytes
+        };
         let write = async {
             match &mut self.inner {
                 Inner::Pty { pty: Some(p), .. } => p.write_all(bytes).await,
@@ -326,7 +415,7 @@ impl Link {
     pub fn restore(&mut self) -> io::Result<String> {
         match &mut self.inner {
             Inner::Pty { symlink, pty } => {
-                let p = Pty::open()?;
+                let p = Pty::open(self.baud)?;
                 make_symlink(&p.slave_path, symlink)?;
                 let what = format!(
                     "new pty {} at {}",
