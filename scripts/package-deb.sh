@@ -35,7 +35,7 @@ command -v dpkg-deb >/dev/null || { echo "package-deb.sh: dpkg-deb is missing (a
 command -v strip >/dev/null || { echo "package-deb.sh: strip is missing (apt install binutils)" >&2; exit 1; }
 # the programs of the vehicle and its dock bench (not the benchmarks, not the study tool)
 bins=(moos-launch moosdb-lite moos-scope pGuideDCF pSafetyEnvelope iIver2 pLogMCAP moos-mcap
-      pShareLite pFoxglove mission-report uSimAUV iver2-frontseat)
+      pShareLite pFoxglove mission-report iver2-preflight uSimAUV iver2-frontseat)
 if [ -z "$bin_dir" ]; then
     cd "$root"
     args=()
@@ -64,7 +64,7 @@ done
 sed -i 's|^define: LOG_DIR .*|define: LOG_DIR             = /var/log/iver2-dcf|' "$pkg/etc/iver2-dcf/vehicle.moos"
 grep -q '^define: LOG_DIR  *= /var/log/iver2-dcf$' "$pkg/etc/iver2-dcf/vehicle.moos" ||
     { echo "package-deb.sh: vehicle.moos has no LOG_DIR define to set" >&2; exit 1; }
-install -m 0644 "$root/config/systemd/iver2-dcf.service" "$pkg/lib/systemd/system/iver2-dcf.service"
+install -m 0644 "$root/packaging/iver2-dcf.service" "$pkg/lib/systemd/system/iver2-dcf.service"
 install -m 0644 "$root/README.md" "$pkg/usr/share/doc/iver2-dcf/README.md"
 cp -r "$root/docs" "$pkg/usr/share/doc/iver2-dcf/docs"
 (cd "$pkg" && find etc -type f | sed 's|^|/|' | sort) > "$pkg/DEBIAN/conffiles"

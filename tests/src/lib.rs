@@ -30,6 +30,7 @@ const PACKAGES: &[&str] = &[
     "moos-share",
     "moos-live",
     "p-safety-envelope",
+    "preflight",
 ];
 
 /// The folder holding the workspace's executables (debug profile, same target folder as the
@@ -70,6 +71,7 @@ pub fn bin_dir() -> &'static Path {
             "pShareLite",
             "pFoxglove",
             "pSafetyEnvelope",
+            "iver2-preflight",
         ] {
             assert!(
                 dir.join(exe).is_file(),
@@ -150,6 +152,28 @@ pub fn launch_mission(mission: &Path, dir: &Path, timeout: &str, extra: &[&str])
     ];
     args.extend_from_slice(extra);
     Proc::start("moos-launch", &args, dir)
+}
+
+/// A `define: NAME = value` line of a mission, set (it must be there).
+pub fn set_define(text: &str, name: &str, value: &str) -> String {
+    let mut hit = false;
+    let out: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let is = l
+                .strip_prefix("define:")
+                .and_then(|r| r.split_once('='))
+                .is_some_and(|(k, _)| k.trim() == name);
+            hit |= is;
+            if is {
+                format!("define: {name} = {value}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    assert!(hit, "no define {name}");
+    out.join("\n") + "\n"
 }
 
 /// Replaces the value of every `key = value` line with this key (comments dropped).

@@ -12,7 +12,8 @@ use tokio::sync::Mutex;
 
 use e2e_tests::recorder::{Rec, Recorder};
 use e2e_tests::{
-    Proc, free_port, launch_mission, replace_key, report, temp_dir, wait_for_port, workspace,
+    Proc, free_port, launch_mission, replace_key, report, set_define, temp_dir, wait_for_port,
+    workspace,
 };
 
 /// One bench at a time: each runs six processes at warp 10 on a 2-core machine.
@@ -228,28 +229,6 @@ async fn the_hil_mission_arrives_with_clearance_through_the_serial_line() {
         "figures: depth tracking through the front seat p50 {} m, p99 {} m; least altitude {} m",
         s["depth_error_p50"], s["depth_error_p99"], s["min_altitude"]
     );
-}
-
-/// A `define: NAME = value` line of a mission, set.
-fn set_define(text: &str, name: &str, value: &str) -> String {
-    let mut hit = false;
-    let out: Vec<String> = text
-        .lines()
-        .map(|l| {
-            let is = l
-                .strip_prefix("define:")
-                .and_then(|r| r.split_once('='))
-                .is_some_and(|(k, _)| k.trim() == name);
-            hit |= is;
-            if is {
-                format!("define: {name} = {value}")
-            } else {
-                l.to_string()
-            }
-        })
-        .collect();
-    assert!(hit, "no define {name}");
-    out.join("\n") + "\n"
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

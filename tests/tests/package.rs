@@ -21,6 +21,7 @@ const PROGRAMS: &[&str] = &[
     "pShareLite",
     "pFoxglove",
     "mission-report",
+    "iver2-preflight",
     "uSimAUV",
     "iver2-frontseat",
 ];
