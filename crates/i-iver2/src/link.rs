@@ -13,6 +13,21 @@ use tokio::sync::{Notify, mpsc};
 
 use crate::config::Port;
 
+/// Opens a serial device as UVC's backseat port is set: `baud`, 8N1, no flow control.
+pub fn open_serial(
+    path: &std::path::Path,
+    baud: u32,
+) -> std::io::Result<tokio_serial::SerialStream> {
+    use tokio_serial::SerialPortBuilderExt;
+    tokio_serial::new(path.to_string_lossy(), baud)
+        .data_bits(tokio_serial::DataBits::Eight)
+        .parity(tokio_serial::Parity::None)
+        .stop_bits(tokio_serial::StopBits::One)
+        .flow_control(tokio_serial::FlowControl::None)
+        .open_native_async()
+        .map_err(std::io::Error::other)
+}
+
 /// What the line tells the app.
 #[derive(Debug)]
 pub enum LinkEvent {
@@ -109,17 +124,10 @@ impl Task {
     async fn open(&self) -> std::io::Result<(Stream, String)> {
         match &self.port {
             Port::Serial(path) => {
-                use tokio_serial::SerialPortBuilderExt;
                 // a symlink (the simulated front seat's) is followed at every open, so a pty
                 // made anew after a drop is found
                 let real = std::fs::canonicalize(path)?;
-                let s = tokio_serial::new(real.to_string_lossy(), self.baud)
-                    .data_bits(tokio_serial::DataBits::Eight)
-                    .parity(tokio_serial::Parity::None)
-                    .stop_bits(tokio_serial::StopBits::One)
-                    .flow_control(tokio_serial::FlowControl::None)
-                    .open_native_async()
-                    .map_err(std::io::Error::other)?;
+                let s = open_serial(&real, self.baud)?;
                 let what = if real.as_path() == path.as_path() {
                     format!("{} at {} baud", path.display(), self.baud)
                 } else {

@@ -34,6 +34,15 @@ pub struct Enforced {
     pub short: bool,
 }
 
+/// What `{community}` stands for in a log's name: the community, `moos` when it has none.
+pub fn community_in_name(community: &str) -> &str {
+    if community.is_empty() {
+        "moos"
+    } else {
+        community
+    }
+}
+
 /// Bytes free to an unprivileged writer on the file system that holds `dir`.
 pub fn free_bytes(dir: &Path) -> std::io::Result<u64> {
     let s = nix::sys::statvfs::statvfs(dir).map_err(std::io::Error::from)?;
@@ -44,14 +53,7 @@ impl DiskBudget {
     /// The glob of a `file_pattern` for this community.
     pub fn glob_of(pattern: &str, community: &str) -> String {
         pattern
-            .replace(
-                "{community}",
-                if community.is_empty() {
-                    "moos"
-                } else {
-                    community
-                },
-            )
+            .replace("{community}", community_in_name(community))
             .replace("{date}", "*")
             .replace("{time}", "*")
     }

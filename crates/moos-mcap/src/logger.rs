@@ -188,14 +188,7 @@ impl LoggerConfig {
     pub fn file_name(&self, community: &str, unix_secs: i64) -> String {
         let ((y, mo, d), (h, mi, s)) = crate::utc_parts(unix_secs);
         self.pattern
-            .replace(
-                "{community}",
-                if community.is_empty() {
-                    "moos"
-                } else {
-                    community
-                },
-            )
+            .replace("{community}", crate::disk::community_in_name(community))
             .replace("{date}", &format!("{y:04}{mo:02}{d:02}"))
             .replace("{time}", &format!("{h:02}{mi:02}{s:02}"))
     }

@@ -8,7 +8,6 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use i_iver2::config::Port;
 use iver2::{LineReader, Osd, Osi, Parsed, Rmc, RmcStatus, Sentence};
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
-use tokio_serial::SerialPortBuilderExt;
 
 use crate::Check;
 
@@ -65,16 +64,7 @@ fn unix_now() -> f64 {
 /// Opens the port as iIver2 does (8N1 at `baud`; a TCP serial bridge as a TCP client).
 pub async fn open(port: &Port, baud: u32) -> std::io::Result<Box<dyn Line>> {
     match port {
-        Port::Serial(path) => {
-            let s = tokio_serial::new(path.to_string_lossy(), baud)
-                .data_bits(tokio_serial::DataBits::Eight)
-                .parity(tokio_serial::Parity::None)
-                .stop_bits(tokio_serial::StopBits::One)
-                .flow_control(tokio_serial::FlowControl::None)
-                .open_native_async()
-                .map_err(std::io::Error::other)?;
-            Ok(Box::new(s))
-        }
+        Port::Serial(path) => Ok(Box::new(i_iver2::link::open_serial(path, baud)?)),
         Port::Tcp(host, p) => {
             let s = tokio::net::TcpStream::connect((host.as_str(), *p)).await?;
             Ok(Box::new(s))
