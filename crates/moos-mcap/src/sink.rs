@@ -15,7 +15,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -112,7 +112,7 @@ impl std::fmt::Debug for NextPath {
 
 /// The bus side of the writer thread.
 pub struct Sink {
-    tx: Option<SyncSender<Item>>,
+    tx: Option<Sender<Item>>,
     /// Messages queued and not yet taken by the writer thread (the bound is `limit`).
     waiting: Arc<AtomicUsize>,
     limit: usize,
@@ -165,8 +165,10 @@ impl Sink {
     pub fn create(path: PathBuf, run: &RunInfo, opts: SinkOptions) -> Result<Sink, WriteError> {
         let writer = open(&path, run, &opts.layout)?;
         let limit = opts.queue.max(1);
-        // every item holds at least one message, so the channel never fills before the count
-        let (tx, rx) = sync_channel(limit);
+        // The bound is `waiting`, in messages, reserved before each hand-off: the channel itself
+        // is a list that grows with what waits, not an array of `limit` slots made up front
+        // (65 536 slots were 4.7 MB of the logger's memory whatever the bus's rate).
+        let (tx, rx) = channel();
         let counters = Arc::new(SinkCounters {
             current: Mutex::new(path.clone()),
             free: AtomicU64::new(u64::MAX),
@@ -219,12 +221,12 @@ impl Sink {
 
     fn offer(&self, item: Item, n: usize) -> bool {
         let Some(tx) = &self.tx else { return false };
-        match tx.try_send(item) {
+        match tx.send(item) {
             Ok(()) => {
                 self.counters.queued.fetch_add(n as u64, Ordering::Relaxed);
                 true
             }
-            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+            Err(_) => {
                 self.waiting.fetch_sub(n, Ordering::Relaxed);
                 self.counters.dropped.fetch_add(n as u64, Ordering::Relaxed);
                 false
