@@ -17,6 +17,10 @@ use moos_mcap::replay::{Filters, Window, select};
 mod reference_readers;
 use reference_readers::{derived_checked, reference_read};
 
+/// The tests that load the machine (a writer at 200 Hz measured for what it loses, the disk
+/// tests' 300 kB/s into a small file system) run one at a time.
+static HEAVY: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 fn mcap_files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
@@ -422,6 +426,7 @@ async fn a_replay_with_the_sim_and_the_guidance_filtered_out_keeps_order_and_tim
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_logger_killed_with_sigkill_loses_at_most_the_last_second_and_recover_completes_the_file()
 {
+    let _heavy = HEAVY.lock().await;
     let dir = temp_dir("mcap-kill");
     let port = free_port();
     let mission = dir.join("kill.moos");
@@ -666,6 +671,7 @@ async fn disk_bench(
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_logger_rotates_keeps_its_space_and_stops_at_the_free_space_floor_without_stopping_the_bus()
  {
+    let _heavy = HEAVY.lock().await;
     let fs = Tmpfs::mount("mcap-budget", "12m");
     let logs = fs.dir.join("logs");
     std::fs::create_dir_all(&logs).unwrap();
@@ -804,6 +810,7 @@ async fn the_logger_rotates_keeps_its_space_and_stops_at_the_free_space_floor_wi
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_disk_keeps_the_logger_running_counts_what_it_lost_and_it_resumes_when_there_is_room()
  {
+    let _heavy = HEAVY.lock().await;
     let fs = Tmpfs::mount("mcap-full", "6m");
     let logs = fs.dir.join("logs");
     std::fs::create_dir_all(&logs).unwrap();
