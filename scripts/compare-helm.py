@@ -32,6 +32,8 @@ import sys
 import time
 from pathlib import Path
 
+from ivp_blocks import avoid_obstacle_block
+
 ROOT = Path(__file__).resolve().parent.parent
 
 GUIDANCES = {
@@ -196,21 +198,7 @@ Behavior = BHV_Waypoint
   points    = {gx},{gy}
 }}
 
-Behavior = BHV_AvoidObstacleV24
-{{
-  name       = avd_ob_
-  pwt        = 500
-  condition  = DEPLOY = true
-  templating = spawn
-  updates    = OBSTACLE_ALERT
-  use_refinery      = true
-  allowable_ttc     = 5
-  min_util_cpa_dist = 3
-  max_util_cpa_dist = 7
-  pwt_outer_dist    = 10
-  pwt_inner_dist    = 5
-  completed_dist    = 15
-}}
+{avoid_obstacle_block(10)}
 """
 
 

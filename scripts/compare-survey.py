@@ -65,6 +65,13 @@ import threading
 import time
 from pathlib import Path
 
+from ivp_blocks import avoid_obstacle_block, marine_pid_block
+
+# pMarinePIDV22's yaw gain here, and why
+YAW_COMMENT = """// s4_delta's gains but the yaw's: uSimMarineV22 turns at a rate in proportion to the rudder
+// (0.384 deg/s per unit at this thrust and turn_rate), so 2.6 makes uSimAUV's heading loop
+// (1 deg/s per degree off, up to 38 deg/s); s4_delta's 0.5 turns 5 times slower"""
+
 ROOT = Path(__file__).resolve().parent.parent
 SURFACE_DEPTH = 0.5      # m: shallower is at the surface (mission-report's SURFACE_DEPTH)
 LANE_STEP = 1.0          # m: lanes sampled this often (mission-report's LANE_STEP)
@@ -1020,37 +1027,7 @@ ProcessConfig = uSimMarineV22
   prefix    = NAV
 }}
 
-ProcessConfig = pMarinePIDV22
-{{
-  AppTick    = 20
-  CommsTick  = 20
-  verbose       = true
-  depth_control = true
-  // s4_delta's gains but the yaw's: uSimMarineV22 turns at a rate in proportion to the rudder
-  // (0.384 deg/s per unit at this thrust and turn_rate), so 2.6 makes uSimAUV's heading loop
-  // (1 deg/s per degree off, up to 38 deg/s); s4_delta's 0.5 turns 5 times slower
-  yaw_pid_kp             = 2.6
-  yaw_pid_kd             = 0.0
-  yaw_pid_ki             = 0.0
-  yaw_pid_integral_limit = 0.07
-  speed_pid_kp             = 1.0
-  speed_pid_kd             = 0.0
-  speed_pid_ki             = 0.0
-  speed_pid_integral_limit = 0.07
-  pitch_pid_kp             = 1.5
-  pitch_pid_kd             = 1.0
-  pitch_pid_ki             = 0
-  pitch_pid_integral_limit = 0
-  z_to_pitch_pid_kp             = 0.12
-  z_to_pitch_pid_kd             = 0
-  z_to_pitch_pid_ki             = 0.004
-  z_to_pitch_pid_integral_limit = 0.05
-  maxrudder    = 100
-  maxthrust    = 100
-  maxpitch     = 15
-  maxelevator  = 13
-  speed_factor = 20
-}}
+{marine_pid_block(2.6, verbose=True, comment=YAW_COMMENT)}
 
 ProcessConfig = pNodeReporter
 {{
@@ -1179,21 +1156,7 @@ Behavior = BHV_PeriodicSurface
 
 // as MOOS-IvP's m34_bo_alpha configures it (the 15 m outer distance: a rock may stand 10 m
 // past a lane's end, where the helm has just turned onto the lane)
-Behavior = BHV_AvoidObstacleV24
-{{
-  name       = avd_ob_
-  pwt        = 500
-  condition  = DEPLOY = true
-  templating = spawn
-  updates    = OBSTACLE_ALERT
-  use_refinery      = true
-  allowable_ttc     = 5
-  min_util_cpa_dist = 3
-  max_util_cpa_dist = 7
-  pwt_outer_dist    = 15
-  pwt_inner_dist    = 5
-  completed_dist    = 15
-}}
+{avoid_obstacle_block(15)}
 
 // pSafetyEnvelope's region and limits (a breach halts the helm)
 Behavior = BHV_OpRegion

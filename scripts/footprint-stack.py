@@ -34,6 +34,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ivp_blocks import marine_pid_block
+
 ROOT = Path(__file__).resolve().parent.parent
 TICKS = os.sysconf("SC_CLK_TCK")
 OURS_COUNTED = ["moosdb-lite", "pLogMCAP", "pSafetyEnvelope", "iIver2", "pGuideDCF"]
@@ -192,33 +194,7 @@ ProcessConfig = uSimMarineV22
   prefix    = NAV
 }}
 
-ProcessConfig = pMarinePIDV22
-{{
-  AppTick    = 20
-  CommsTick  = 20
-  depth_control = true
-  yaw_pid_kp = 0.5
-  yaw_pid_kd = 0.0
-  yaw_pid_ki = 0.0
-  yaw_pid_integral_limit = 0.07
-  speed_pid_kp = 1.0
-  speed_pid_kd = 0.0
-  speed_pid_ki = 0.0
-  speed_pid_integral_limit = 0.07
-  pitch_pid_kp = 1.5
-  pitch_pid_kd = 1.0
-  pitch_pid_ki = 0
-  pitch_pid_integral_limit = 0
-  z_to_pitch_pid_kp = 0.12
-  z_to_pitch_pid_kd = 0
-  z_to_pitch_pid_ki = 0.004
-  z_to_pitch_pid_integral_limit = 0.05
-  maxrudder   = 100
-  maxthrust   = 100
-  maxpitch    = 15
-  maxelevator = 13
-  speed_factor = 20
-}}
+{marine_pid_block(0.5)}
 
 ProcessConfig = pNodeReporter
 {{
