@@ -12,6 +12,7 @@
 
 #![forbid(unsafe_code)]
 
+mod cpu;
 mod rss;
 mod slow;
 
@@ -62,7 +63,8 @@ impl Sample {
         lost messages.\n\nPrints one JSON object: delivered msgs/s, latency p50/p99/max in ms, \
         lost messages (healthy subscribers) and, with --server-pid (or --embedded), the server's \
         peak and current RSS from /proc/<pid>/status (VmHWM, VmRSS), sampled over the run with \
-        --rss-every. --slow-subscriber adds a subscriber that reads slowly: its losses (what \
+        --rss-every, and its CPU time (user and system, /proc/<pid>/stat) from the first \
+        publication to the end of the drain, per delivered message. --slow-subscriber adds a subscriber that reads slowly: its losses (what \
         the DB dropped for it) are reported apart. Payloads sent before the run started (the \
         current values a DB hands out on REGISTER) are counted as stale_ignored."
 )]
@@ -301,6 +303,7 @@ async fn main() -> Result<()> {
         }));
     }
 
+    let cpu_start = server_pid.and_then(cpu::cpu_seconds);
     let t0 = Instant::now();
     tokio::time::sleep(Duration::from_secs_f64(args.duration)).await;
     stop.store(true, Ordering::Relaxed);
@@ -330,6 +333,8 @@ async fn main() -> Result<()> {
     }
 
     let rss = server_pid.and_then(rss::rss_kb);
+    // the server's CPU from the first publication to the end of the drain
+    let cpu_end = server_pid.and_then(cpu::cpu_seconds);
     let mut all = SubStats::default();
     let mut lost: u64 = 0;
     for (client, task) in subs {
@@ -394,6 +399,16 @@ async fn main() -> Result<()> {
             "p99": lat(99.0),
             "max": all.latencies.last().copied(),
         },
+        "server_cpu": cpu_start.zip(cpu_end).map(|((u0, s0), (u1, s1))| json!({
+            "user_s": u1 - u0,
+            "system_s": s1 - s0,
+            "us_per_delivered": if all.received > 0 {
+                Some((u1 - u0 + s1 - s0) * 1e6 / all.received as f64)
+            } else {
+                None
+            },
+            "includes_bench_clients": args.embedded,
+        })),
         "server_rss_kb": rss.map(|(peak, now)| json!({
             "peak": peak,
             "current": now,
