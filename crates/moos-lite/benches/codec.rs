@@ -1,11 +1,12 @@
 //! Codec cost per message: encode and decode of a double NOTIFY and of a 1 KiB binary NOTIFY,
-//! one message per packet and 64 per packet (how a flush of the outbox goes out).
+//! one message per packet and 64 per packet (how a flush of the outbox goes out); and decode into
+//! a buffer per message, as the server reads (`decode_detached`).
 
 use std::hint::black_box;
 
 use bytes::{Bytes, BytesMut};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use moos_lite::wire::{Message, Value, decode_packet, encode_packet_into};
+use moos_lite::wire::{Message, Value, decode_packet, decode_packet_detached, encode_packet_into};
 
 fn double_notify() -> Message {
     let mut m = Message::notify("NAV_X", 1234.5678, 1797162190.439198);
@@ -48,6 +49,12 @@ fn bench_codec(c: &mut Criterion) {
             g.bench_function("decode", |b| {
                 b.iter(|| {
                     let p = decode_packet(black_box(frame.clone())).unwrap();
+                    black_box(p.messages.len())
+                })
+            });
+            g.bench_function("decode_detached", |b| {
+                b.iter(|| {
+                    let p = decode_packet_detached(black_box(frame.clone())).unwrap();
                     black_box(p.messages.len())
                 })
             });

@@ -2,7 +2,9 @@
 //! packet round-trips exactly (PROTOCOL.md §1–§3).
 
 use bytes::{Bytes, BytesMut};
-use moos_lite::wire::{DataType, Message, MsgType, Packet, PacketCodec, decode_packet};
+use moos_lite::wire::{
+    DataType, Message, MsgType, Packet, PacketCodec, decode_packet, decode_packet_detached,
+};
 use proptest::prelude::*;
 use tokio_util::codec::Decoder;
 
@@ -127,5 +129,31 @@ proptest! {
         let mut codec = PacketCodec::new(1 << 20);
         let mut buf = BytesMut::from(&wire[..]);
         let _ = codec.decode(&mut buf);
+    }
+
+    /// The server's decoder (each message copied into a buffer of its own) accepts what the
+    /// plain one accepts, as the same messages, and refuses the rest with the same error.
+    #[test]
+    fn detached_decoding_agrees_with_plain_decoding(
+        msgs in proptest::collection::vec(message(), 0..6),
+        corrupt in proptest::option::of((any::<prop::sample::Index>(), any::<u8>())),
+    ) {
+        let mut wire = Packet::new(msgs).to_bytes().to_vec();
+        if let Some((at, byte)) = corrupt {
+            let i = at.index(wire.len());
+            wire[i] = byte;
+        }
+        let plain = decode_packet(Bytes::from(wire.clone()));
+        let detached = decode_packet_detached(Bytes::from(wire));
+        match (plain, detached) {
+            (Ok(a), Ok(b)) => {
+                prop_assert_eq!(a.messages.len(), b.messages.len());
+                for (x, y) in a.messages.iter().zip(&b.messages) {
+                    prop_assert!(same(x, y), "{:?} != {:?}", x, y);
+                }
+            }
+            (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
+            (a, b) => prop_assert!(false, "plain {:?} but detached {:?}", a.is_ok(), b.is_ok()),
+        }
     }
 }

@@ -6,7 +6,7 @@
 
 use bytes::{Bytes, BytesMut};
 use libfuzzer_sys::fuzz_target;
-use moos_lite::wire::{PacketCodec, decode_packet};
+use moos_lite::wire::{PacketCodec, decode_packet, decode_packet_detached};
 use tokio_util::codec::Decoder;
 
 /// The stream codec's limit here: far above libFuzzer's input sizes, so a declared length up to
@@ -15,8 +15,15 @@ const MAX_PACKET: usize = 1 << 20;
 
 fuzz_target!(|data: &[u8]| {
     // One frame: accepted means byte-exact (§3: total length, count, every length field agree).
-    if let Ok(p) = decode_packet(Bytes::copy_from_slice(data)) {
+    let plain = decode_packet(Bytes::copy_from_slice(data));
+    if let Ok(p) = &plain {
         assert_eq!(p.to_bytes().as_ref(), data, "accepted packet does not re-encode");
+    }
+    // the server's decoder (a buffer per message) agrees: the same packet or the same error
+    match (&plain, decode_packet_detached(Bytes::copy_from_slice(data))) {
+        (Ok(a), Ok(b)) => assert_eq!(a.to_bytes(), b.to_bytes(), "detached decoding differs"),
+        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+        (a, b) => panic!("plain ok={} but detached ok={}", a.is_ok(), b.is_ok()),
     }
 
     // The same bytes as a stream, arriving in two chunks split where the data says.

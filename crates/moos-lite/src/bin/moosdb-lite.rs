@@ -25,6 +25,11 @@ use moos_lite::server::{
 };
 use moos_lite::wire::DEFAULT_MAX_PACKET_SIZE;
 
+/// Mail is allocated on the thread that reads a client and freed on the thread that writes
+/// another: mimalloc frees to the allocating thread's heap without a lock.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "moosdb-lite",
@@ -398,7 +403,7 @@ fn use_colour(args: &Args) -> bool {
     !args.no_colour && moos_lite::app::stderr_colour()
 }
 
-#[tokio::main]
+#[tokio::main(flavor = "current_thread")]
 async fn main() -> std::process::ExitCode {
     let args = Args::parse();
     if args.print_version {

@@ -48,17 +48,17 @@ impl Db {
             s.push(b' ');
             push_padded(&mut s, time_of_day(v.written_time).as_bytes(), 20);
             s.push(b' ');
-            if v.writer.is_empty() {
+            if v.writer().is_empty() {
                 push_padded(&mut s, b"(write pending)", 20);
             } else {
-                push_padded(&mut s, &v.writer, 20);
+                push_padded(&mut s, v.writer(), 20);
             }
             s.push(b' ');
             push_padded(&mut s, format!("{:.1}", v.write_freq).as_bytes(), 4);
             s.extend_from_slice(b"Hz ");
             push_padded(&mut s, &[v.data_type.0], 2);
             s.push(b' ');
-            s.extend_from_slice(&summary_value(v.data_type.0, v.dval, &v.sval));
+            s.extend_from_slice(&summary_value(v.data_type.0, v.dval, v.sval()));
             s.push(b'\n');
         }
         s.into()

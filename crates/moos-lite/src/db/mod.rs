@@ -411,8 +411,7 @@ impl Db {
             let k = Bytes::from_static(key.as_bytes());
             let mut v = Var::new(k.clone(), data_type);
             v.dval = dval;
-            v.writer = Bytes::from_static(PLACEHOLDER_SRC);
-            v.community = community.clone();
+            v.set_placeholder(Bytes::from_static(PLACEHOLDER_SRC), community.clone());
             v.written_time = now;
             db.vars.insert(k, v);
         }
@@ -579,7 +578,28 @@ impl Db {
     /// reply for the sender (NULL-first for a sync client; TIMING echo first for an async one,
     /// nothing if the reply would be empty) and, if the packet held a NOTIFY, marks every async
     /// client with held mail for a push. The names whose writers must wake are appended to `wake`.
+    ///
+    /// What the DB keeps of a message is first copied out of the packet ([`Message::detach`]);
+    /// a reader that decodes detached already ([`crate::wire::PacketCodec::detached`]) gives
+    /// its packets to [`Db::on_detached_packet`] instead.
     pub fn on_packet(
+        &mut self,
+        name: &[u8],
+        mut messages: Vec<Message>,
+        now: f64,
+        wake: &mut Vec<Bytes>,
+    ) {
+        for m in &mut messages {
+            m.detach();
+        }
+        self.on_detached_packet(name, messages, now, wake);
+    }
+
+    /// [`Db::on_packet`] for messages that hold no larger buffer: decoded with
+    /// [`crate::wire::PacketCodec::detached`], detached, or made whole. (A message that is a slice
+    /// of its packet would keep the packet in memory for as long as the DB holds it, outside the
+    /// outbox bounds' count.)
+    pub fn on_detached_packet(
         &mut self,
         name: &[u8],
         messages: Vec<Message>,
@@ -682,7 +702,7 @@ impl Db {
     /// name (not to the message's src field).
     fn process(&mut self, name: &Bytes, msg: Message, tx: &mut VecDeque<Mail>, now: f64) {
         match msg.msg_type {
-            MsgType::NOTIFY => self.notify(msg, now),
+            MsgType::NOTIFY => self.store_and_forward(msg, now),
             MsgType::REGISTER => self.register(name, &msg.key, msg.dval, now),
             MsgType::UNREGISTER => self.unregister(name, &msg.key),
             MsgType::WILDCARD_REGISTER => self.wildcard_register(name, &msg.sval, now),
@@ -695,11 +715,16 @@ impl Db {
     /// `CMOOSDB::OnNotify` (§7 NOTIFY): type fixed by the first write, mismatches dropped,
     /// community filled, a copy for every subscriber whose interval expired.
     pub fn notify(&mut self, mut msg: Message, now: f64) {
+        // what the DB keeps (the variable's value, held mail) must not keep the packet alive
+        msg.detach();
+        self.store_and_forward(msg, now);
+    }
+
+    /// [`Db::notify`] of a message already detached.
+    fn store_and_forward(&mut self, mut msg: Message, now: f64) {
         if !self.admit(&msg.key) {
             return;
         }
-        // what the DB keeps (the variable's value, held mail) must not keep the packet alive
-        msg.detach();
         if self.events.is_some() && !self.vars.contains_key(&msg.key) {
             let key = String::from_utf8_lossy(&msg.key).into_owned();
             self.event(DbEventKind::Create, &msg.src.clone(), || key);
@@ -710,9 +735,13 @@ impl Db {
             community,
             ..
         } = self;
-        let var = vars
-            .entry(msg.key.clone())
-            .or_insert_with(|| Var::new(msg.key.clone(), msg.data_type));
+        // looked up by reference first: cloning the key for `entry` costs every write a count
+        let var = match vars.get_mut(&msg.key) {
+            Some(v) => v,
+            None => vars
+                .entry(msg.key.clone())
+                .or_insert_with(|| Var::new(msg.key.clone(), msg.data_type)),
+        };
         if var.written_to == 0 {
             var.data_type = msg.data_type;
             // a wildcard filter is tested only on a variable's first write, against that writer
@@ -736,18 +765,13 @@ impl Db {
             );
             return;
         }
-        let var_community = if msg.community.is_empty() {
+        if msg.community.is_empty() {
             msg.community = community.clone();
-            community.clone()
-        } else {
-            msg.community.clone()
-        };
-        var.store(&msg, var_community, now);
-        msg.msg_type = MsgType::NOTIFY;
-        if var.subscribers.is_empty() {
-            return;
         }
+        msg.msg_type = MsgType::NOTIFY;
+        // the variable keeps the very mail its subscribers get
         let mail: Mail = Arc::new(msg);
+        var.store(&mail, now);
         for info in var.subscribers.values_mut() {
             if info.expired(now) {
                 clients.post(info.slot, mail.clone());
@@ -806,7 +830,7 @@ impl Db {
         let matching: Vec<Bytes> = self
             .vars
             .values()
-            .filter(|v| filter.matches(&v.name, &v.writer))
+            .filter(|v| filter.matches(&v.name, v.writer()))
             .map(|v| v.name.clone())
             .collect();
         let interval = filter.interval;
@@ -832,7 +856,7 @@ impl Db {
     pub fn wildcard_unregister(&mut self, name: &Bytes, spec: &[u8]) {
         let filter = MsgFilter::parse(spec);
         for v in self.vars.values_mut() {
-            if filter.matches(&v.name, &v.writer) {
+            if filter.matches(&v.name, v.writer()) {
                 v.subscribers.remove(name);
             }
         }
@@ -860,7 +884,7 @@ impl Db {
         let mut m = Message::notify(Bytes::from_static(key), value, now);
         m.src = self.name.clone();
         m.community = self.community.clone();
-        self.notify(m, now);
+        self.store_and_forward(m, now);
     }
 }
 

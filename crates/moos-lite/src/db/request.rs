@@ -38,12 +38,12 @@ impl Db {
             if m.time < 0.0 {
                 m.time = -1.0;
             }
-            m.src = v.writer.clone();
-            m.src_aux = v.src_aux.clone();
-            m.sval = v.sval.clone();
+            m.src = v.writer().clone();
+            m.src_aux = v.src_aux().clone();
+            m.sval = v.sval().clone();
             m.dval = v.dval;
             m.dval2 = v.write_freq;
-            m.community = v.community.clone();
+            m.community = v.community().clone();
             tx.push_front(Arc::new(m));
         }
     }

@@ -4,7 +4,10 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use bytes::Bytes;
 
+use super::Mail;
 use crate::wire::{DataType, Message, MsgType};
+
+static EMPTY: Bytes = Bytes::new();
 
 /// A client's subscription to one variable.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,14 +41,16 @@ pub struct Var {
     pub name: Bytes,
     /// Fixed by the first write; `~` while only registered.
     pub data_type: DataType,
+    /// The last write's value if the variable is a double; -1, or what the DB set for a
+    /// built-in, otherwise.
     pub dval: f64,
-    pub sval: Bytes,
     /// The time field of the last accepted write.
     pub time: f64,
-    /// Last writer (`m_sWhoChangedMe`); empty until written.
-    pub writer: Bytes,
-    pub src_aux: Bytes,
-    pub community: Bytes,
+    /// The last accepted write, the very mail the DB forwarded (community filled): where the
+    /// writer, source aux, community and payload are kept, so that storing a write costs one
+    /// count instead of a copy of each field. For a built-in not yet written, the DB's own
+    /// writer and community.
+    last: Option<Mail>,
     /// Accepted writes; 0 for a placeholder or a register-before-write.
     pub written_to: u64,
     /// DB time of the last accepted write.
@@ -66,11 +71,8 @@ impl Var {
             name,
             data_type,
             dval: -1.0,
-            sval: Bytes::new(),
             time: -1.0,
-            writer: Bytes::new(),
-            src_aux: Bytes::new(),
-            community: Bytes::new(),
+            last: None,
             written_to: 0,
             written_time: -1.0,
             write_freq: 0.0,
@@ -81,21 +83,49 @@ impl Var {
         }
     }
 
-    /// Stores an accepted write (type already checked) and updates the write frequency estimate.
-    pub fn store(&mut self, msg: &Message, community: Bytes, now: f64) {
+    /// Last writer (`m_sWhoChangedMe`); empty until written.
+    pub fn writer(&self) -> &Bytes {
+        self.last.as_ref().map_or(&EMPTY, |m| &m.src)
+    }
+
+    /// The last writer's source aux field.
+    pub fn src_aux(&self) -> &Bytes {
+        self.last.as_ref().map_or(&EMPTY, |m| &m.src_aux)
+    }
+
+    /// The community of the last write (the DB's own if the writer gave none).
+    pub fn community(&self) -> &Bytes {
+        self.last.as_ref().map_or(&EMPTY, |m| &m.community)
+    }
+
+    /// The last write's string or binary payload; empty for a double.
+    pub fn sval(&self) -> &Bytes {
+        match (self.data_type, &self.last) {
+            (DataType::STRING | DataType::BINARY, Some(m)) => &m.sval,
+            _ => &EMPTY,
+        }
+    }
+
+    /// A built-in before its first write: the DB as its writer, in the DB's community.
+    pub fn set_placeholder(&mut self, writer: Bytes, community: Bytes) {
+        let mut m = Message::new(MsgType::NOTIFY, self.name.clone());
+        m.src = writer;
+        m.community = community;
+        self.last = Some(std::sync::Arc::new(m));
+    }
+
+    /// Stores an accepted write (type already checked; community filled) and updates the write
+    /// frequency estimate.
+    pub fn store(&mut self, mail: &Mail, now: f64) {
         self.written_time = now;
-        self.time = msg.time;
-        self.writer = msg.src.clone();
-        self.src_aux = msg.src_aux.clone();
-        self.community = community;
-        match self.data_type {
-            DataType::DOUBLE => self.dval = msg.dval,
-            DataType::STRING | DataType::BINARY => self.sval = msg.sval.clone(),
-            _ => {}
+        self.time = mail.time;
+        if self.data_type == DataType::DOUBLE {
+            self.dval = mail.dval;
         }
-        if !self.writers.contains(&msg.src) {
-            self.writers.insert(msg.src.clone());
+        if !self.writers.contains(&mail.src) {
+            self.writers.insert(mail.src.clone());
         }
+        self.last = Some(mail.clone());
         self.written_to += 1;
         // An IIR estimate refreshed at most every 0.5 s; over 10 s of silence resets it.
         let dt = now - self.stats_time;
@@ -116,12 +146,12 @@ impl Var {
         let mut m = Message::new(MsgType::NOTIFY, self.name.clone());
         m.time = self.time;
         m.data_type = self.data_type;
-        m.src = self.writer.clone();
-        m.src_aux = self.src_aux.clone();
-        m.community = self.community.clone();
+        m.src = self.writer().clone();
+        m.src_aux = self.src_aux().clone();
+        m.community = self.community().clone();
         match self.data_type {
             DataType::DOUBLE => m.dval = self.dval,
-            DataType::STRING | DataType::BINARY => m.sval = self.sval.clone(),
+            DataType::STRING | DataType::BINARY => m.sval = self.sval().clone(),
             _ => {}
         }
         m
@@ -160,10 +190,10 @@ mod tests {
     fn write_frequency_like_the_reference() {
         // DB_EVENT in vector 08: written at 0.1 s and 0.7 s -> "0.8 Hz"
         let mut v = Var::new(Bytes::from_static(b"E"), DataType::STRING);
-        let m = Message::notify("E", "x", 0.0);
-        v.store(&m, Bytes::new(), 100.1);
+        let m = std::sync::Arc::new(Message::notify("E", "x", 0.0));
+        v.store(&m, 100.1);
         assert_eq!(v.write_freq, 0.0);
-        v.store(&m, Bytes::new(), 100.7);
+        v.store(&m, 100.7);
         assert_eq!(format!("{:.1}", v.write_freq), "0.8");
     }
 }

@@ -32,9 +32,10 @@ pub struct PacketReader {
 }
 
 impl PacketReader {
+    /// Messages are decoded detached ([`PacketCodec::detached`]): the DB keeps them.
     pub fn new(rd: OwnedReadHalf, max_packet_size: usize) -> Self {
         PacketReader {
-            inner: FramedRead::new(rd, PacketCodec::new(max_packet_size)),
+            inner: FramedRead::new(rd, PacketCodec::new(max_packet_size).detached()),
         }
     }
 

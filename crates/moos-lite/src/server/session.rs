@@ -277,7 +277,8 @@ async fn serve(client: Joined, shared: &Arc<Shared>, shutdown: CancellationToken
         let pending = {
             let mut st = shared.lock();
             wake.clear();
-            st.db.on_packet(&name, packet.messages, now, &mut wake);
+            st.db
+                .on_detached_packet(&name, packet.messages, now, &mut wake);
             for n in &wake {
                 if let Some(w) = st.wakers.get(n) {
                     w.notify_one();

@@ -4,7 +4,8 @@ use bytes::{Buf, BytesMut};
 use tokio_util::codec::{Decoder, Encoder};
 
 use crate::wire::{
-    Message, PACKET_HEADER_LEN, Packet, WireError, decode_packet, encode_packet_into,
+    Message, PACKET_HEADER_LEN, Packet, WireError, decode_packet, decode_packet_detached,
+    encode_packet_into,
 };
 
 /// Far above any real MOOS traffic (the largest messages in practice are images of a few MB).
@@ -18,19 +19,32 @@ const RESERVE_AHEAD: usize = 64 * 1024;
 #[derive(Debug, Clone)]
 pub struct PacketCodec {
     max_packet_size: usize,
+    /// Decode each message into a buffer of its own ([`decode_packet_detached`]).
+    detached: bool,
 }
 
 impl Default for PacketCodec {
     fn default() -> Self {
         PacketCodec {
             max_packet_size: DEFAULT_MAX_PACKET_SIZE,
+            detached: false,
         }
     }
 }
 
 impl PacketCodec {
     pub fn new(max_packet_size: usize) -> Self {
-        PacketCodec { max_packet_size }
+        PacketCodec {
+            max_packet_size,
+            detached: false,
+        }
+    }
+
+    /// Decodes every message into a buffer of its own, for a reader that keeps messages after
+    /// their packet (the server: a variable's value, held mail).
+    pub fn detached(mut self) -> Self {
+        self.detached = true;
+        self
     }
 
     pub fn set_max_packet_size(&mut self, max: usize) {
@@ -75,7 +89,11 @@ impl Decoder for PacketCodec {
             return Ok(None);
         }
         let frame = src.split_to(len).freeze();
-        decode_packet(frame).map(Some)
+        if self.detached {
+            decode_packet_detached(frame).map(Some)
+        } else {
+            decode_packet(frame).map(Some)
+        }
     }
 
     fn decode_eof(&mut self, buf: &mut BytesMut) -> Result<Option<Packet>, WireError> {

@@ -301,6 +301,88 @@ impl Message {
         dst.put_slice(&self.sval);
     }
 
+    /// Decodes one message as [`Message::decode`] does, but into a buffer of its own: the
+    /// message's wire bytes are copied out of `src` at once and its fields are slices of that
+    /// copy, so the message keeps no larger buffer alive ([`Message::detach`] in one step: one
+    /// copy of contiguous bytes instead of five, and no reference into the packet per field).
+    /// Accepts and refuses exactly what `decode` does, with the same errors.
+    pub fn decode_detached(src: &mut Bytes, index: usize) -> Result<Message, WireError> {
+        if let Some((m, n)) = Message::copy_out(src) {
+            src.advance(n);
+            return Ok(m);
+        }
+        // a length that does not frame a message: `decode` names what is wrong
+        let mut m = Message::decode(src, index)?;
+        m.detach();
+        Ok(m)
+    }
+
+    /// The message at the start of `b` with its five fields copied into one buffer, and the
+    /// bytes it took; None if `b` does not start with a whole, consistent message (then
+    /// `decode` says why). Fields are cut from the copy with `BytesMut::split_to`, which shares
+    /// the buffer without a compare-and-swap, and an empty field refers to no buffer at all.
+    fn copy_out(b: &[u8]) -> Option<(Message, usize)> {
+        let i32_at = |at: usize| -> Option<i32> {
+            Some(i32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
+        };
+        let f64_at = |at: usize| -> Option<f64> {
+            Some(f64::from_le_bytes(b.get(at..at + 8)?.try_into().ok()?))
+        };
+        let declared = usize::try_from(i32_at(0)?).ok()?;
+        let id = i32_at(4)?;
+        let (msg_type, data_type) = (MsgType(*b.get(8)?), DataType(*b.get(9)?));
+        let mut at = 10;
+        let field = |at: &mut usize| -> Option<std::ops::Range<usize>> {
+            let n = usize::try_from(i32_at(*at)?).ok()?;
+            let start = *at + 4;
+            *at = start.checked_add(n)?;
+            (*at <= b.len()).then_some(start..*at)
+        };
+        let src_r = field(&mut at)?;
+        let aux_r = field(&mut at)?;
+        let com_r = field(&mut at)?;
+        let key_r = field(&mut at)?;
+        let (time, dval, dval2) = (f64_at(at)?, f64_at(at + 8)?, f64_at(at + 16)?);
+        at += 24;
+        let sval_r = field(&mut at)?;
+        if at != declared {
+            return None;
+        }
+        let ranges = [src_r, aux_r, com_r, key_r, sval_r];
+        let mut buf = bytes::BytesMut::with_capacity(ranges.iter().map(|r| r.len()).sum());
+        for r in &ranges {
+            buf.extend_from_slice(&b[r.clone()]);
+        }
+        let [n_src, n_aux, n_com, n_key, _] = ranges.map(|r| r.len());
+        let mut take = |n: usize| {
+            if n == 0 {
+                Bytes::new()
+            } else {
+                buf.split_to(n).freeze()
+            }
+        };
+        let (src, src_aux, community, key) = (take(n_src), take(n_aux), take(n_com), take(n_key));
+        let sval = if buf.is_empty() {
+            Bytes::new()
+        } else {
+            buf.freeze()
+        };
+        let m = Message {
+            id,
+            msg_type,
+            data_type,
+            src,
+            src_aux,
+            community,
+            key,
+            time,
+            dval,
+            dval2,
+            sval,
+        };
+        Some((m, declared))
+    }
+
     /// Reads one message from the front of `src`, which it advances. String fields are
     /// zero-copy slices of `src`. `index` is only used in errors. Every read is checked
     /// against the bytes left, and the length field must equal the bytes the fields took.
@@ -445,5 +527,38 @@ mod tests {
         for f in [&d.key, &d.src, &d.src_aux, &d.community, &d.sval] {
             assert!(f.is_empty() || !inside(f));
         }
+    }
+
+    #[test]
+    fn a_message_decoded_detached_is_the_same_message_outside_its_packet() {
+        let mut m = Message::notify(Bytes::from_static(b"NAV_X"), "some text", 12.5);
+        m.src = Bytes::from_static(b"uSimAUV");
+        m.community = Bytes::from_static(b"auv1");
+        let mut packet = bytes::BytesMut::new();
+        m.encode(&mut packet);
+        let one = packet.len();
+        m.encode(&mut packet);
+        let packet = packet.freeze();
+        let (start, end) = (
+            packet.as_ptr() as usize,
+            packet.as_ptr() as usize + packet.len(),
+        );
+        let inside = |b: &Bytes| (start..end).contains(&(b.as_ptr() as usize));
+        let mut rest = packet.clone();
+        let d = Message::decode_detached(&mut rest, 0).expect("decodes");
+        assert_eq!(d, m);
+        assert_eq!(rest.len(), packet.len() - one, "exactly one message taken");
+        for f in [&d.key, &d.src, &d.src_aux, &d.community, &d.sval] {
+            assert!(f.is_empty() || !inside(f));
+        }
+        // what plain decoding refuses, detached decoding refuses with the same error
+        let mut short = packet.slice(..one - 1);
+        let plain = Message::decode(&mut short.clone(), 0)
+            .unwrap_err()
+            .to_string();
+        let detached = Message::decode_detached(&mut short, 0)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(plain, detached);
     }
 }

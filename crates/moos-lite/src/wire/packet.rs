@@ -50,7 +50,22 @@ impl Packet {
 /// Unlike the reference DB, which keeps whatever parsed and silently drops the rest, any
 /// inconsistency is an error here: a message that runs past the end, fewer messages than
 /// `n_msgs` declares, or bytes left over after the last one.
-pub fn decode_packet(mut frame: Bytes) -> Result<Packet, WireError> {
+pub fn decode_packet(frame: Bytes) -> Result<Packet, WireError> {
+    decode_packet_with(frame, Message::decode)
+}
+
+/// Decodes one packet as [`decode_packet`] does, each message into a buffer of its own
+/// ([`Message::decode_detached`]): for a holder that keeps messages after the packet is gone
+/// (the DB), so that a held message does not keep its whole packet, or the read buffer the packet
+/// was cut from, in memory.
+pub fn decode_packet_detached(frame: Bytes) -> Result<Packet, WireError> {
+    decode_packet_with(frame, Message::decode_detached)
+}
+
+fn decode_packet_with(
+    mut frame: Bytes,
+    decode: fn(&mut Bytes, usize) -> Result<Message, WireError>,
+) -> Result<Packet, WireError> {
     let len = frame.len();
     if len < PACKET_HEADER_LEN {
         return Err(WireError::PacketTooShort(len as i64));
@@ -76,7 +91,7 @@ pub fn decode_packet(mut frame: Bytes) -> Result<Packet, WireError> {
     }
     let mut messages = Vec::with_capacity(n as usize);
     for index in 0..n as usize {
-        messages.push(Message::decode(&mut frame, index)?);
+        messages.push(decode(&mut frame, index)?);
     }
     if !frame.is_empty() {
         return Err(WireError::TrailingBytes(frame.len()));
