@@ -15,6 +15,7 @@
 mod builtins;
 pub mod filter;
 pub mod format;
+mod mail;
 pub mod qos;
 mod request;
 pub mod response;
@@ -22,11 +23,10 @@ pub mod var;
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::hash::{BuildHasherDefault, Hasher};
-use std::sync::Arc;
 
 use bytes::Bytes;
 
-use crate::wire::{DataType, Message, MsgType, Value};
+use crate::wire::{DataType, Message, MessageView, MsgType, Value};
 
 pub use filter::MsgFilter;
 pub use qos::Qos;
@@ -43,9 +43,10 @@ pub const DEFAULT_OUTBOX_BYTES: usize = 16 << 20;
 /// clients do. Past it the client holding the most mail loses its oldest.
 pub const DEFAULT_OUTBOX_TOTAL_BYTES: usize = 256 << 20;
 /// What one message of mail is charged: its wire size plus what holding it costs (the shared
-/// message, its reference count and its queue slot). Conservative: subscribers share one copy.
-pub fn mail_charge(m: &Message) -> usize {
-    m.encoded_len() + std::mem::size_of::<Message>() + 32
+/// allocation's two reference counts and its queue slot). Conservative: subscribers share one
+/// copy.
+pub fn mail_charge(m: &Mail) -> usize {
+    m.wire().len() + 2 * std::mem::size_of::<usize>() + std::mem::size_of::<Mail>()
 }
 /// Default bound of the number of variables (clients can create them at will).
 pub const DEFAULT_MAX_VARIABLES: usize = 100_000;
@@ -54,7 +55,7 @@ pub const MAX_FILTERS_PER_CLIENT: usize = 256;
 
 /// One message on its way out. A write fans out to every subscriber as the same `Arc`: one
 /// reference count per delivery, and queues move pointers, not whole messages.
-pub type Mail = Arc<Message>;
+pub use mail::Mail;
 
 /// FNV-1a with a final avalanche for client names: short keys, hashed on every delivery.
 /// (Without the final mix, names that differ only in their last character share their top bits,
@@ -97,6 +98,25 @@ pub enum ConnectError {
 }
 
 /// Counters of what the DB dropped or held.
+/// A packet's reply while its messages are processed.
+struct PacketReply {
+    /// The echo of a leading TIMING.
+    timing: Option<Message>,
+    /// Replies to requests, in order.
+    tx: VecDeque<Mail>,
+    /// Anything besides a leading TIMING.
+    had_content: bool,
+    /// A NOTIFY among the messages.
+    is_notification: bool,
+}
+
+impl PacketReply {
+    fn saw(&mut self, t: MsgType) {
+        self.had_content = true;
+        self.is_notification |= t == MsgType::NOTIFY;
+    }
+}
+
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct DbStats {
     /// Mail dropped because a client's mailbox was full (oldest first).
@@ -378,6 +398,8 @@ pub struct Db {
     var_limit: usize,
     /// `--event_log`: connects, registrations and creations waiting to be written (None: off).
     events: Option<EventQueue>,
+    /// Where a message whose community must be filled is encoded before it becomes mail.
+    scratch: Vec<u8>,
 }
 
 /// src of the placeholder built-ins made before the DB knows its community (§8).
@@ -398,6 +420,7 @@ impl Db {
             response: ResponseList::default(),
             var_limit: DEFAULT_MAX_VARIABLES,
             events: None,
+            scratch: Vec::new(),
         };
         for (key, data_type, dval) in [
             ("DB_TIME", DataType::DOUBLE, now),
@@ -578,60 +601,91 @@ impl Db {
     /// reply for the sender (NULL-first for a sync client; TIMING echo first for an async one,
     /// nothing if the reply would be empty) and, if the packet held a NOTIFY, marks every async
     /// client with held mail for a push. The names whose writers must wake are appended to `wake`.
-    ///
-    /// What the DB keeps of a message is first copied out of the packet ([`Message::detach`]);
-    /// a reader that decodes detached already ([`crate::wire::PacketCodec::detached`]) gives
-    /// its packets to [`Db::on_detached_packet`] instead.
+    /// What the DB keeps of a message is copied out of it.
     pub fn on_packet(
-        &mut self,
-        name: &[u8],
-        mut messages: Vec<Message>,
-        now: f64,
-        wake: &mut Vec<Bytes>,
-    ) {
-        for m in &mut messages {
-            m.detach();
-        }
-        self.on_detached_packet(name, messages, now, wake);
-    }
-
-    /// [`Db::on_packet`] for messages that hold no larger buffer: decoded with
-    /// [`crate::wire::PacketCodec::detached`], detached, or made whole. (A message that is a slice
-    /// of its packet would keep the packet in memory for as long as the DB holds it, outside the
-    /// outbox bounds' count.)
-    pub fn on_detached_packet(
         &mut self,
         name: &[u8],
         messages: Vec<Message>,
         now: f64,
         wake: &mut Vec<Bytes>,
     ) {
-        let Some(c) = self.clients.get(name) else {
+        let mut it = messages.into_iter().peekable();
+        let timing = it.next_if(|m| m.msg_type == MsgType::TIMING);
+        let Some((name, mut packet)) = self.packet_start(name, timing, now) else {
             return;
         };
-        let name = c.name.clone();
-        let response_period = c.response_period;
-        let is_notification = messages.iter().any(|m| m.msg_type == MsgType::NOTIFY);
-        let mut rx: VecDeque<Message> = messages.into();
-        let timing = if rx.front().is_some_and(|m| m.msg_type == MsgType::TIMING) {
-            let mut t = rx.pop_front().expect("front exists");
-            if let Some(c) = self.clients.get_mut(&name) {
-                c.qos.add(t.time, now);
+        for mut m in it {
+            packet.saw(m.msg_type);
+            if m.msg_type == MsgType::NOTIFY {
+                self.notify_view(&m.view(), None, now);
+            } else {
+                // a registration keeps its key
+                m.detach();
+                self.process(&name, m, &mut packet.tx, now);
             }
-            t.dval = now;
-            t.dval2 = response_period;
-            Some(t)
-        } else {
-            None
-        };
-        let had_content = !rx.is_empty();
-        let mut tx: VecDeque<Mail> = VecDeque::new();
-        for m in rx {
-            self.process(&name, m, &mut tx, now);
         }
+        self.packet_end(&name, packet, now, wake);
+    }
+
+    /// [`Db::on_packet`] for a packet's bytes, checked by [`crate::wire::check_packet`] (as
+    /// [`crate::wire::CheckedPacketCodec`] reads them), read in place: a NOTIFY is copied once,
+    /// as the mail it is forwarded as.
+    pub fn on_frame(&mut self, name: &[u8], frame: &[u8], now: f64, wake: &mut Vec<Bytes>) {
+        let mut it = crate::wire::packet_views(frame).peekable();
+        let timing = it
+            .next_if(|(v, _)| v.msg_type == MsgType::TIMING)
+            .map(|(v, _)| v.to_message());
+        let Some((name, mut packet)) = self.packet_start(name, timing, now) else {
+            return;
+        };
+        for (v, wire) in it {
+            packet.saw(v.msg_type);
+            if v.msg_type == MsgType::NOTIFY {
+                self.notify_view(&v, Some(wire), now);
+            } else {
+                self.process(&name, v.to_message(), &mut packet.tx, now);
+            }
+        }
+        self.packet_end(&name, packet, now, wake);
+    }
+
+    /// The sender's name as the DB holds it, and the packet's reply begun: a leading TIMING
+    /// (QoS, §8) is taken in and becomes the echo. None if the sender is unknown.
+    fn packet_start(
+        &mut self,
+        name: &[u8],
+        timing: Option<Message>,
+        now: f64,
+    ) -> Option<(Bytes, PacketReply)> {
+        let c = self.clients.get_mut(name)?;
+        let name = c.name.clone();
+        let timing = timing.map(|mut t| {
+            c.qos.add(t.time, now);
+            t.dval = now;
+            t.dval2 = c.response_period;
+            t
+        });
+        Some((
+            name,
+            PacketReply {
+                timing,
+                tx: VecDeque::new(),
+                had_content: false,
+                is_notification: false,
+            },
+        ))
+    }
+
+    fn packet_end(&mut self, name: &Bytes, packet: PacketReply, now: f64, wake: &mut Vec<Bytes>) {
+        let PacketReply {
+            timing,
+            mut tx,
+            had_content,
+            is_notification,
+        } = packet;
         self.refresh_builtins(now);
 
-        let Some(c) = self.clients.get_mut(&name) else {
+        let Some(c) = self.clients.get_mut(name) else {
             return;
         };
         if had_content && !c.mailbox.is_empty() {
@@ -642,12 +696,12 @@ impl Db {
             tx = mail;
         }
         if !c.asynchronous {
-            tx.push_front(Arc::new(Message {
+            tx.push_front(Mail::new(&Message {
                 dval: now,
                 ..Message::default()
             }));
         } else if let Some(t) = timing {
-            tx.push_front(Arc::new(t));
+            tx.push_front(Mail::new(&t));
         }
         let sender_woken = !tx.is_empty();
         if sender_woken {
@@ -660,7 +714,7 @@ impl Db {
                     c.listed = false;
                     if c.asynchronous && !c.mailbox.is_empty() {
                         c.push_due = true;
-                        if !(sender_woken && c.name == name) {
+                        if !(sender_woken && c.name == *name) {
                             wake.push(c.name.clone());
                         }
                     }
@@ -702,7 +756,7 @@ impl Db {
     /// name (not to the message's src field).
     fn process(&mut self, name: &Bytes, msg: Message, tx: &mut VecDeque<Mail>, now: f64) {
         match msg.msg_type {
-            MsgType::NOTIFY => self.store_and_forward(msg, now),
+            MsgType::NOTIFY => self.notify(msg, now),
             MsgType::REGISTER => self.register(name, &msg.key, msg.dval, now),
             MsgType::UNREGISTER => self.unregister(name, &msg.key),
             MsgType::WILDCARD_REGISTER => self.wildcard_register(name, &msg.sval, now),
@@ -714,40 +768,42 @@ impl Db {
 
     /// `CMOOSDB::OnNotify` (§7 NOTIFY): type fixed by the first write, mismatches dropped,
     /// community filled, a copy for every subscriber whose interval expired.
-    pub fn notify(&mut self, mut msg: Message, now: f64) {
-        // what the DB keeps (the variable's value, held mail) must not keep the packet alive
-        msg.detach();
-        self.store_and_forward(msg, now);
+    pub fn notify(&mut self, msg: Message, now: f64) {
+        self.notify_view(&msg.view(), None, now);
     }
 
-    /// [`Db::notify`] of a message already detached.
-    fn store_and_forward(&mut self, mut msg: Message, now: f64) {
-        if !self.admit(&msg.key) {
+    /// [`Db::notify`] of a message read in place; `wire` is its encoding if it has one (the mail
+    /// is then a copy of it, unless the community must be filled).
+    fn notify_view(&mut self, msg: &MessageView<'_>, wire: Option<&[u8]>, now: f64) {
+        if !self.admit(msg.key) {
             return;
         }
-        if self.events.is_some() && !self.vars.contains_key(&msg.key) {
-            let key = String::from_utf8_lossy(&msg.key).into_owned();
-            self.event(DbEventKind::Create, &msg.src.clone(), || key);
+        if self.events.is_some() && !self.vars.contains_key(msg.key) {
+            let key = String::from_utf8_lossy(msg.key).into_owned();
+            self.event(DbEventKind::Create, msg.src, || key);
         }
         let Db {
             vars,
             clients,
             community,
+            scratch,
             ..
         } = self;
-        // looked up by reference first: cloning the key for `entry` costs every write a count
-        let var = match vars.get_mut(&msg.key) {
+        // looked up by reference first: the name is copied only for a new variable
+        let var = match vars.get_mut(msg.key) {
             Some(v) => v,
-            None => vars
-                .entry(msg.key.clone())
-                .or_insert_with(|| Var::new(msg.key.clone(), msg.data_type)),
+            None => {
+                let key = Bytes::copy_from_slice(msg.key);
+                vars.entry(key.clone())
+                    .or_insert_with(|| Var::new(key, msg.data_type))
+            }
         };
         if var.written_to == 0 {
             var.data_type = msg.data_type;
             // a wildcard filter is tested only on a variable's first write, against that writer
             for (slot, c) in clients.iter() {
                 for f in &c.filters {
-                    if f.matches(&msg.key, &msg.src) {
+                    if f.matches(msg.key, msg.src) {
                         var.subscribers
                             .insert(c.name.clone(), RegisterInfo::new(f.interval, slot));
                     }
@@ -757,21 +813,19 @@ impl Db {
         if var.data_type != msg.data_type {
             clients.stats.type_mismatches += 1;
             tracing::debug!(
-                var = %String::from_utf8_lossy(&msg.key),
+                var = %String::from_utf8_lossy(msg.key),
                 var_type = %var.data_type.as_char(),
                 msg_type = %msg.data_type.as_char(),
-                src = %String::from_utf8_lossy(&msg.src),
+                src = %String::from_utf8_lossy(msg.src),
                 "write with a different data type dropped"
             );
             return;
         }
-        if msg.community.is_empty() {
-            msg.community = community.clone();
-        }
-        msg.msg_type = MsgType::NOTIFY;
+        debug_assert_eq!(msg.msg_type, MsgType::NOTIFY);
+        let fill = msg.community.is_empty().then_some(&community[..]);
         // the variable keeps the very mail its subscribers get
-        let mail: Mail = Arc::new(msg);
-        var.store(&mail, now);
+        let mail = Mail::from_view(msg, wire, fill, scratch);
+        var.store(&mail, msg, now);
         for info in var.subscribers.values_mut() {
             if info.expired(now) {
                 clients.post(info.slot, mail.clone());
@@ -805,7 +859,7 @@ impl Db {
             .or_insert_with(|| Var::new(key.clone(), DataType::NOT_SET));
         let mut info = RegisterInfo::new(interval, slot);
         if already && var.written_to != 0 {
-            self.clients.post(slot, Arc::new(var.to_msg()));
+            self.clients.post(slot, Mail::new(&var.to_msg()));
             info.last_sent = now;
         }
         var.subscribers.insert(name.clone(), info);
@@ -884,7 +938,7 @@ impl Db {
         let mut m = Message::notify(Bytes::from_static(key), value, now);
         m.src = self.name.clone();
         m.community = self.community.clone();
-        self.store_and_forward(m, now);
+        self.notify(m, now);
     }
 }
 

@@ -3,7 +3,6 @@
 //! the reply list, so later replies come first.
 
 use std::collections::VecDeque;
-use std::sync::Arc;
 
 use bytes::Bytes;
 
@@ -38,13 +37,13 @@ impl Db {
             if m.time < 0.0 {
                 m.time = -1.0;
             }
-            m.src = v.writer().clone();
-            m.src_aux = v.src_aux().clone();
-            m.sval = v.sval().clone();
+            m.src = Bytes::copy_from_slice(v.writer());
+            m.src_aux = Bytes::copy_from_slice(v.src_aux());
+            m.sval = Bytes::copy_from_slice(v.sval());
             m.dval = v.dval;
             m.dval2 = v.write_freq;
-            m.community = v.community().clone();
-            tx.push_front(Arc::new(m));
+            m.community = Bytes::copy_from_slice(v.community());
+            tx.push_front(Mail::new(&m));
         }
     }
 
@@ -74,7 +73,7 @@ impl Db {
             m.time = now - self.start_time;
             m.src = self.name.clone();
             m.sval = sval.into();
-            tx.push_front(Arc::new(m));
+            tx.push_front(Mail::new(&m));
         }
     }
 
@@ -87,7 +86,7 @@ impl Db {
         m.time = now;
         m.src = self.name.clone();
         m.sval = names.join(&b',').into();
-        tx.push_front(Arc::new(m));
+        tx.push_front(Mail::new(&m));
     }
 
     /// `DB_CLEAR`: every variable back to never written, every mailbox emptied, uptime restarted.

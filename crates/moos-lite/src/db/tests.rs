@@ -55,15 +55,17 @@ fn send(db: &mut Db, who: &str, msgs: Vec<Message>, now: f64) -> Vec<Bytes> {
     wake
 }
 
-/// What `who`'s writer takes and writes at once.
-fn out(db: &mut Db, who: &str) -> Vec<Vec<Mail>> {
+/// What `who`'s writer takes and writes at once, read back as messages.
+fn out(db: &mut Db, who: &str) -> Vec<Vec<Message>> {
     let mut v = Vec::new();
     let handed = db.take_outgoing(who.as_bytes(), &mut v).expect("connected");
     db.mail_written(who.as_bytes(), handed);
-    v
+    v.iter()
+        .map(|p: &Vec<Mail>| p.iter().map(Mail::to_message).collect())
+        .collect()
 }
 
-fn keys(p: &[Mail]) -> Vec<String> {
+fn keys(p: &[Message]) -> Vec<String> {
     p.iter().map(|m| m.key_str().into_owned()).collect()
 }
 
@@ -599,7 +601,7 @@ fn full_mailbox_loses_its_oldest_mail_and_counts_it() {
 fn charge_of_x() -> usize {
     let mut m = note("X", "p", 0.0, 0);
     m.community = b("#1"); // the DB stamps its community on what it delivers
-    mail_charge(&m)
+    mail_charge(&Mail::new(&m))
 }
 
 #[test]

@@ -5,9 +5,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use bytes::Bytes;
 
 use super::Mail;
-use crate::wire::{DataType, Message, MsgType};
-
-static EMPTY: Bytes = Bytes::new();
+use crate::wire::{DataType, Message, MessageView, MsgType};
 
 /// A client's subscription to one variable.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,25 +82,25 @@ impl Var {
     }
 
     /// Last writer (`m_sWhoChangedMe`); empty until written.
-    pub fn writer(&self) -> &Bytes {
-        self.last.as_ref().map_or(&EMPTY, |m| &m.src)
+    pub fn writer(&self) -> &[u8] {
+        self.last.as_ref().map_or(&[], |m| m.view().src)
     }
 
     /// The last writer's source aux field.
-    pub fn src_aux(&self) -> &Bytes {
-        self.last.as_ref().map_or(&EMPTY, |m| &m.src_aux)
+    pub fn src_aux(&self) -> &[u8] {
+        self.last.as_ref().map_or(&[], |m| m.view().src_aux)
     }
 
     /// The community of the last write (the DB's own if the writer gave none).
-    pub fn community(&self) -> &Bytes {
-        self.last.as_ref().map_or(&EMPTY, |m| &m.community)
+    pub fn community(&self) -> &[u8] {
+        self.last.as_ref().map_or(&[], |m| m.view().community)
     }
 
     /// The last write's string or binary payload; empty for a double.
-    pub fn sval(&self) -> &Bytes {
+    pub fn sval(&self) -> &[u8] {
         match (self.data_type, &self.last) {
-            (DataType::STRING | DataType::BINARY, Some(m)) => &m.sval,
-            _ => &EMPTY,
+            (DataType::STRING | DataType::BINARY, Some(m)) => m.view().sval,
+            _ => &[],
         }
     }
 
@@ -111,19 +109,20 @@ impl Var {
         let mut m = Message::new(MsgType::NOTIFY, self.name.clone());
         m.src = writer;
         m.community = community;
-        self.last = Some(std::sync::Arc::new(m));
+        self.last = Some(Mail::new(&m));
     }
 
-    /// Stores an accepted write (type already checked; community filled) and updates the write
-    /// frequency estimate.
-    pub fn store(&mut self, mail: &Mail, now: f64) {
+    /// Stores an accepted write, `mail` (type already checked; community filled), read as `v`,
+    /// and updates the write frequency estimate.
+    pub fn store(&mut self, mail: &Mail, v: &MessageView<'_>, now: f64) {
+        debug_assert_eq!(mail.view().key, v.key);
         self.written_time = now;
-        self.time = mail.time;
+        self.time = v.time;
         if self.data_type == DataType::DOUBLE {
-            self.dval = mail.dval;
+            self.dval = v.dval;
         }
-        if !self.writers.contains(&mail.src) {
-            self.writers.insert(mail.src.clone());
+        if !self.writers.contains(v.src) {
+            self.writers.insert(Bytes::copy_from_slice(v.src));
         }
         self.last = Some(mail.clone());
         self.written_to += 1;
@@ -146,12 +145,12 @@ impl Var {
         let mut m = Message::new(MsgType::NOTIFY, self.name.clone());
         m.time = self.time;
         m.data_type = self.data_type;
-        m.src = self.writer().clone();
-        m.src_aux = self.src_aux().clone();
-        m.community = self.community().clone();
+        m.src = Bytes::copy_from_slice(self.writer());
+        m.src_aux = Bytes::copy_from_slice(self.src_aux());
+        m.community = Bytes::copy_from_slice(self.community());
         match self.data_type {
             DataType::DOUBLE => m.dval = self.dval,
-            DataType::STRING | DataType::BINARY => m.sval = self.sval().clone(),
+            DataType::STRING | DataType::BINARY => m.sval = Bytes::copy_from_slice(self.sval()),
             _ => {}
         }
         m
@@ -190,10 +189,11 @@ mod tests {
     fn write_frequency_like_the_reference() {
         // DB_EVENT in vector 08: written at 0.1 s and 0.7 s -> "0.8 Hz"
         let mut v = Var::new(Bytes::from_static(b"E"), DataType::STRING);
-        let m = std::sync::Arc::new(Message::notify("E", "x", 0.0));
-        v.store(&m, 100.1);
+        let m = Message::notify("E", "x", 0.0);
+        let mail = Mail::new(&m);
+        v.store(&mail, &m.view(), 100.1);
         assert_eq!(v.write_freq, 0.0);
-        v.store(&m, 100.7);
+        v.store(&mail, &m.view(), 100.7);
         assert_eq!(format!("{:.1}", v.write_freq), "0.8");
     }
 }

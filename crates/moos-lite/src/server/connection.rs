@@ -5,14 +5,16 @@
 use std::borrow::Borrow;
 use std::io;
 
-use bytes::BytesMut;
+use bytes::{BufMut, Bytes, BytesMut};
 use futures::StreamExt;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::tcp::{OwnedReadHalf, OwnedWriteHalf};
 use tokio_util::codec::FramedRead;
 
+use crate::db::Mail;
 use crate::wire::{
-    BANNER_LEN, Message, PACKET_HEADER_LEN, Packet, PacketCodec, WireError, encode_packet_into,
+    BANNER_LEN, CheckedPacketCodec, Message, PACKET_HEADER_LEN, Packet, WireError,
+    decode_packet_detached, encode_packet_into,
 };
 
 /// Buffers above this are given back after a flush instead of being kept for reuse.
@@ -26,16 +28,15 @@ pub async fn read_banner(rd: &mut OwnedReadHalf) -> io::Result<[u8; BANNER_LEN]>
     Ok(b)
 }
 
-/// The reading side: whole packets, or an error saying why the bytes are not MOOS.
+/// The reading side: whole packets, checked, or an error saying why the bytes are not MOOS.
 pub struct PacketReader {
-    inner: FramedRead<OwnedReadHalf, PacketCodec>,
+    inner: FramedRead<OwnedReadHalf, CheckedPacketCodec>,
 }
 
 impl PacketReader {
-    /// Messages are decoded detached ([`PacketCodec::detached`]): the DB keeps them.
     pub fn new(rd: OwnedReadHalf, max_packet_size: usize) -> Self {
         PacketReader {
-            inner: FramedRead::new(rd, PacketCodec::new(max_packet_size).detached()),
+            inner: FramedRead::new(rd, CheckedPacketCodec::new(max_packet_size)),
         }
     }
 
@@ -44,9 +45,18 @@ impl PacketReader {
         self.inner.decoder_mut().set_max_packet_size(max);
     }
 
-    /// The next packet; `Ok(None)` on a clean close between packets. Cancel-safe.
-    pub async fn read_packet(&mut self) -> Result<Option<Packet>, WireError> {
+    /// The next packet's bytes, checked by [`crate::wire::check_packet`], to be read in place;
+    /// `Ok(None)` on a clean close between packets. Cancel-safe.
+    pub async fn read_frame(&mut self) -> Result<Option<Bytes>, WireError> {
         self.inner.next().await.transpose()
+    }
+
+    /// The next packet decoded, each message detached (the handshake's name message).
+    pub async fn read_packet(&mut self) -> Result<Option<Packet>, WireError> {
+        match self.read_frame().await? {
+            Some(f) => decode_packet_detached(f).map(Some),
+            None => Ok(None),
+        }
     }
 }
 
@@ -90,6 +100,39 @@ impl PacketWriter {
             packets += 1;
             start = end;
             if messages.is_empty() {
+                break;
+            }
+        }
+        packets
+    }
+
+    /// Queues `mail` as one packet, or as several if one would exceed the maximum packet size,
+    /// each message copied as it is held. Returns the number of packets queued.
+    pub fn queue_mail(&mut self, mail: &[Mail]) -> usize {
+        let mut packets = 0;
+        let mut start = 0;
+        while start < mail.len() || (packets == 0 && mail.is_empty()) {
+            let mut end = start;
+            let mut len = PACKET_HEADER_LEN;
+            while end < mail.len() {
+                let n = mail[end].wire().len();
+                if end > start && len + n > self.max_packet_size {
+                    break;
+                }
+                len += n;
+                end += 1;
+            }
+            // the packet header (§3): total length, message count, the "compressed" byte 0
+            self.buf.reserve(len);
+            self.buf.put_i32_le(len as i32);
+            self.buf.put_i32_le((end - start) as i32);
+            self.buf.put_u8(0);
+            for m in &mail[start..end] {
+                self.buf.put_slice(m.wire());
+            }
+            packets += 1;
+            start = end;
+            if mail.is_empty() {
                 break;
             }
         }

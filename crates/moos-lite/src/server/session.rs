@@ -17,12 +17,12 @@ use crate::db::Mail;
 use crate::server::connection::{PacketReader, PacketWriter, read_banner};
 use crate::server::log_limit::{Budget, limited};
 use crate::server::{Counters, HANDSHAKE_MAX_PACKET, Shared};
-use crate::wire::{DataType, Message, MsgType, WireError, check_banner};
+use crate::wire::{DataType, Message, MsgType, WireError, check_banner, packet_views};
 
 /// `--warning_latency` (`ThreadedCommServer::ProcessClient`): the first NOTIFY of a packet that
 /// is older than the latency (in MOOS time) is named in a warning, within the log budget.
-fn warn_if_late(shared: &Shared, who: &str, messages: &[Message], now: f64) {
-    let Some(m) = messages.iter().find(|m| m.msg_type == MsgType::NOTIFY) else {
+fn warn_if_late(shared: &Shared, who: &str, frame: &[u8], now: f64) {
+    let Some((m, _)) = packet_views(frame).find(|(m, _)| m.msg_type == MsgType::NOTIFY) else {
         return;
     };
     let late = now - m.time;
@@ -33,8 +33,8 @@ fn warn_if_late(shared: &Shared, who: &str, messages: &[Message], now: f64) {
             warn,
             client = %who,
             "message {} from {} is {:.0} ms delayed (--warning_latency {} ms)",
-            m.key_str(),
-            m.src_str(),
+            String::from_utf8_lossy(m.key),
+            String::from_utf8_lossy(m.src),
             late * 1000.0,
             shared.config.warning_latency.as_millis()
         );
@@ -248,8 +248,8 @@ async fn serve(client: Joined, shared: &Arc<Shared>, shutdown: CancellationToken
     let mut wake: Vec<Bytes> = Vec::new();
     let mut deadline = Instant::now() + client_timeout;
     let reason = loop {
-        let packet = tokio::select! {
-            r = reader.read_packet() => r,
+        let frame = tokio::select! {
+            r = reader.read_frame() => r,
             _ = sleep_until(deadline) => {
                 Counters::bump(&shared.counters.timed_out);
                 break format!("silent for {client_timeout:?}");
@@ -260,8 +260,8 @@ async fn serve(client: Joined, shared: &Arc<Shared>, shutdown: CancellationToken
                 "write failed".to_string()
             },
         };
-        let packet = match packet {
-            Ok(Some(p)) => p,
+        let frame = match frame {
+            Ok(Some(f)) => f,
             Ok(None) => break "closed by the client".to_string(),
             Err(WireError::Io(e)) => break format!("connection error: {e}"),
             Err(e) => {
@@ -273,12 +273,11 @@ async fn serve(client: Joined, shared: &Arc<Shared>, shutdown: CancellationToken
         deadline = Instant::now() + client_timeout;
         Counters::bump(&shared.counters.packets_in);
         let now = shared.now();
-        warn_if_late(shared, &who, &packet.messages, now);
+        warn_if_late(shared, &who, &frame, now);
         let pending = {
             let mut st = shared.lock();
             wake.clear();
-            st.db
-                .on_detached_packet(&name, packet.messages, now, &mut wake);
+            st.db.on_frame(&name, &frame, now, &mut wake);
             for n in &wake {
                 if let Some(w) = st.wakers.get(n) {
                     w.notify_one();
@@ -375,7 +374,7 @@ async fn write_loop(
         }
         let mut packets = 0u64;
         for p in batch.drain(..) {
-            packets += writer.queue(&p) as u64;
+            packets += writer.queue_mail(&p) as u64;
         }
         shared
             .counters

@@ -1,11 +1,11 @@
 //! A tokio-util codec for MOOS packets with a maximum packet size.
 
-use bytes::{Buf, BytesMut};
+use bytes::{Buf, Bytes, BytesMut};
 use tokio_util::codec::{Decoder, Encoder};
 
 use crate::wire::{
-    Message, PACKET_HEADER_LEN, Packet, WireError, decode_packet, decode_packet_detached,
-    encode_packet_into,
+    Message, PACKET_HEADER_LEN, Packet, WireError, check_packet, decode_packet,
+    decode_packet_detached, encode_packet_into,
 };
 
 /// Far above any real MOOS traffic (the largest messages in practice are images of a few MB).
@@ -55,6 +55,19 @@ impl PacketCodec {
         self.max_packet_size
     }
 
+    /// The next whole packet's bytes, cut from `src`, if they have all arrived (the length
+    /// checked, the read-ahead bounded).
+    fn take_frame(&mut self, src: &mut BytesMut) -> Result<Option<Bytes>, WireError> {
+        let Some(len) = self.frame_len(src)? else {
+            return Ok(None);
+        };
+        if src.len() < len {
+            src.reserve((len - src.len()).min(RESERVE_AHEAD));
+            return Ok(None);
+        }
+        Ok(Some(src.split_to(len).freeze()))
+    }
+
     /// Checks the length prefix at the front of `src`: `Ok(None)` while fewer than 4 bytes
     /// (the *incomplete* case), `Ok(Some(len))` for a plausible length, else an error.
     pub fn frame_len(&self, src: &[u8]) -> Result<Option<usize>, WireError> {
@@ -81,14 +94,9 @@ impl Decoder for PacketCodec {
     type Error = WireError;
 
     fn decode(&mut self, src: &mut BytesMut) -> Result<Option<Packet>, WireError> {
-        let Some(len) = self.frame_len(src)? else {
+        let Some(frame) = self.take_frame(src)? else {
             return Ok(None);
         };
-        if src.len() < len {
-            src.reserve((len - src.len()).min(RESERVE_AHEAD));
-            return Ok(None);
-        }
-        let frame = src.split_to(len).freeze();
         if self.detached {
             decode_packet_detached(frame).map(Some)
         } else {
@@ -97,18 +105,64 @@ impl Decoder for PacketCodec {
     }
 
     fn decode_eof(&mut self, buf: &mut BytesMut) -> Result<Option<Packet>, WireError> {
-        match self.decode(buf)? {
-            Some(p) => Ok(Some(p)),
-            None if buf.is_empty() => Ok(None),
-            None => {
-                let n = buf.remaining();
-                buf.clear();
-                Err(WireError::Io(std::io::Error::new(
-                    std::io::ErrorKind::UnexpectedEof,
-                    format!("connection closed inside a packet ({n} bytes of it received)"),
-                )))
-            }
+        let p = self.decode(buf)?;
+        at_eof(p, buf)
+    }
+}
+
+/// At the end of the stream: what was decoded, or nothing if no byte is left, or the error of a
+/// connection closed inside a packet.
+fn at_eof<T>(decoded: Option<T>, buf: &mut BytesMut) -> Result<Option<T>, WireError> {
+    match decoded {
+        Some(p) => Ok(Some(p)),
+        None if buf.is_empty() => Ok(None),
+        None => {
+            let n = buf.remaining();
+            buf.clear();
+            Err(WireError::Io(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                format!("connection closed inside a packet ({n} bytes of it received)"),
+            )))
         }
+    }
+}
+
+/// The server's reading: whole packets checked as [`decode_packet`] checks them (the same
+/// errors) but left as bytes, to be read in place with [`packet_views`] and copied out only
+/// where kept. Framing and limits are [`PacketCodec`]'s.
+#[derive(Debug, Clone, Default)]
+pub struct CheckedPacketCodec {
+    framing: PacketCodec,
+}
+
+impl CheckedPacketCodec {
+    pub fn new(max_packet_size: usize) -> Self {
+        CheckedPacketCodec {
+            framing: PacketCodec::new(max_packet_size),
+        }
+    }
+
+    /// Changes the largest packet accepted from now on.
+    pub fn set_max_packet_size(&mut self, max: usize) {
+        self.framing.set_max_packet_size(max);
+    }
+}
+
+impl Decoder for CheckedPacketCodec {
+    type Item = Bytes;
+    type Error = WireError;
+
+    fn decode(&mut self, src: &mut BytesMut) -> Result<Option<Bytes>, WireError> {
+        let Some(frame) = self.framing.take_frame(src)? else {
+            return Ok(None);
+        };
+        check_packet(&frame)?;
+        Ok(Some(frame))
+    }
+
+    fn decode_eof(&mut self, buf: &mut BytesMut) -> Result<Option<Bytes>, WireError> {
+        let f = self.decode(buf)?;
+        at_eof(f, buf)
     }
 }
 

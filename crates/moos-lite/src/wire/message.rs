@@ -307,7 +307,8 @@ impl Message {
     /// copy of contiguous bytes instead of five, and no reference into the packet per field).
     /// Accepts and refuses exactly what `decode` does, with the same errors.
     pub fn decode_detached(src: &mut Bytes, index: usize) -> Result<Message, WireError> {
-        if let Some((m, n)) = Message::copy_out(src) {
+        if let Some((v, n)) = crate::wire::MessageView::parse(src) {
+            let m = v.to_message();
             src.advance(n);
             return Ok(m);
         }
@@ -315,72 +316,6 @@ impl Message {
         let mut m = Message::decode(src, index)?;
         m.detach();
         Ok(m)
-    }
-
-    /// The message at the start of `b` with its five fields copied into one buffer, and the
-    /// bytes it took; None if `b` does not start with a whole, consistent message (then
-    /// `decode` says why). Fields are cut from the copy with `BytesMut::split_to`, which shares
-    /// the buffer without a compare-and-swap, and an empty field refers to no buffer at all.
-    fn copy_out(b: &[u8]) -> Option<(Message, usize)> {
-        let i32_at = |at: usize| -> Option<i32> {
-            Some(i32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
-        };
-        let f64_at = |at: usize| -> Option<f64> {
-            Some(f64::from_le_bytes(b.get(at..at + 8)?.try_into().ok()?))
-        };
-        let declared = usize::try_from(i32_at(0)?).ok()?;
-        let id = i32_at(4)?;
-        let (msg_type, data_type) = (MsgType(*b.get(8)?), DataType(*b.get(9)?));
-        let mut at = 10;
-        let field = |at: &mut usize| -> Option<std::ops::Range<usize>> {
-            let n = usize::try_from(i32_at(*at)?).ok()?;
-            let start = *at + 4;
-            *at = start.checked_add(n)?;
-            (*at <= b.len()).then_some(start..*at)
-        };
-        let src_r = field(&mut at)?;
-        let aux_r = field(&mut at)?;
-        let com_r = field(&mut at)?;
-        let key_r = field(&mut at)?;
-        let (time, dval, dval2) = (f64_at(at)?, f64_at(at + 8)?, f64_at(at + 16)?);
-        at += 24;
-        let sval_r = field(&mut at)?;
-        if at != declared {
-            return None;
-        }
-        let ranges = [src_r, aux_r, com_r, key_r, sval_r];
-        let mut buf = bytes::BytesMut::with_capacity(ranges.iter().map(|r| r.len()).sum());
-        for r in &ranges {
-            buf.extend_from_slice(&b[r.clone()]);
-        }
-        let [n_src, n_aux, n_com, n_key, _] = ranges.map(|r| r.len());
-        let mut take = |n: usize| {
-            if n == 0 {
-                Bytes::new()
-            } else {
-                buf.split_to(n).freeze()
-            }
-        };
-        let (src, src_aux, community, key) = (take(n_src), take(n_aux), take(n_com), take(n_key));
-        let sval = if buf.is_empty() {
-            Bytes::new()
-        } else {
-            buf.freeze()
-        };
-        let m = Message {
-            id,
-            msg_type,
-            data_type,
-            src,
-            src_aux,
-            community,
-            key,
-            time,
-            dval,
-            dval2,
-            sval,
-        };
-        Some((m, declared))
     }
 
     /// Reads one message from the front of `src`, which it advances. String fields are

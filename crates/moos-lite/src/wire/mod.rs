@@ -11,12 +11,14 @@ mod codec;
 mod error;
 mod message;
 mod packet;
+mod view;
 
 pub use banner::{BANNER_LEN, PROTOCOL_STRING, banner_bytes, check_banner};
-pub use codec::{DEFAULT_MAX_PACKET_SIZE, PacketCodec};
+pub use codec::{CheckedPacketCodec, DEFAULT_MAX_PACKET_SIZE, PacketCodec};
 pub use error::WireError;
 pub use message::{DataType, MESSAGE_OVERHEAD, Message, MsgType, Value};
 pub use packet::{
-    PACKET_HEADER_LEN, Packet, decode_packet, decode_packet_detached, encode_packet,
-    encode_packet_into,
+    PACKET_HEADER_LEN, Packet, check_packet, decode_packet, decode_packet_detached, encode_packet,
+    encode_packet_into, packet_views,
 };
+pub use view::MessageView;

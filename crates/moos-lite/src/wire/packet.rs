@@ -1,8 +1,8 @@
 //! Packet framing (`CMOOSCommPkt`), PROTOCOL.md §3: `total_len:i32 | n_msgs:i32 | compressed:u8 | messages`.
 
-use bytes::{Buf, BufMut, Bytes, BytesMut};
+use bytes::{BufMut, Bytes, BytesMut};
 
-use crate::wire::{Message, WireError};
+use crate::wire::{Message, MessageView, WireError};
 
 /// Bytes before the first message: total_len, n_msgs and the compressed flag.
 pub const PACKET_HEADER_LEN: usize = 9;
@@ -63,25 +63,78 @@ pub fn decode_packet_detached(frame: Bytes) -> Result<Packet, WireError> {
 }
 
 fn decode_packet_with(
-    mut frame: Bytes,
+    frame: Bytes,
     decode: fn(&mut Bytes, usize) -> Result<Message, WireError>,
 ) -> Result<Packet, WireError> {
+    let mut messages = Vec::new();
+    let compressed = walk_packet(&frame, |index, at, n| {
+        messages.reserve(n.saturating_sub(messages.len()));
+        let mut rest = frame.slice(at..);
+        let before = rest.len();
+        messages.push(decode(&mut rest, index)?);
+        Ok(before - rest.len())
+    })?;
+    Ok(Packet {
+        compressed,
+        messages,
+    })
+}
+
+/// Checks one complete packet exactly as [`decode_packet`] does, with the same errors, without
+/// building its messages: the server checks a packet so and then reads it in place
+/// ([`packet_views`]).
+pub fn check_packet(frame: &[u8]) -> Result<(), WireError> {
+    walk_packet(frame, |index, at, _| {
+        match MessageView::parse(&frame[at..]) {
+            Some((_, used)) => Ok(used),
+            None => {
+                // not a whole, consistent message: `Message::decode` names what is wrong
+                let mut rest = Bytes::copy_from_slice(&frame[at..]);
+                let before = rest.len();
+                Message::decode(&mut rest, index)?;
+                Ok(before - rest.len())
+            }
+        }
+    })
+    .map(|_| ())
+}
+
+/// The messages of a packet read in place, each with its wire bytes. For a packet
+/// [`check_packet`] accepted; on other bytes the iteration stops at the first message that does
+/// not parse.
+pub fn packet_views(frame: &[u8]) -> impl Iterator<Item = (MessageView<'_>, &[u8])> {
+    let mut at = PACKET_HEADER_LEN.min(frame.len());
+    std::iter::from_fn(move || {
+        let (v, used) = MessageView::parse(&frame[at..])?;
+        let wire = &frame[at..at + used];
+        at += used;
+        Some((v, wire))
+    })
+}
+
+/// The packet's framing (§3): checks the header, then calls `each(index, offset, count)` for
+/// every message, which reads the message at `offset` and returns the bytes it took; then checks
+/// that nothing is left over. Returns the "compressed" byte.
+fn walk_packet(
+    frame: &[u8],
+    mut each: impl FnMut(usize, usize, usize) -> Result<usize, WireError>,
+) -> Result<u8, WireError> {
     let len = frame.len();
     if len < PACKET_HEADER_LEN {
         return Err(WireError::PacketTooShort(len as i64));
     }
-    let total = frame.get_i32_le();
+    let total = i32::from_le_bytes(frame[0..4].try_into().expect("4 bytes"));
     if total as i64 != len as i64 {
         return Err(WireError::PacketTooShort(total as i64));
     }
-    let n = frame.get_i32_le();
+    let n = i32::from_le_bytes(frame[4..8].try_into().expect("4 bytes"));
     if n < 0 {
         return Err(WireError::NegativeMessageCount(n));
     }
-    let compressed = frame.get_u8();
+    let compressed = frame[8];
     // Each message takes at least 54 bytes, so the count is bounded by the bytes present:
     // no allocation of an attacker-chosen size.
-    let max_fit = frame.len() / crate::wire::MESSAGE_OVERHEAD;
+    let max_fit = (len - PACKET_HEADER_LEN) / crate::wire::MESSAGE_OVERHEAD;
     if n as usize > max_fit {
         return Err(WireError::MessageCountMismatch {
             declared: n,
@@ -89,17 +142,14 @@ fn decode_packet_with(
             len,
         });
     }
-    let mut messages = Vec::with_capacity(n as usize);
+    let mut at = PACKET_HEADER_LEN;
     for index in 0..n as usize {
-        messages.push(decode(&mut frame, index)?);
+        at += each(index, at, n as usize)?;
     }
-    if !frame.is_empty() {
-        return Err(WireError::TrailingBytes(frame.len()));
+    if at != len {
+        return Err(WireError::TrailingBytes(len - at));
     }
-    Ok(Packet {
-        compressed,
-        messages,
-    })
+    Ok(compressed)
 }
 
 /// Encodes the given messages as one packet and returns it.
