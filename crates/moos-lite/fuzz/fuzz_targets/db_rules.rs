@@ -18,7 +18,7 @@ use std::collections::HashMap;
 use bytes::Bytes;
 use libfuzzer_sys::arbitrary::{Result, Unstructured};
 use libfuzzer_sys::fuzz_target;
-use moos_lite::db::Db;
+use moos_lite::db::{Db, Mail};
 use moos_lite::wire::{DataType, Message, MsgType, decode_packet, encode_packet};
 
 const LIMIT: usize = 16;
@@ -108,20 +108,31 @@ fn message(u: &mut Unstructured, now: f64, name: &str) -> Result<Message> {
 }
 
 /// The checks on everything the DB hands a client's writer.
-fn check_outgoing(batches: &[Vec<std::sync::Arc<Message>>], asynchronous: bool) {
+fn check_outgoing(batches: &[Vec<Mail>], asynchronous: bool) {
     for b in batches {
         assert!(!b.is_empty(), "an empty reply or push");
-        for m in b {
+        let held: Vec<Message> = b.iter().map(Mail::to_message).collect();
+        for m in &held {
             assert!(
                 matches!(m.msg_type, MsgType::NOTIFY | MsgType::NULL | MsgType::TIMING),
                 "the DB sent a {:?}",
                 m.msg_type
             );
         }
-        let bytes = encode_packet(b.iter().map(|m| m.as_ref())).freeze();
-        let back = decode_packet(bytes).expect("what the DB sends decodes");
+        // the packet the writer makes of the held bytes (§3 header, then each message as held)
+        // decodes, and is what encoding the messages gives
+        let mut bytes = Vec::new();
+        let len = 9 + b.iter().map(|m| m.wire().len()).sum::<usize>();
+        bytes.extend_from_slice(&(len as i32).to_le_bytes());
+        bytes.extend_from_slice(&(b.len() as i32).to_le_bytes());
+        bytes.push(0);
+        for m in b {
+            bytes.extend_from_slice(m.wire());
+        }
+        assert_eq!(&encode_packet(held.iter())[..], &bytes[..]);
+        let back = decode_packet(bytes.into()).expect("what the DB sends decodes");
         assert_eq!(back.messages.len(), b.len());
-        for (x, y) in back.messages.iter().zip(b) {
+        for (x, y) in back.messages.iter().zip(&held) {
             assert_eq!(x.key, y.key);
             assert_eq!(x.sval, y.sval);
             assert_eq!(x.dval.to_bits(), y.dval.to_bits());
@@ -129,7 +140,11 @@ fn check_outgoing(batches: &[Vec<std::sync::Arc<Message>>], asynchronous: bool) 
     }
     if !asynchronous {
         for b in batches {
-            assert_eq!(b[0].msg_type, MsgType::NULL, "a sync reply starts with NULL");
+            assert_eq!(
+                b[0].view().msg_type,
+                MsgType::NULL,
+                "a sync reply starts with NULL"
+            );
         }
     }
 }
