@@ -7,11 +7,13 @@ the repeats so that the machine's load bears on both alike; moos-bench reads the
 system CPU time from /proc/PID/stat from its first publication to the end of its drain and
 divides by the messages delivered.
 
-    python3 scripts/bus-cpu.py --moosdb /path/to/MOOSDB [--repeats 3] [--duration 4] [--json F]
+    python3 scripts/bus-cpu.py --moosdb /path/to/MOOSDB [--also NAME=/path/to/moosdb-lite]
+                               [--repeats 3] [--duration 4] [--json F]
 
 The C++ MOOSDB is built from public source outside this repository (themoos/core-moos); with no
 --moosdb the script looks for MOOSDB on PATH. Prints a table (median of the repeats, the range
-in brackets) and the ratio C++ / ours; --json writes every run.
+in brackets) and the ratio C++ / ours; --also adds another build of moosdb-lite (an earlier
+commit, say) to the same run; --json writes every run.
 """
 
 import argparse
@@ -78,6 +80,8 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--duration", type=float, default=4.0)
     ap.add_argument("--only", default=None, help="run only N:M:RATE")
+    ap.add_argument("--also", action="append", default=[], metavar="NAME=PATH",
+                    help="another moosdb-lite build to measure in the same run")
     ap.add_argument("--json", default=None, help="write every run here")
     a = ap.parse_args()
     if not a.moosdb or not os.access(a.moosdb, os.X_OK):
@@ -93,17 +97,20 @@ def main():
         tops = [(int(n), int(m), float(r))]
 
     log = open(os.path.join(tempfile.gettempdir(), "bus-cpu-dbs.log"), "w")
-    dbs = {}
-    ports = {"moosdb-lite": free_port(), "MOOSDB": free_port()}
-    procs = {
-        "moosdb-lite": start_db([lite], ports["moosdb-lite"], log),
-        "MOOSDB": start_db([a.moosdb], ports["MOOSDB"], log),
-    }
+    exes = {"moosdb-lite": lite, "MOOSDB": a.moosdb}
+    for extra in a.also:
+        name, _, path = extra.partition("=")
+        if not name or not os.access(path, os.X_OK):
+            sys.exit(f"--also {extra}: want NAME=PATH to an executable")
+        exes[name] = path
+    names = list(exes)
+    ports = {db: free_port() for db in names}
+    procs = {db: start_db([exes[db]], ports[db], log) for db in names}
     runs = []
     try:
         for n, m, rate in tops:
             for rep in range(a.repeats):
-                order = ["moosdb-lite", "MOOSDB"] if rep % 2 == 0 else ["MOOSDB", "moosdb-lite"]
+                order = names if rep % 2 == 0 else names[::-1]
                 for db in order:
                     r = bench(exe, ports[db], procs[db].pid, n, m, rate, a.duration, f"b{len(runs)}")
                     cpu = r["server_cpu"]
@@ -115,7 +122,7 @@ def main():
                         "p99_ms": r["latency_ms"]["p99"], "rss_peak_kb": r["server_rss_kb"]["peak"],
                     }
                     runs.append(row)
-                    print(f"  {db:12s} {n}->{m} at {rate:.0f}/s: {row['delivered_per_s']:9.0f} msg/s, "
+                    print(f"  {db:16s} {n}->{m} at {rate:.0f}/s: {row['delivered_per_s']:9.0f} msg/s, "
                           f"{row['us_per_msg']:.3f} us/msg, lost {row['lost']}", file=sys.stderr)
     finally:
         for p in procs.values():
@@ -127,15 +134,15 @@ def main():
         med = statistics.median(vals)
         return f"{med:.{digits}f} ({min(vals):.{digits}f}–{max(vals):.{digits}f})"
 
-    print("| topology | rate per publisher | DB | delivered msg/s | CPU µs per message | lost | p50 / p99 ms | C++ ÷ ours |")
+    print("| topology | rate per publisher | DB | delivered msg/s | CPU µs per message | lost | p50 / p99 ms | C++ ÷ this |")
     print("|---|---:|---|---:|---:|---:|---|---:|")
     for n, m, rate in tops:
         sel = {db: [x for x in runs if x["db"] == db and (x["publishers"], x["subscribers"], x["rate"]) == (n, m, rate)]
-               for db in ("moosdb-lite", "MOOSDB")}
+               for db in names}
         med = {db: statistics.median(x["us_per_msg"] for x in sel[db]) for db in sel}
-        for db in ("moosdb-lite", "MOOSDB"):
+        for db in names:
             xs = sel[db]
-            ratio = f"{med['MOOSDB'] / med['moosdb-lite']:.2f}×" if db == "moosdb-lite" else ""
+            ratio = f"{med['MOOSDB'] / med[db]:.2f}×" if db != "MOOSDB" else ""
             print(f"| {n} → {m} | {rate:,.0f}/s | {db} | {statistics.median(x['delivered_per_s'] for x in xs):,.0f} | "
                   f"{fmt([x['us_per_msg'] for x in xs], 3)} | {sum(x['lost'] for x in xs)} | "
                   f"{statistics.median(x['p50_ms'] for x in xs):.2f} / {statistics.median(x['p99_ms'] for x in xs):.2f} | {ratio} |")
