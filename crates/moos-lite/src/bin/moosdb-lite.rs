@@ -25,11 +25,6 @@ use moos_lite::server::{
 };
 use moos_lite::wire::DEFAULT_MAX_PACKET_SIZE;
 
-/// Mail is allocated on the thread that reads a client and freed on the thread that writes
-/// another: mimalloc frees to the allocating thread's heap without a lock.
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 #[derive(Debug, Parser)]
 #[command(
     name = "moosdb-lite",
@@ -403,6 +398,8 @@ fn use_colour(args: &Args) -> bool {
     !args.no_colour && moos_lite::app::stderr_colour()
 }
 
+/// One thread: the DB is one critical section, so more threads add only wake-ups across them
+/// (measured: 1 -> 10 and 10 -> 10 cost a quarter to a third less CPU per message on one).
 #[tokio::main(flavor = "current_thread")]
 async fn main() -> std::process::ExitCode {
     let args = Args::parse();
