@@ -130,7 +130,8 @@ struct Nav {
 
 /// A scene entity as it was last built, and until when (log ns) it holds (`None`: forever).
 struct Entity {
-    json: Json,
+    /// The entity serialized once, when built: a scene update is these strings joined.
+    json: String,
     until_ns: Option<u64>,
     /// The MOOS string it was built from, for an entity that holds until replaced: the same
     /// string again (pGuideDCF posts VIEW_POINT every tick) changes nothing.
@@ -158,11 +159,26 @@ fn complete(mut e: Json) -> Json {
     e
 }
 
+/// A `foxglove.SceneUpdate` with no deletions of `entities`, each already serialized: the bytes
+/// `json!({"deletions": [], "entities": [..]}).to_string()` gives, without building the tree again.
+fn scene_update<'a>(entities: impl Iterator<Item = &'a str>) -> String {
+    let mut s = String::from(r#"{"deletions":[],"entities":["#);
+    for (i, e) in entities.enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        s.push_str(e);
+    }
+    s.push_str("]}");
+    s
+}
+
 /// The derived channels' state.
 pub struct Deriver {
     opts: DeriveOptions,
     nav: Nav,
-    poses: Vec<Json>,
+    /// The path's poses, each serialized once.
+    poses: Vec<String>,
     last_path_ns: Option<u64>,
     /// Scene entities by id (sorted, so a full scene is written in one order).
     entities: BTreeMap<String, Entity>,
@@ -332,7 +348,7 @@ impl Deriver {
                            "colors": [], "indices": indices}],
         });
         Some(Entity {
-            json: complete(json),
+            json: complete(json).to_string(),
             until_ns: None,
             spec: None,
         })
@@ -380,7 +396,7 @@ impl Deriver {
             "triangles": solid.into_iter().collect::<Vec<Json>>(),
         });
         Entity {
-            json: complete(json),
+            json: complete(json).to_string(),
             until_ns: lifetime_s.map(|s| ns + (s * 1e9) as u64),
             spec: None,
         }
@@ -395,7 +411,7 @@ impl Deriver {
                          "size": {"x": 1.0, "y": 1.0, "z": 1.0}, "color": colour(c)}],
         });
         Entity {
-            json: complete(json),
+            json: complete(json).to_string(),
             until_ns: None,
             spec: None,
         }
@@ -412,15 +428,14 @@ impl Deriver {
         } else if m.data_type == DataType::STRING {
             let changed = self.scene(m, ns);
             if !changed.is_empty() {
-                let entities: Vec<Json> = changed
+                let entities = changed
                     .iter()
-                    .filter_map(|id| self.entities.get(id).map(|e| e.json.clone()))
-                    .collect();
+                    .filter_map(|id| self.entities.get(id).map(|e| e.json.as_str()));
                 out.push(Derived {
                     topic: Topic::Scene,
                     log_ns: ns,
                     pub_ns,
-                    json: json!({"deletions": [], "entities": entities}).to_string(),
+                    json: scene_update(entities),
                 });
             }
         }
@@ -441,12 +456,12 @@ impl Deriver {
         if self.entities.is_empty() {
             return None;
         }
-        let entities: Vec<Json> = self.entities.values().map(|e| e.json.clone()).collect();
+        let entities = self.entities.values().map(|e| e.json.as_str());
         Some(Derived {
             topic: Topic::Scene,
             log_ns: ns,
             pub_ns: ns,
-            json: json!({"deletions": [], "entities": entities}).to_string(),
+            json: scene_update(entities),
         })
     }
 
@@ -505,12 +520,12 @@ impl Deriver {
                         i % 2 == 0
                     });
                 }
-                self.poses.push(p);
+                self.poses.push(p.to_string());
                 out.push(Derived {
                     topic: Topic::Path,
                     log_ns: ns,
                     pub_ns,
-                    json: foxglove::poses_in_frame(ns, &self.poses).to_string(),
+                    json: foxglove::poses_in_frame_json(ns, &self.poses),
                 });
             }
         }
@@ -642,7 +657,7 @@ impl Deriver {
                 self.entities.insert(
                     id.clone(),
                     Entity {
-                        json: complete(json),
+                        json: complete(json).to_string(),
                         until_ns: None,
                         spec: None,
                     },
@@ -691,7 +706,7 @@ impl Deriver {
                 self.entities.insert(
                     id.clone(),
                     Entity {
-                        json: complete(json),
+                        json: complete(json).to_string(),
                         until_ns: Some(ns + (life * 1e9) as u64),
                         spec: None,
                     },
@@ -748,6 +763,24 @@ pub fn mission_obstacle_file(mission: &moos_lite::mission::Mission) -> Option<st
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scene_update_joined_from_serialized_entities_is_the_tree_serialized() {
+        let entities: Vec<Json> = (0..3)
+            .map(|i| {
+                complete(
+                    json!({"id": format!("e{i}"), "frame_id": "map", "lifetime": duration(1.5)}),
+                )
+            })
+            .collect();
+        for n in 0..=3 {
+            let strings: Vec<String> = entities[..n].iter().map(Json::to_string).collect();
+            assert_eq!(
+                scene_update(strings.iter().map(String::as_str)),
+                json!({"deletions": [], "entities": entities[..n]}).to_string()
+            );
+        }
+    }
     use bytes::Bytes;
     use moos_lite::wire::Value;
 

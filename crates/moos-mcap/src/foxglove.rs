@@ -148,6 +148,21 @@ pub fn poses_in_frame(ns: u64, poses: &[Json]) -> Json {
     json!({"timestamp": timestamp(ns), "frame_id": FRAME, "poses": poses})
 }
 
+/// [`poses_in_frame`] serialized, from poses already serialized: the same bytes, without
+/// building the tree of every pose again (a path holds thousands).
+pub fn poses_in_frame_json(ns: u64, poses: &[String]) -> String {
+    // serde_json writes an object's keys in order: frame_id, poses, timestamp
+    let mut s = format!(r#"{{"frame_id":{},"poses":["#, Json::from(FRAME));
+    for (i, p) in poses.iter().enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        s.push_str(p);
+    }
+    s.push_str(&format!(r#"],"timestamp":{}}}"#, timestamp(ns)));
+    s
+}
+
 pub fn location_fix(ns: u64, lat: f64, lon: f64, depth: f64) -> Json {
     json!({"timestamp": timestamp(ns), "frame_id": FRAME, "latitude": lat, "longitude": lon,
            "altitude": -depth, "position_covariance": [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "position_covariance_type": 0})
@@ -165,6 +180,21 @@ pub fn log(ns: u64, level: u8, name: &str, message: &str) -> Json {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_path_joined_from_serialized_poses_is_the_tree_serialized() {
+        for n in [0, 1, 3] {
+            let poses: Vec<Json> = (0..n)
+                .map(|i| pose(i as f64, -2.5 * i as f64, 3.0, 45.0 * i as f64))
+                .collect();
+            let strings: Vec<String> = poses.iter().map(Json::to_string).collect();
+            let ns = 1_798_154_413_950_442_123;
+            assert_eq!(
+                poses_in_frame_json(ns, &strings),
+                poses_in_frame(ns, &poses).to_string()
+            );
+        }
+    }
 
     #[test]
     fn heading_north_is_yaw_90_degrees() {
