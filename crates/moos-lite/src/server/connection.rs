@@ -79,64 +79,37 @@ impl PacketWriter {
     /// Queues `messages` as one packet, or as several if one would exceed the maximum packet size.
     /// Returns the number of packets queued.
     pub fn queue<M: Borrow<Message>>(&mut self, messages: &[M]) -> usize {
-        let mut packets = 0;
-        let mut start = 0;
-        while start < messages.len() || (packets == 0 && messages.is_empty()) {
-            let mut end = start;
-            let mut len = PACKET_HEADER_LEN;
-            while end < messages.len() {
-                let n = messages[end].borrow().encoded_len();
-                if end > start && len + n > self.max_packet_size {
-                    break;
-                }
-                len += n;
-                end += 1;
-            }
-            self.buf.reserve(len);
-            encode_packet_into(
-                messages[start..end].iter().map(Borrow::borrow),
-                &mut self.buf,
-            );
-            packets += 1;
-            start = end;
-            if messages.is_empty() {
-                break;
-            }
-        }
-        packets
+        let buf = &mut self.buf;
+        packet_runs(
+            messages.len(),
+            |i| messages[i].borrow().encoded_len(),
+            self.max_packet_size,
+            |run, len| {
+                buf.reserve(len);
+                encode_packet_into(messages[run].iter().map(Borrow::borrow), buf);
+            },
+        )
     }
 
     /// Queues `mail` as one packet, or as several if one would exceed the maximum packet size,
     /// each message copied as it is held. Returns the number of packets queued.
     pub fn queue_mail(&mut self, mail: &[Mail]) -> usize {
-        let mut packets = 0;
-        let mut start = 0;
-        while start < mail.len() || (packets == 0 && mail.is_empty()) {
-            let mut end = start;
-            let mut len = PACKET_HEADER_LEN;
-            while end < mail.len() {
-                let n = mail[end].wire().len();
-                if end > start && len + n > self.max_packet_size {
-                    break;
+        let buf = &mut self.buf;
+        packet_runs(
+            mail.len(),
+            |i| mail[i].wire().len(),
+            self.max_packet_size,
+            |run, len| {
+                // the packet header (§3): total length, message count, the "compressed" byte 0
+                buf.reserve(len);
+                buf.put_i32_le(len as i32);
+                buf.put_i32_le(run.len() as i32);
+                buf.put_u8(0);
+                for m in &mail[run] {
+                    buf.put_slice(m.wire());
                 }
-                len += n;
-                end += 1;
-            }
-            // the packet header (§3): total length, message count, the "compressed" byte 0
-            self.buf.reserve(len);
-            self.buf.put_i32_le(len as i32);
-            self.buf.put_i32_le((end - start) as i32);
-            self.buf.put_u8(0);
-            for m in &mail[start..end] {
-                self.buf.put_slice(m.wire());
-            }
-            packets += 1;
-            start = end;
-            if mail.is_empty() {
-                break;
-            }
-        }
-        packets
+            },
+        )
     }
 
     /// Bytes waiting to be written.
@@ -165,5 +138,70 @@ impl PacketWriter {
     /// Closes the sending direction (FIN).
     pub async fn shutdown(&mut self) -> io::Result<()> {
         self.wr.shutdown().await
+    }
+}
+
+/// Splits `n` messages, the i-th `len(i)` bytes on the wire, into runs that each fit in one
+/// packet of at most `max` bytes (a message too large for that alone gets a packet of its own),
+/// and calls `emit(run, packet_len)` for each; no messages make one empty packet. Returns the
+/// number of packets.
+fn packet_runs(
+    n: usize,
+    len: impl Fn(usize) -> usize,
+    max: usize,
+    mut emit: impl FnMut(std::ops::Range<usize>, usize),
+) -> usize {
+    if n == 0 {
+        emit(0..0, PACKET_HEADER_LEN);
+        return 1;
+    }
+    let mut packets = 0;
+    let mut start = 0;
+    while start < n {
+        let mut end = start;
+        let mut bytes = PACKET_HEADER_LEN;
+        while end < n {
+            let m = len(end);
+            if end > start && bytes + m > max {
+                break;
+            }
+            bytes += m;
+            end += 1;
+        }
+        emit(start..end, bytes);
+        packets += 1;
+        start = end;
+    }
+    packets
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn runs(lens: &[usize], max: usize) -> Vec<(std::ops::Range<usize>, usize)> {
+        let mut out = Vec::new();
+        let n = packet_runs(lens.len(), |i| lens[i], max, |r, b| out.push((r, b)));
+        assert_eq!(n, out.len());
+        out
+    }
+
+    #[test]
+    fn messages_are_split_into_packets_that_fit() {
+        let h = PACKET_HEADER_LEN;
+        assert_eq!(
+            runs(&[], 100),
+            vec![(0..0, h)],
+            "no messages: one empty packet"
+        );
+        assert_eq!(
+            runs(&[10, 10, 10], h + 20),
+            vec![(0..2, h + 20), (2..3, h + 10)]
+        );
+        // a message larger than the limit alone still goes, in a packet of its own
+        assert_eq!(
+            runs(&[5, 500, 5], h + 20),
+            vec![(0..1, h + 5), (1..2, h + 500), (2..3, h + 5)]
+        );
     }
 }
