@@ -194,19 +194,57 @@ pub struct Deriver {
 
 /// A prism of `pts` (a closed outline) from depth `top` down to `bottom` \[m\], as a
 /// triangle list: the walls, and the top cap as a fan.
+/// The prism as a serde tree: what [`prism_json`] must write.
+#[cfg(test)]
 fn prism(pts: &[(f64, f64)], top: f64, bottom: f64) -> Vec<Json> {
+    prism_vertices(pts, top, bottom)
+        .map(|(x, y, z)| json!({"x": x, "y": y, "z": z}))
+        .collect()
+}
+
+/// The prism's triangle vertices `(x, y, z)`, z up: each side as two triangles, then the top
+/// as a fan from the first vertex.
+fn prism_vertices(
+    pts: &[(f64, f64)],
+    top: f64,
+    bottom: f64,
+) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
     let n = pts.len();
-    let mut out = Vec::with_capacity(9 * n);
-    let p = |(x, y): (f64, f64), z: f64| json!({"x": x, "y": y, "z": -z});
-    for k in 0..n {
+    let v = |(x, y): (f64, f64), depth: f64| (x, y, -depth);
+    let sides = (0..n).flat_map(move |k| {
         let (a, b) = (pts[k], pts[(k + 1) % n]);
-        out.extend([p(a, top), p(b, top), p(b, bottom)]);
-        out.extend([p(a, top), p(b, bottom), p(a, bottom)]);
+        [
+            v(a, top),
+            v(b, top),
+            v(b, bottom),
+            v(a, top),
+            v(b, bottom),
+            v(a, bottom),
+        ]
+    });
+    let cap = (1..n.saturating_sub(1))
+        .flat_map(move |k| [v(pts[0], top), v(pts[k], top), v(pts[k + 1], top)]);
+    sides.chain(cap)
+}
+
+/// [`prism`] serialized: the bytes serde_json writes for it, without a tree of hundreds of
+/// points (a contact's prism is rebuilt on every sonar report).
+fn prism_json(pts: &[(f64, f64)], top: f64, bottom: f64) -> String {
+    let mut b: Vec<u8> = Vec::with_capacity(64 * 9 * pts.len().max(1));
+    b.push(b'[');
+    for (i, (x, y, z)) in prism_vertices(pts, top, bottom).enumerate() {
+        if i > 0 {
+            b.push(b',');
+        }
+        for (key, value) in [("{\"x\":", x), (",\"y\":", y), (",\"z\":", z)] {
+            b.extend_from_slice(key.as_bytes());
+            // as serde_json writes a number (shortest round trip; null if not finite)
+            serde_json::to_writer(&mut b, &value).expect("a number writes to memory");
+        }
+        b.push(b'}');
     }
-    for k in 1..n.saturating_sub(1) {
-        out.extend([p(pts[0], top), p(pts[k], top), p(pts[k + 1], top)]);
-    }
-    out
+    b.push(b']');
+    String::from_utf8(b).expect("JSON is UTF-8")
 }
 
 // Colours (RGBA 0..1), as pMarineViewer draws them.
@@ -370,6 +408,8 @@ impl Deriver {
         let points: Vec<Json> = pts.iter().map(|&(x, y)| point(x, y)).collect();
         let (cx, cy) = pts.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
         let n = pts.len().max(1) as f64;
+        // the prism through the water column, serialized apart (see `prism_json`): a
+        // `foxglove.TriangleListPrimitive` with its keys in serde_json's (sorted) order
         let solid = (self.column && pts.len() >= 3).then(|| {
             let centre = dcf::Vec2::new(cx / n, cy / n);
             let bottom = self
@@ -378,8 +418,12 @@ impl Deriver {
                 .and_then(|s| s.depth_at(centre))
                 .unwrap_or(UNKNOWN_BOTTOM);
             let top = top.unwrap_or(0.0).min(bottom);
-            json!({"pose": identity(), "points": prism(pts, top, bottom), "color": colour(ROCK),
-                   "colors": [], "indices": []})
+            format!(
+                r#"{{"color":{},"colors":[],"indices":[],"points":{},"pose":{}}}"#,
+                colour(ROCK),
+                prism_json(pts, top, bottom),
+                identity()
+            )
         });
         let label = match top {
             Some(t) => format!("{label} (top {t:.1} m)"),
@@ -393,10 +437,21 @@ impl Deriver {
                        "points": points, "color": colour(c), "colors": [], "indices": []}],
             "texts": [{"pose": foxglove::pose(cx / n, cy / n, 0.0, 90.0), "billboard": true,
                        "font_size": 12.0, "scale_invariant": true, "color": colour(c), "text": label}],
-            "triangles": solid.into_iter().collect::<Vec<Json>>(),
+            "triangles": [],
         });
+        let mut text = complete(json).to_string();
+        // "triangles" sorts last among the entity's keys: the prism goes in at the end
+        const NO_TRIANGLES: &str = r#""triangles":[]}"#;
+        if let Some(tri) = solid
+            && text.ends_with(NO_TRIANGLES)
+        {
+            text.truncate(text.len() - NO_TRIANGLES.len());
+            text.push_str(r#""triangles":["#);
+            text.push_str(&tri);
+            text.push_str("]}");
+        }
         Entity {
-            json: complete(json).to_string(),
+            json: text,
             until_ns: lifetime_s.map(|s| ns + (s * 1e9) as u64),
             spec: None,
         }
@@ -763,6 +818,16 @@ pub fn mission_obstacle_file(mission: &moos_lite::mission::Mission) -> Option<st
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_prism_written_as_text_is_the_tree_serialized() {
+        let pts = [(0.0, 0.0), (10.5, -2.25), (3.0, 1e-7), (-4.0, 7.0)];
+        for (top, bottom) in [(0.0, 12.5), (3.3, 30.0), (0.0, f64::NAN)] {
+            let tree = Json::from(prism(&pts, top, bottom)).to_string();
+            assert_eq!(prism_json(&pts, top, bottom), tree);
+        }
+        assert_eq!(prism_json(&[], 0.0, 1.0), "[]");
+    }
 
     #[test]
     fn a_scene_update_joined_from_serialized_entities_is_the_tree_serialized() {
