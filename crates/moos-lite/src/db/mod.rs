@@ -53,8 +53,8 @@ pub const DEFAULT_MAX_VARIABLES: usize = 100_000;
 /// Wildcard filters one client may hold.
 pub const MAX_FILTERS_PER_CLIENT: usize = 256;
 
-/// One message on its way out. A write fans out to every subscriber as the same `Arc`: one
-/// reference count per delivery, and queues move pointers, not whole messages.
+/// One message on its way out, as wire bytes: a write fans out to every subscriber as the same
+/// allocation, one reference count per delivery, and queues move pointers, not whole messages.
 pub use mail::Mail;
 
 /// FNV-1a with a final avalanche for client names: short keys, hashed on every delivery.
@@ -97,7 +97,6 @@ pub enum ConnectError {
     DuplicateName(String),
 }
 
-/// Counters of what the DB dropped or held.
 /// A packet's reply while its messages are processed.
 struct PacketReply {
     /// The echo of a leading TIMING.
@@ -117,6 +116,7 @@ impl PacketReply {
     }
 }
 
+/// Counters of what the DB dropped or held.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct DbStats {
     /// Mail dropped because a client's mailbox was full (oldest first).
