@@ -3,7 +3,8 @@
 
 use bytes::{Bytes, BytesMut};
 use moos_lite::wire::{
-    DataType, Message, MsgType, Packet, PacketCodec, decode_packet, decode_packet_detached,
+    DataType, Message, MsgType, Packet, PacketCodec, check_packet, decode_packet,
+    decode_packet_detached, packet_views,
 };
 use proptest::prelude::*;
 use tokio_util::codec::Decoder;
@@ -131,8 +132,9 @@ proptest! {
         let _ = codec.decode(&mut buf);
     }
 
-    /// The server's decoder (each message copied into a buffer of its own) accepts what the
-    /// plain one accepts, as the same messages, and refuses the rest with the same error.
+    /// The server's readers (each message copied into a buffer of its own; the packet checked and
+    /// read in place) accept what the plain decoder accepts, as the same messages, and refuse the
+    /// rest with the same error.
     #[test]
     fn detached_decoding_agrees_with_plain_decoding(
         msgs in proptest::collection::vec(message(), 0..6),
@@ -144,6 +146,18 @@ proptest! {
             wire[i] = byte;
         }
         let plain = decode_packet(Bytes::from(wire.clone()));
+        // the server's check then reading in place: the same answer, the same messages
+        match (&plain, check_packet(&wire)) {
+            (Ok(p), Ok(())) => {
+                let views: Vec<Message> = packet_views(&wire).map(|(v, _)| v.to_message()).collect();
+                prop_assert_eq!(views.len(), p.messages.len());
+                for (x, y) in views.iter().zip(&p.messages) {
+                    prop_assert!(same(x, y), "{:?} != {:?}", x, y);
+                }
+            }
+            (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
+            (a, b) => prop_assert!(false, "plain {:?} but checked {:?}", a.is_ok(), b.is_ok()),
+        }
         let detached = decode_packet_detached(Bytes::from(wire));
         match (plain, detached) {
             (Ok(a), Ok(b)) => {

@@ -6,7 +6,9 @@
 
 use bytes::{Bytes, BytesMut};
 use libfuzzer_sys::fuzz_target;
-use moos_lite::wire::{PacketCodec, decode_packet, decode_packet_detached};
+use moos_lite::wire::{
+    Packet, PacketCodec, check_packet, decode_packet, decode_packet_detached, packet_views,
+};
 use tokio_util::codec::Decoder;
 
 /// The stream codec's limit here: far above libFuzzer's input sizes, so a declared length up to
@@ -24,6 +26,19 @@ fuzz_target!(|data: &[u8]| {
         (Ok(a), Ok(b)) => assert_eq!(a.to_bytes(), b.to_bytes(), "detached decoding differs"),
         (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
         (a, b) => panic!("plain ok={} but detached ok={}", a.is_ok(), b.is_ok()),
+    }
+    // the server's check (the packet then read in place) agrees too, and reads the same messages
+    match (&plain, check_packet(data)) {
+        (Ok(p), Ok(())) => {
+            // compared as bytes: a NaN is not equal to itself
+            let read = Packet {
+                compressed: p.compressed,
+                messages: packet_views(data).map(|(v, _)| v.to_message()).collect(),
+            };
+            assert_eq!(read.to_bytes(), p.to_bytes(), "read in place differs");
+        }
+        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+        (a, b) => panic!("plain ok={} but checked ok={}", a.is_ok(), b.is_ok()),
     }
 
     // The same bytes as a stream, arriving in two chunks split where the data says.
