@@ -16,12 +16,14 @@ mod context;
 mod error_text;
 mod held;
 pub mod log_count;
+mod log_filter;
 mod runtime;
 mod status;
 
 pub use cli::AppArgs;
 pub use context::{AppContext, Outgoing};
 pub use error_text::error_text;
+pub use log_filter::log_filter;
 pub use runtime::{AppInfo, MoosApp, STANDARD_KEYS, run, run_with_args};
 pub use status::ProcessStats;
 

@@ -156,17 +156,17 @@ impl AppArgs {
     }
 }
 
-fn init_logging() {
+fn init_logging(name: &str) {
     use tracing_subscriber::layer::SubscriberExt;
     use tracing_subscriber::util::SubscriberInitExt;
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_target(false)
-        .with_ansi(crate::app::stderr_colour())
-        .with_writer(std::io::stderr)
-        .finish()
+    let _ = tracing_subscriber::registry()
+        .with(crate::app::log_filter(name, "info"))
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_target(false)
+                .with_ansi(crate::app::stderr_colour())
+                .with_writer(std::io::stderr),
+        )
         .with(crate::app::log_count::CountLayer)
         .try_init();
 }
@@ -182,7 +182,7 @@ pub fn run_with_args<A: MoosApp>(args: AppArgs) -> ExitCode {
         println!("{}", info.interface.trim_end());
         return ExitCode::SUCCESS;
     }
-    init_logging();
+    init_logging(info.name);
     let Some(path) = args.mission.clone() else {
         eprintln!(
             "{}: no mission file given (usage: {} mission.moos [--alias=NAME]; -e prints an example block)",

@@ -13,6 +13,8 @@ use anyhow::{Context, Result, bail};
 use clap::Parser;
 use moos_lite::client::{Client, ClientConfig, Event};
 use moos_lite::wire::{DataType, Message};
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -124,12 +126,13 @@ async fn main() -> std::process::ExitCode {
 }
 
 async fn scope() -> Result<()> {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+    tracing_subscriber::registry()
+        .with(moos_lite::app::log_filter("moos-scope", "warn"))
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_ansi(moos_lite::app::stderr_colour())
+                .with_writer(std::io::stderr),
         )
-        .with_ansi(moos_lite::app::stderr_colour())
-        .with_writer(std::io::stderr)
         .init();
     let args = Args::parse();
     if !args.all && args.vars.is_empty() && !args.once {

@@ -24,6 +24,8 @@ use moos_lite::server::{
     AllowList, AllowRule, DEFAULT_MAX_CLIENTS, DEFAULT_PORT, Server, ServerConfig,
 };
 use moos_lite::wire::DEFAULT_MAX_PACKET_SIZE;
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -412,14 +414,14 @@ async fn main() -> std::process::ExitCode {
         println!("--------------------------------------------------");
         return std::process::ExitCode::SUCCESS;
     }
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+    tracing_subscriber::registry()
+        .with(moos_lite::app::log_filter("moosdb-lite", "info"))
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_ansi(use_colour(&args))
+                // logs on stderr like the apps' (moos-launch reads both streams)
+                .with_writer(std::io::stderr),
         )
-        .with_ansi(use_colour(&args))
-        // logs on stderr like the apps' (moos-launch reads both streams)
-        .with_writer(std::io::stderr)
         .init();
     match serve(&args).await {
         Ok(()) => std::process::ExitCode::SUCCESS,
