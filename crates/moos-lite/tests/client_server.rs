@@ -372,6 +372,44 @@ async fn a_taken_name_is_refused_with_a_typed_error() {
     server.shutdown().await;
 }
 
+/// A pausing reader pauses only when mail comes faster than a packet a read: at a trickle,
+/// each lone packet is read as it comes, not a pause after the one before it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_pausing_reader_at_a_trickle_reads_each_packet_as_it_comes() {
+    let server = start_server("127.0.0.1:0".parse().unwrap()).await;
+    let addr = server.local_addr();
+    let mut c = cfg("trickle", addr);
+    c.read_pause = Duration::from_secs(1);
+    // no clock samples (and their echoes) during the test: only the TICKs come
+    c.timing_period = Duration::from_secs(3600);
+    let (client, mut mail) = within("connect", Client::connect(c)).await.unwrap();
+    client.register("TICK", 0.0).await.unwrap();
+    let (publisher, _pmail) = within("connect", Client::connect(cfg("tick_pub", addr)))
+        .await
+        .unwrap();
+    // the registration's answers have come, and any pause after them has ended
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    for i in 0..5 {
+        let sent = std::time::Instant::now();
+        publisher.notify("TICK", i as f64).await.unwrap();
+        loop {
+            match within("a TICK", mail.recv()).await {
+                Some(Event::Mail(m)) if m.key_str() == "TICK" => {
+                    assert_eq!(m.dval, i as f64);
+                    break;
+                }
+                Some(_) => {}
+                None => panic!("mail closed"),
+            }
+        }
+        // a pause after the previous packet would hold this one for 0.9 s
+        let waited = sent.elapsed();
+        assert!(waited < Duration::from_millis(600), "TICK {i} took {waited:?}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    server.shutdown().await;
+}
+
 /// A client that pauses between reads (`read_pause`, as the logger does) still gets every
 /// message in order, many packets per read, and with the same inbox bound.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -68,10 +68,12 @@ pub struct ClientConfig {
     /// although it echoes every TIMING we send (§6). Catches a wedged DB or a half-open TCP
     /// connection; libMOOS has no such check, so it is off by default.
     pub silence_timeout: Option<Duration>,
-    /// After every packet waiting in the read buffer has been handled, wait this long before
-    /// reading the socket again, so that one read takes many packets: far fewer wake-ups for
-    /// a client that takes much mail and needs no low latency (a logger). Zero (the default)
-    /// reads as soon as bytes arrive. The socket buffers what comes meanwhile.
+    /// After the packets waiting in the read buffer have been handled, if one read brought
+    /// more than one, wait this long before reading the socket again, so that one read takes
+    /// many packets: far fewer wake-ups for a client that takes much mail and needs no low
+    /// latency (a logger). A read that brought a single packet is not followed by a pause: at
+    /// a trickle the pause would only add a timer's wake-up to each packet's own. Zero (the
+    /// default) reads as soon as bytes arrive. The socket buffers what comes meanwhile.
     pub read_pause: Duration,
 }
 

@@ -129,6 +129,8 @@ async fn read_loop(
 ) -> DisconnectReason {
     // Only an async DB answers our heart-beat, so only then is silence a failure.
     let silence = inner.cfg.silence_timeout.filter(|_| db_is_async);
+    // packets taken since the read buffer was last empty
+    let mut gulp = 0u32;
     loop {
         let next = match silence {
             Some(limit) => match tokio::time::timeout(limit, r.next()).await {
@@ -188,8 +190,13 @@ async fn read_loop(
                 .filter(|m| m.msg_type != MsgType::NULL)
                 .map(Event::Mail),
         );
-        if !inner.cfg.read_pause.is_zero() && r.read_buffer().is_empty() {
-            tokio::time::sleep(inner.cfg.read_pause).await;
+        gulp += 1;
+        if r.read_buffer().is_empty() {
+            // Mail is coming faster than one packet a read: let it pile up (read_pause).
+            if gulp > 1 && !inner.cfg.read_pause.is_zero() {
+                tokio::time::sleep(inner.cfg.read_pause).await;
+            }
+            gulp = 0;
         }
     }
 }
