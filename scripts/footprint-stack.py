@@ -16,7 +16,9 @@ The stacks' counts are of the processes the comparison names: ours without the s
 seat (the vehicle) and uSimAUV (the simulated sonar), theirs with uSimMarineV22 (its vehicle).
 Both are also given with every process.
 
-Not a CI test: the C++ stack is built from public source outside the repository:
+Not a CI test: the C++ stack is built from public source outside the repository. Our programs
+are the build the package ships:
+    cargo build --profile vehicle --workspace --bins
     python3 scripts/footprint-stack.py --ivp-bin ~/moos-ivp/bin [--window 40] [--out DIR]
 Prints a Markdown table and writes footprint.json to --out. Python 3 standard library only.
 """
@@ -267,7 +269,8 @@ def first_time_alog(alog, key):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--ivp-bin", type=Path, required=True, help="MOOS-IvP's bin directory")
-    ap.add_argument("--bin-dir", type=Path, default=ROOT / "target" / "release")
+    ap.add_argument("--bin-dir", type=Path, default=ROOT / "target" / "vehicle",
+                    help="our programs (default target/vehicle: the build the package ships)")
     ap.add_argument("--window", type=float, default=40.0, help="wall seconds measured (default 40)")
     ap.add_argument("--settle", type=float, default=5.0, help="wall seconds after the launches before the window")
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "footprint")
@@ -275,7 +278,7 @@ def main():
     for exe in ["moos-launch", "moosdb-lite", "pLogMCAP", "pSafetyEnvelope", "iIver2", "pGuideDCF",
                 "iver2-frontseat", "uSimAUV", "moos-mcap"]:
         if not (args.bin_dir / exe).exists():
-            ap.error(f"no {exe} in {args.bin_dir}: cargo build --release --workspace --bins")
+            ap.error(f"no {exe} in {args.bin_dir}: cargo build --profile vehicle --workspace --bins")
     for exe in ["pAntler"] + IVP_COUNTED:
         if not (args.ivp_bin / exe).exists():
             ap.error(f"no {exe} in {args.ivp_bin}")

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Makes the Debian package of the vehicle's stack, out/iver2-dcf_<version>_<arch>.deb:
-#   /usr/bin/                    the programs (release builds)
+#   /usr/bin/                    the programs (the vehicle profile: release, linked as one unit)
 #   /etc/iver2-dcf/              the vehicle's configuration (config/iver2/), kept on upgrade
 #   /lib/systemd/system/iver2-dcf.service
 #                                moos-launch on /etc/iver2-dcf/vehicle.moos at boot,
@@ -8,7 +8,7 @@
 #   /var/log/iver2-dcf/          the logs (pLogMCAP's log_dir)
 #   /usr/share/doc/iver2-dcf/    the README and the docs
 #
-#   bash scripts/package-deb.sh                    # builds the release binaries, then the package
+#   bash scripts/package-deb.sh                    # builds the programs (--profile vehicle), then the package
 #   bash scripts/package-deb.sh --bin-dir DIR      # packages the executables already in DIR
 #   bash scripts/package-deb.sh --out DIR          # writes the package to DIR (default out/)
 #
@@ -40,8 +40,8 @@ if [ -z "$bin_dir" ]; then
     cd "$root"
     args=()
     for b in "${bins[@]}"; do args+=(--bin "$b"); done
-    cargo build --release --locked --workspace "${args[@]}"
-    bin_dir="$root/target/release"
+    cargo build --profile vehicle --locked --workspace "${args[@]}"
+    bin_dir="$root/target/vehicle"
 fi
 version="$(sed -n 's/^version = "\(.*\)"/\1/p' "$root/Cargo.toml" | head -1)"
 arch="$(dpkg --print-architecture)"
@@ -53,7 +53,7 @@ mkdir -p "$pkg/DEBIAN" "$pkg/usr/bin" "$pkg/etc/iver2-dcf" "$pkg/lib/systemd/sys
 for b in "${bins[@]}"; do
     [ -x "$bin_dir/$b" ] || { echo "package-deb.sh: no $b in $bin_dir" >&2; exit 1; }
     install -m 0755 "$bin_dir/$b" "$pkg/usr/bin/$b"
-    # the release profile keeps line tables for profiling; the vehicle needs the symbols
+    # the profile (as release) keeps line tables for profiling; the vehicle needs the symbols
     # (backtraces) but not the debug info, a tenth of the size
     strip --strip-debug "$pkg/usr/bin/$b"
 done
