@@ -19,6 +19,7 @@ pub mod log_count;
 mod log_filter;
 mod runtime;
 mod status;
+mod ticker;
 
 pub use cli::AppArgs;
 pub use context::{AppContext, Outgoing};

@@ -448,8 +448,7 @@ async fn run_app<A: MoosApp>(
     let status_key = format!("{}_STATUS", run_name.to_ascii_uppercase());
 
     let period = Duration::from_secs_f64(1.0 / (tick * warp));
-    let mut ticker = tokio::time::interval(period);
-    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut ticker = super::ticker::AppTicker::new(period);
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .map_err(|e| RunError::Other(e.into()))?;
     // Made once: a fresh ctrl_c() future on every pass of the loop registers a new listener.
