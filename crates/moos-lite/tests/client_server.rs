@@ -404,7 +404,10 @@ async fn a_pausing_reader_at_a_trickle_reads_each_packet_as_it_comes() {
         }
         // a pause after the previous packet would hold this one for 0.9 s
         let waited = sent.elapsed();
-        assert!(waited < Duration::from_millis(600), "TICK {i} took {waited:?}");
+        assert!(
+            waited < Duration::from_millis(600),
+            "TICK {i} took {waited:?}"
+        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     server.shutdown().await;

@@ -94,9 +94,7 @@ fn wheel(period: Duration) -> tokio::time::Interval {
 }
 
 #[cfg(target_os = "linux")]
-fn kernel_timer(
-    period: Duration,
-) -> std::io::Result<tokio::io::unix::AsyncFd<Timer>> {
+fn kernel_timer(period: Duration) -> std::io::Result<tokio::io::unix::AsyncFd<Timer>> {
     use nix::sys::time::TimeSpec;
     use nix::sys::timerfd::{ClockId, Expiration, TimerFd, TimerFlags, TimerSetTimeFlags};
     let fd = TimerFd::new(
@@ -129,16 +127,30 @@ mod tests {
     async fn ticks_at_its_period_from_at_once() {
         let mut t = AppTicker::new(Duration::from_millis(50));
         #[cfg(target_os = "linux")]
-        assert!(matches!(t.clock, Clock::Kernel(_)), "a kernel timer on Linux");
+        assert!(
+            matches!(t.clock, Clock::Kernel(_)),
+            "a kernel timer on Linux"
+        );
         let start = Instant::now();
         t.tick().await;
-        assert!(start.elapsed() < Duration::from_millis(40), "{:?}", start.elapsed());
+        assert!(
+            start.elapsed() < Duration::from_millis(40),
+            "{:?}",
+            start.elapsed()
+        );
         for n in 1..=10u32 {
             t.tick().await;
             let at = start.elapsed();
-            assert!(at >= Duration::from_millis(50) * n - Duration::from_millis(1), "tick {n} at {at:?}");
+            assert!(
+                at >= Duration::from_millis(50) * n - Duration::from_millis(1),
+                "tick {n} at {at:?}"
+            );
         }
-        assert!(start.elapsed() < Duration::from_millis(2000), "{:?}", start.elapsed());
+        assert!(
+            start.elapsed() < Duration::from_millis(2000),
+            "{:?}",
+            start.elapsed()
+        );
     }
 
     /// A tick not waited for while the app is busy is not made up with a burst: after a busy
