@@ -8,6 +8,21 @@
 use std::str::FromStr;
 
 use tracing_subscriber::filter::Targets;
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
+
+/// Logs on stderr for a tool or the DB, as [`log_filter`] says, with colour if `ansi` (an app's
+/// runtime sets up its own, which also counts warnings). A second call keeps the first set-up.
+pub fn init_stderr_logging(program: &str, default: &str, ansi: bool) {
+    let _ = tracing_subscriber::registry()
+        .with(log_filter(program, default))
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_ansi(ansi)
+                .with_writer(std::io::stderr),
+        )
+        .try_init();
+}
 
 /// The filter `RUST_LOG` asks for, or `default` (a directive list such as `"info"`) when it
 /// is unset, empty or unreadable; an unreadable one is reported on stderr as `program: ...`.

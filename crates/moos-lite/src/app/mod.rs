@@ -24,7 +24,7 @@ mod ticker;
 pub use cli::AppArgs;
 pub use context::{AppContext, Outgoing};
 pub use error_text::error_text;
-pub use log_filter::log_filter;
+pub use log_filter::{init_stderr_logging, log_filter};
 pub use runtime::{AppInfo, MoosApp, STANDARD_KEYS, run, run_with_args};
 pub use status::ProcessStats;
 

@@ -13,8 +13,6 @@ use anyhow::{Context, Result, bail};
 use clap::Parser;
 use moos_lite::client::{Client, ClientConfig, Event};
 use moos_lite::wire::{DataType, Message};
-use tracing_subscriber::layer::SubscriberExt;
-use tracing_subscriber::util::SubscriberInitExt;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -126,14 +124,7 @@ async fn main() -> std::process::ExitCode {
 }
 
 async fn scope() -> Result<()> {
-    tracing_subscriber::registry()
-        .with(moos_lite::app::log_filter("moos-scope", "warn"))
-        .with(
-            tracing_subscriber::fmt::layer()
-                .with_ansi(moos_lite::app::stderr_colour())
-                .with_writer(std::io::stderr),
-        )
-        .init();
+    moos_lite::app::init_stderr_logging("moos-scope", "warn", moos_lite::app::stderr_colour());
     let args = Args::parse();
     if !args.all && args.vars.is_empty() && !args.once {
         bail!("name some variables or use --all (see --help)");

@@ -24,8 +24,6 @@ use moos_lite::server::{
     AllowList, AllowRule, DEFAULT_MAX_CLIENTS, DEFAULT_PORT, Server, ServerConfig,
 };
 use moos_lite::wire::DEFAULT_MAX_PACKET_SIZE;
-use tracing_subscriber::layer::SubscriberExt;
-use tracing_subscriber::util::SubscriberInitExt;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -414,15 +412,8 @@ async fn main() -> std::process::ExitCode {
         println!("--------------------------------------------------");
         return std::process::ExitCode::SUCCESS;
     }
-    tracing_subscriber::registry()
-        .with(moos_lite::app::log_filter("moosdb-lite", "info"))
-        .with(
-            tracing_subscriber::fmt::layer()
-                .with_ansi(use_colour(&args))
-                // logs on stderr like the apps' (moos-launch reads both streams)
-                .with_writer(std::io::stderr),
-        )
-        .init();
+    // logs on stderr like the apps' (moos-launch reads both streams)
+    moos_lite::app::init_stderr_logging("moosdb-lite", "info", use_colour(&args));
     match serve(&args).await {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

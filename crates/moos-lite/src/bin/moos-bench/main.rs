@@ -28,8 +28,6 @@ use clap::Parser;
 use moos_lite::client::{Client, ClientConfig, Event, wall_clock};
 use moos_lite::wire::DataType;
 use serde_json::json;
-use tracing_subscriber::layer::SubscriberExt;
-use tracing_subscriber::util::SubscriberInitExt;
 
 /// Sequence number (u64), publisher index (u32), send time (f64): 20 bytes.
 pub(crate) const HEADER: usize = 8 + 4 + 8;
@@ -156,14 +154,7 @@ fn client_cfg(name: String, host: &str, port: u16) -> ClientConfig {
 
 #[tokio::main]
 async fn main() -> Result<()> {
-    tracing_subscriber::registry()
-        .with(moos_lite::app::log_filter("moos-bench", "warn"))
-        .with(
-            tracing_subscriber::fmt::layer()
-                .with_ansi(moos_lite::app::stderr_colour())
-                .with_writer(std::io::stderr),
-        )
-        .init();
+    moos_lite::app::init_stderr_logging("moos-bench", "warn", moos_lite::app::stderr_colour());
     let args = Args::parse();
     let started_wall = wall_clock();
     if args.size < HEADER {
